@@ -1,0 +1,27 @@
+"""Analysis of result files written by ``mbnav.run`` (no torch, no PyBullet; matplotlib Agg).
+
+``wilson_interval``, ``save_run_figures`` and ``load_results`` are the helpers ``mbnav.run``
+calls (docs/architecture.md); the rest are the plots and tables the notebooks and
+``python -m mbnav.report`` use.
+"""
+
+from .load import find_run_dirs, load_results, load_run, load_training, load_world, trial_arrays
+from .stats import success_table, wilson_interval
+from .trajectories import final_xy, plot_final_positions, plot_trajectories, save_run_figures
+from .worldmap import draw_world
+
+__all__ = [
+    "draw_world",
+    "final_xy",
+    "find_run_dirs",
+    "load_results",
+    "load_run",
+    "load_training",
+    "load_world",
+    "plot_final_positions",
+    "plot_trajectories",
+    "save_run_figures",
+    "success_table",
+    "trial_arrays",
+    "wilson_interval",
+]
