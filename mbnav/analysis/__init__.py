@@ -5,12 +5,40 @@ calls (docs/architecture.md); the rest are the plots and tables the notebooks an
 ``python -m mbnav.report`` use.
 """
 
-from .load import find_run_dirs, load_results, load_run, load_training, load_world, trial_arrays
+from .load import (
+    find_run_dirs,
+    load_results,
+    load_run,
+    load_summary,
+    load_training,
+    load_world,
+    select_model,
+    trial_arrays,
+)
+from .performance import (
+    add_item_bits,
+    binary_entropy,
+    plot_success_vs,
+    plot_success_vs_item_bits,
+    plot_success_vs_memory,
+    plot_success_vs_nkc,
+)
 from .stats import success_table, wilson_interval
+from .summary import config_table, to_markdown
 from .trajectories import final_xy, plot_final_positions, plot_trajectories, save_run_figures
 from .worldmap import draw_world
 
 __all__ = [
+    "add_item_bits",
+    "binary_entropy",
+    "config_table",
+    "load_summary",
+    "plot_success_vs",
+    "plot_success_vs_item_bits",
+    "plot_success_vs_memory",
+    "plot_success_vs_nkc",
+    "select_model",
+    "to_markdown",
     "draw_world",
     "final_xy",
     "find_run_dirs",

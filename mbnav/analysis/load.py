@@ -141,3 +141,16 @@ def load_summary(run_dir: str | Path) -> dict:
     """``summary.json`` of a run, or ``{}`` if the run has none yet."""
     f = Path(run_dir) / "summary.json"
     return json.loads(f.read_text()) if f.is_file() else {}
+
+
+def select_model(df: pd.DataFrame, model: str, with_perfect: bool = False) -> pd.DataFrame:
+    """Rows of ``model`` (a ``model`` label); with the perfect-memory rows (no N_KC) if asked.
+
+    The paper's Fig. 3 shows one hash model across N_KC with perfect memory as "No KC".
+    """
+    if model not in set(df["model"]):
+        raise ValueError(f"model={model!r} is invalid: must be one of {sorted(set(df['model']))}")
+    keep = df["model"] == model
+    if with_perfect and "encoder.n_kc" in df.columns:
+        keep |= df["encoder.n_kc"].isna()
+    return df[keep]

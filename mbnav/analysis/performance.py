@@ -1,0 +1,139 @@
+"""Success rate against model size (the paper's Fig. 4A and 4B; the MBON comparison).
+
+Sizes per stored item, in bits (the paper's Table 1 conventions: 1 bit per binary KC, 8 bits
+per greyscale pixel):
+
+    measured      b = N_KC                 (binary hash)        b = 8·N_PN  (perfect memory)
+    entropy bound b = N_KC·H(κ),  H(κ) = −κ log2 κ − (1 − κ) log2(1 − κ)
+
+The entropy bound is Shannon's lower limit for a lossless code of a hash whose bits are
+independent with P(1) = κ (Eq. "entropy" in the paper): 0.2864·N_KC at κ = 0.05, 0.4690·N_KC
+at κ = 0.1, N_KC at κ = 0.5 (and for LSH).
+"""
+
+from __future__ import annotations
+
+import math
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+
+from .stats import success_table  # noqa: E402
+
+N_PN_DEFAULT = 726
+NKC = "encoder.n_kc"
+
+
+def binary_entropy(kappa: float) -> float:
+    """H(κ) in bits; 0 at κ ∈ {0, 1}. ValueError outside [0, 1]."""
+    if not 0.0 <= kappa <= 1.0:
+        raise ValueError(f"kappa={kappa} is invalid: must be in [0, 1]")
+    if kappa in (0.0, 1.0):
+        return 0.0
+    return -kappa * math.log2(kappa) - (1 - kappa) * math.log2(1 - kappa)
+
+
+def _kappa(row: pd.Series) -> float:
+    k = row.get("encoder.kappa")
+    if k is not None and not pd.isna(k):
+        return float(k)
+    return 0.5  # LSH: sign of a Gaussian projection, P(1) = 1/2
+
+
+def add_item_bits(df: pd.DataFrame, n_pn: int = N_PN_DEFAULT) -> pd.DataFrame:
+    """Add ``item_bits`` (measured size of one stored item) and ``item_entropy_bits`` (bound).
+
+    Hash models (a finite ``encoder.n_kc``): N_KC and N_KC·H(κ). Perfect memory (no N_KC):
+    8·N_PN for both (the paper plots raw pixels; ``encoder.n_pn`` is used when present).
+    """
+    df = df.copy()
+    item, bound = [], []
+    for _, row in df.iterrows():
+        nkc = row.get(NKC)
+        if nkc is None or pd.isna(nkc):
+            npn = row.get("encoder.n_pn")
+            b = 8.0 * (n_pn if npn is None or pd.isna(npn) else float(npn))
+            item.append(b)
+            bound.append(b)
+        else:
+            item.append(float(nkc))
+            bound.append(float(nkc) * binary_entropy(_kappa(row)))
+    df["item_bits"], df["item_entropy_bits"] = item, bound
+    return df
+
+
+def _curve(ax, t: pd.DataFrame, x: str, label: str, **kw):
+    t = t.sort_values(x)
+    yerr = np.vstack([t["rate"] - t["low"], t["high"] - t["rate"]])
+    return ax.errorbar(t[x], t["rate"], yerr=yerr, marker="o", ms=4, capsize=3, label=label, **kw)
+
+
+def plot_success_vs(df: pd.DataFrame, x: str = NKC, hue: str = "model", logx: bool = True,
+                    xlabel: str | None = None, ax=None, flat_missing_x: bool = True,
+                    linestyle: str = "-") -> Figure:
+    """Success rate (Wilson 95 % bars) against column ``x``, one line per value of ``hue``.
+
+    Groups with no ``x`` at all (perfect memory has no N_KC) are drawn as a horizontal
+    line with a shaded interval when ``flat_missing_x`` (their artists carry ``gid=<label>``).
+    Each curve is an errorbar container whose line has ``label=<hue value>``.
+    """
+    for c in (x, hue):
+        if c not in df.columns:
+            raise ValueError(f"column={c!r} is invalid: must be one of {list(df.columns)}")
+    fig = ax.figure if ax is not None else plt.subplots(figsize=(6, 4))[0]
+    ax = ax if ax is not None else fig.axes[0]
+    table = success_table(df, [hue, x])
+    for name, t in table.groupby(hue, sort=True, dropna=False):
+        has_x = t[x].notna()
+        if has_x.any():
+            _curve(ax, t[has_x], x, str(name), linestyle=linestyle)
+        elif flat_missing_x:
+            r = t.iloc[0]
+            line = ax.axhline(r["rate"], ls="--", color="k", lw=1, label=f"{name} (no {x})",
+                              gid=str(name))
+            ax.axhspan(r["low"], r["high"], color=line.get_color(), alpha=0.1, gid=str(name))
+    if logx:
+        ax.set_xscale("log")
+    ax.set_xlabel(xlabel or x)
+    ax.set_ylabel("success rate (95% Wilson interval)")
+    ax.set_ylim(-0.05, 1.05)
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def plot_success_vs_nkc(df: pd.DataFrame, hue: str = "model") -> Figure:
+    """Fig. 4A: success rate against N_KC (log axis), one curve per encoder."""
+    fig = plot_success_vs(df, x=NKC, hue=hue, xlabel="$N_{KC}$ (hash length)")
+    fig.axes[0].set_title("route following success vs $N_{KC}$")
+    return fig
+
+
+def plot_success_vs_item_bits(df: pd.DataFrame, hue: str = "model") -> Figure:
+    """Fig. 4B: success against bits per stored item — measured (solid) and entropy bound (dashed).
+
+    Left panel: measured size (N_KC bits per hash, 8·N_PN per raw view); right panel: the
+    entropy bound N_KC·H(κ). Perfect memory is one point at 8·N_PN = 5808 bits in both.
+    """
+    d = add_item_bits(df)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
+    for ax, col, title in ((axes[0], "item_bits", "measured: bits per stored item"),
+                           (axes[1], "item_entropy_bits", "entropy bound $N_{KC} H(\\kappa)$")):
+        plot_success_vs(d, x=col, hue=hue, ax=ax, xlabel=f"{title}")
+        ax.set_title(title)
+    fig.tight_layout()
+    return fig
+
+
+def plot_success_vs_memory(df: pd.DataFrame, hue: str = "model",
+                           column: str = "memory_bits") -> Figure:
+    """Success against the total memory the readout holds (``memory_bits`` column, log axis)."""
+    fig = plot_success_vs(df, x=column, hue=hue, xlabel="total memory (bits)")
+    fig.axes[0].set_title("route following success vs total memory")
+    return fig
