@@ -1,0 +1,393 @@
+"""Route generator: waypoints through free space -> manual (v, ω, dt) training commands.
+
+Pipeline, for waypoints p_0 … p_n (world frame, metres):
+
+1. **Grid.** ``world.occupancy(resolution, inflate=robot_radius + clearance)`` marks every cell
+   the robot's *centre* must avoid (configuration space).
+2. **A\\*** per leg p_{i-1} → p_i, 8-connected, step cost 1 or √2, octile heuristic
+   h = max(|Δi|, |Δj|) + (√2 − 1)·min(|Δi|, |Δj|) (admissible, so paths are shortest on the grid).
+   Diagonal moves may not cut an occupied corner.
+3. **Shortcutting.** Greedy line-of-sight pruning of each leg's cell path: from a kept vertex, jump
+   to the farthest later vertex whose straight segment crosses only free cells. Legs stay joined at
+   the waypoints, so the polyline passes through every waypoint.
+4. **Curvature-limited following.** A unicycle  ẋ = v cos θ, ẏ = v sin θ, θ̇ = ω  at constant
+   v = ``speed`` tracks the polyline by pure pursuit: every control period the goal point g lies a
+   look-ahead L further along the path than the robot's projection, and
+   ω = v·κ,  κ = clip(2 sin(β) / L, −κ_max, κ_max),  β = bearing of g relative to the heading.
+   Each period is integrated exactly (circular arc), so the commands replay the same path.
+   The route ends at the control period that brings the robot closest to the last waypoint.
+5. **Check.** The integrated path is sampled every ≤ 2 cm and every sample must satisfy
+   ``world.is_free(x, y, robot_radius)``. Several (look-ahead, κ_max) settings are tried in order
+   (``CANDIDATES``); the first keeping robot_radius + clearance/2 from all obstacles is used, else
+   the collision-free one with the largest clearance, else ``RuntimeError``.
+
+Equal consecutive commands are merged: (v, ω, k·dt).  ω is rounded to 0.01 rad/s (a heading
+error of 0.01 rad per second of driving, corrected by the pursuit), so straight stretches merge.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+
+import numpy as np
+
+ROBOT_RADIUS = 0.28  # m, Simulation(base_radius=0.28)
+GRID_RESOLUTION = 0.05  # m per occupancy cell
+MAX_CURVATURE = 2.5  # 1/m: turning radius >= 0.4 m (the paper's route turns at ~0.55 m)
+# (look-ahead m, max curvature 1/m) tried in this order; the first whose path keeps
+# robot_radius + clearance/2 from every obstacle wins, else the one with the largest clearance.
+CANDIDATES = ((0.5, 2.5), (0.75, 2.5), (0.35, 2.5), (1.0, 2.5), (0.25, 2.5),
+              (0.35, 4.0), (0.25, 4.0), (0.15, 4.0))
+OMEGA_STEP = 0.01  # rad/s: ω is rounded to this grid so that straight stretches merge
+
+_NEIGHBOURS = [(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)]
+
+
+# --------------------------------------------------------------------------- grid algorithms
+def astar(grid: np.ndarray, start: tuple[int, int], goal: tuple[int, int]) -> list | None:
+    """Shortest 8-connected path on a boolean occupancy grid (True = blocked).
+
+    ``start`` and ``goal`` are (row, col) cells. Returns the list of cells from start to goal
+    (both included) or None if the goal cannot be reached. No corner cutting: a diagonal step is
+    allowed only when both orthogonal neighbours are free.
+
+    >>> g = np.zeros((3, 3), bool); g[1, 1] = True
+    >>> astar(g, (0, 0), (2, 2))[0], len(astar(g, (0, 0), (2, 2)))
+    ((0, 0), 5)
+    """
+    ny, nx = grid.shape
+    for cell in (start, goal):
+        if not (0 <= cell[0] < ny and 0 <= cell[1] < nx) or grid[cell]:
+            return None
+    sqrt2 = math.sqrt(2.0)
+
+    def h(c):
+        di, dj = abs(c[0] - goal[0]), abs(c[1] - goal[1])
+        return max(di, dj) + (sqrt2 - 1.0) * min(di, dj)
+
+    g_cost = {start: 0.0}
+    parent = {start: None}
+    heap = [(h(start), 0.0, start)]
+    closed = set()
+    while heap:
+        _, g, cell = heapq.heappop(heap)
+        if cell in closed:
+            continue
+        if cell == goal:
+            path = []
+            while cell is not None:
+                path.append(cell)
+                cell = parent[cell]
+            return path[::-1]
+        closed.add(cell)
+        i, j = cell
+        for di, dj in _NEIGHBOURS:
+            ni, nj = i + di, j + dj
+            if not (0 <= ni < ny and 0 <= nj < nx) or grid[ni, nj]:
+                continue
+            if di and dj and (grid[i + di, j] or grid[i, j + dj]):
+                continue  # no corner cutting
+            ng = g + (sqrt2 if di and dj else 1.0)
+            nb = (ni, nj)
+            if ng < g_cost.get(nb, math.inf):
+                g_cost[nb] = ng
+                parent[nb] = cell
+                heapq.heappush(heap, (ng + h(nb), ng, nb))
+    return None
+
+
+def segment_free(grid: np.ndarray, a, b) -> bool:
+    """True if the straight segment between cell centres a and b (row, col) crosses free cells only.
+
+    Samples the segment every 1/4 cell and checks the cell under each sample, plus both cells
+    touched when a sample falls near a cell corner is avoided by the dense sampling.
+    """
+    (i0, j0), (i1, j1) = a, b
+    n = max(1, int(math.ceil(4 * max(abs(i1 - i0), abs(j1 - j0)))))
+    t = np.linspace(0.0, 1.0, n + 1)
+    ii = np.rint(i0 + t * (i1 - i0)).astype(int)
+    jj = np.rint(j0 + t * (j1 - j0)).astype(int)
+    ny, nx = grid.shape
+    if ii.min() < 0 or jj.min() < 0 or ii.max() >= ny or jj.max() >= nx:
+        return False
+    return not grid[ii, jj].any()
+
+
+def shortcut(grid: np.ndarray, cells: list) -> list:
+    """Greedy line-of-sight pruning: keep a vertex only where a straight jump would hit an obstacle.
+
+    Returns a sub-list of ``cells`` with the same first and last cell; every consecutive pair is
+    joined by a segment for which ``segment_free`` holds.
+    """
+    if len(cells) <= 2:
+        return list(cells)
+    kept = [cells[0]]
+    i = 0
+    while i < len(cells) - 1:
+        j = len(cells) - 1
+        while j > i + 1 and not segment_free(grid, cells[i], cells[j]):
+            j -= 1
+        kept.append(cells[j])
+        i = j
+    return kept
+
+
+# --------------------------------------------------------------------------- kinematics
+def integrate(x: float, y: float, theta: float, v: float, omega: float, dt: float):
+    """Exact unicycle step: constant (v, ω) for dt is a circular arc of radius v/ω.
+
+    x' = x + (v/ω)(sin(θ + ωdt) − sin θ),  y' = y − (v/ω)(cos(θ + ωdt) − cos θ),  θ' = θ + ωdt
+    (straight line when |ω·dt| < 1e-9).
+    """
+    dth = omega * dt
+    if abs(dth) < 1e-9:
+        return x + v * dt * math.cos(theta), y + v * dt * math.sin(theta), theta
+    r = v / omega
+    return (x + r * (math.sin(theta + dth) - math.sin(theta)),
+            y - r * (math.cos(theta + dth) - math.cos(theta)),
+            theta + dth)
+
+
+def replay(start, commands, step: float = 0.02) -> np.ndarray:
+    """Integrate (v, ω, duration) commands from ``start`` = (x, y, θ); returns (T, 3) poses
+    sampled at most ``step`` metres (and 0.05 rad) apart, first row = start."""
+    x, y, th = start
+    out = [(x, y, th)]
+    for v, w, dur in commands:
+        n = max(1, int(math.ceil(max(abs(v) * dur / step, abs(w) * dur / 0.05))))
+        for _ in range(n):
+            x, y, th = integrate(x, y, th, v, w, dur / n)
+            out.append((x, y, th))
+    return np.asarray(out, dtype=float)
+
+
+class _Polyline:
+    """Arc-length parametrised polyline (K, 2) for pure pursuit."""
+
+    def __init__(self, pts: np.ndarray):
+        self.pts = pts
+        seg = np.diff(pts, axis=0)
+        self.seg_len = np.hypot(seg[:, 0], seg[:, 1])
+        self.cum = np.concatenate([[0.0], np.cumsum(self.seg_len)])
+        self.length = float(self.cum[-1])
+
+    def project(self, p, s_min: float, s_max: float) -> float:
+        """Arc length of the point nearest p with s in [s_min, s_max] (progress stays monotone)."""
+        best_s, best_d = s_min, math.inf
+        for k in range(len(self.seg_len)):
+            if self.cum[k + 1] < s_min or self.cum[k] > s_max or self.seg_len[k] == 0:
+                continue
+            a, d = self.pts[k], self.pts[k + 1] - self.pts[k]
+            u = float(np.clip(np.dot(p - a, d) / self.seg_len[k] ** 2, 0.0, 1.0))
+            s = float(np.clip(self.cum[k] + u * self.seg_len[k], s_min, s_max))
+            q = self.point(s)
+            dist = math.hypot(p[0] - q[0], p[1] - q[1])
+            if dist < best_d:
+                best_s, best_d = s, dist
+        return best_s
+
+    def point(self, s: float) -> np.ndarray:
+        s = min(max(s, 0.0), self.length)
+        k = int(np.searchsorted(self.cum, s, side="right") - 1)
+        k = min(k, len(self.seg_len) - 1)
+        u = 0.0 if self.seg_len[k] == 0 else (s - self.cum[k]) / self.seg_len[k]
+        return self.pts[k] + u * (self.pts[k + 1] - self.pts[k])
+
+
+def pursue(polyline: np.ndarray, start, speed: float, control_dt: float, lookahead: float,
+           max_curvature: float = MAX_CURVATURE) -> list:
+    """Pure-pursuit commands [(v, ω, control_dt), ...] along ``polyline`` (K, 2) from ``start``.
+
+    Stops at the period that leaves the robot closest to the polyline's last point (once the
+    robot's projection is within one look-ahead of the end). Raises RuntimeError if the end is
+    not reached within 3× the nominal time plus 60 s.
+    """
+    path = _Polyline(np.asarray(polyline, float))
+    goal = path.pts[-1]
+    x, y, th = start
+    s = 0.0
+    step = speed * control_dt
+    max_steps = int(3 * path.length / step + 60.0 / control_dt)
+    cmds = []
+    for _ in range(max_steps):
+        s = path.project(np.array([x, y]), s, s + 2 * step + 0.2)
+        dist_goal = math.hypot(goal[0] - x, goal[1] - y)
+        g = path.point(s + lookahead)
+        beta = math.atan2(g[1] - y, g[0] - x) - th
+        ld = max(math.hypot(g[0] - x, g[1] - y), 1e-9)
+        if math.cos(beta) < 0.0:  # goal point behind: turn as hard as allowed toward it
+            kappa = math.copysign(max_curvature, math.sin(beta) or 1.0)
+        else:
+            kappa = float(np.clip(2.0 * math.sin(beta) / ld, -max_curvature, max_curvature))
+        omega = round(round(speed * kappa / OMEGA_STEP) * OMEGA_STEP, 6) + 0.0
+        nx_, ny_, nth = integrate(x, y, th, speed, omega, control_dt)
+        if path.length - s <= lookahead and math.hypot(goal[0] - nx_, goal[1] - ny_) >= dist_goal:
+            return cmds  # the next period would move away from the goal: stop here
+        cmds.append((speed, omega, control_dt))
+        x, y, th = nx_, ny_, nth
+    raise RuntimeError(f"pure pursuit did not reach the goal {tuple(goal)} in {max_steps} periods")
+
+
+def merge(commands: list) -> list:
+    """Merge consecutive commands with equal (v, ω) by summing their durations."""
+    out = []
+    for v, w, dt in commands:
+        if out and out[-1][0] == v and out[-1][1] == w:
+            out[-1] = (v, w, out[-1][2] + dt)
+        else:
+            out.append((v, w, dt))
+    return [(v, w, round(dt, 9)) for v, w, dt in out]
+
+
+# --------------------------------------------------------------------------- world interface
+def _fmt(p) -> str:
+    return f"({p[0]:.3g}, {p[1]:.3g})"
+
+
+def _to_cell(p, origin, res, shape):
+    """World (x, y) -> grid (row, col); row index grows with y, col with x."""
+    j = int(math.floor((p[0] - origin[0]) / res))
+    i = int(math.floor((p[1] - origin[1]) / res))
+    return min(max(i, 0), shape[0] - 1), min(max(j, 0), shape[1] - 1)
+
+
+def _to_xy(cell, origin, res):
+    return origin[0] + (cell[1] + 0.5) * res, origin[1] + (cell[0] + 0.5) * res
+
+
+def _nearest_free_cell(grid, cell, max_cells: int):
+    """The free cell closest to ``cell`` within a (2·max_cells+1)² window, or None."""
+    i0, j0 = cell
+    lo_i, lo_j = max(0, i0 - max_cells), max(0, j0 - max_cells)
+    win = grid[lo_i:i0 + max_cells + 1, lo_j:j0 + max_cells + 1]
+    free = np.argwhere(~win)
+    if len(free) == 0:
+        return None
+    d = np.hypot(free[:, 0] + lo_i - i0, free[:, 1] + lo_j - j0)
+    k = int(np.argmin(d))
+    return int(free[k, 0] + lo_i), int(free[k, 1] + lo_j)
+
+
+def _check_waypoints(world, waypoints, robot_radius):
+    pts = [tuple(map(float, p)) for p in waypoints]
+    if len(pts) < 2:
+        raise ValueError(f"waypoints={waypoints!r} is invalid: must hold at least 2 (x, y) points")
+    xmin, xmax, ymin, ymax = world.bounds
+    for k, (x, y) in enumerate(pts):
+        name = f"waypoints[{k}]={_fmt((x, y))}"
+        if not (math.isfinite(x) and math.isfinite(y)):
+            raise ValueError(f"{name} is invalid: must be finite")
+        if not (xmin < x < xmax and ymin < y < ymax):
+            raise ValueError(f"{name} is invalid: outside the world, must lie in "
+                             f"x in ({xmin:.3g}, {xmax:.3g}), y in ({ymin:.3g}, {ymax:.3g})")
+        if not world.is_free(x, y, robot_radius):
+            raise ValueError(f"{name} is invalid: inside furniture or a wall, must be a point "
+                             f"where the robot (radius {robot_radius} m) is collision-free")
+        if k and math.hypot(x - pts[k - 1][0], y - pts[k - 1][1]) < 1e-6:
+            raise ValueError(f"{name} is invalid: must differ from waypoints[{k - 1}]")
+    return pts
+
+
+def _grid_polyline(world, pts, inflate, resolution):
+    """A* + shortcutting on the inflated grid, leg by leg; returns the (K, 2) world polyline."""
+    grid, origin, res = world.occupancy(resolution, inflate=inflate)
+    grid = np.asarray(grid, bool)
+    snap = int(math.ceil(inflate / res)) + 1
+    cells = []
+    for k, p in enumerate(pts):
+        c = _to_cell(p, origin, res, grid.shape)
+        c_free = c if not grid[c] else _nearest_free_cell(grid, c, snap)
+        if c_free is None:
+            raise ValueError(f"waypoints[{k}]={_fmt(p)} is invalid: unreachable, must lie within "
+                             f"{snap * res:.3g} m of space {inflate:.3g} m (robot radius + "
+                             "clearance) from all obstacles")
+        cells.append(c_free)
+    poly = [pts[0]]
+    for k in range(1, len(pts)):
+        leg = astar(grid, cells[k - 1], cells[k])
+        if leg is None:
+            raise ValueError(f"waypoints[{k}]={_fmt(pts[k])} is invalid: unreachable from "
+                             f"waypoints[{k - 1}]={_fmt(pts[k - 1])}; must be connected through "
+                             f"free space {inflate:.3g} m (radius + clearance) from obstacles")
+        inner = [_to_xy(c, origin, res) for c in shortcut(grid, leg)[1:-1]]
+        poly.extend(inner)
+        poly.append(pts[k])
+    out = [poly[0]]
+    for q in poly[1:]:  # drop zero-length segments (waypoint and its snapped cell coincide)
+        if math.hypot(q[0] - out[-1][0], q[1] - out[-1][1]) > 1e-9:
+            out.append(q)
+    return np.asarray(out, float)
+
+
+def clearance_along(world, poses: np.ndarray) -> np.ndarray:
+    """Distance (m) from each pose's centre to the nearest obstacle footprint or outer wall."""
+    xmin, xmax, ymin, ymax = world.bounds
+    x, y = poses[:, 0], poses[:, 1]
+    d = np.minimum.reduce([x - xmin, xmax - x, y - ymin, ymax - y])
+    for b in world.obstacles:
+        dx = np.maximum(np.maximum(b.xmin - x, 0.0), x - b.xmax)
+        dy = np.maximum(np.maximum(b.ymin - y, 0.0), y - b.ymax)
+        d = np.minimum(d, np.hypot(dx, dy))
+    return d
+
+
+def _follow(world, poly, start, speed, control_dt, robot_radius, clearance):
+    """Try the pursuit CANDIDATES; return the chosen merged commands (see module docstring)."""
+    best, best_c = None, -math.inf
+    for lookahead, kappa_max in CANDIDATES:
+        try:
+            cmds = merge(pursue(poly, start, speed, control_dt, lookahead, kappa_max))
+        except RuntimeError:
+            continue
+        poses = replay(start, cmds)
+        if not all(world.is_free(float(x), float(y), robot_radius) for x, y, _ in poses):
+            continue
+        c = float(clearance_along(world, poses).min())
+        if c >= robot_radius + clearance / 2:
+            return cmds
+        if c > best_c:
+            best, best_c = cmds, c
+    if best is None:
+        raise RuntimeError(f"plan_route: no pursuit setting in {CANDIDATES} (look-ahead m, "
+                           f"max curvature 1/m) keeps the robot (radius {robot_radius} m) "
+                           "collision-free; move waypoints away from obstacles and sharp turns")
+    return best
+
+
+def plan_route(world, waypoints, *, speed: float, name: str = "planned", heading=None,
+               clearance: float = 0.1, control_dt: float = 0.1,
+               robot_radius: float = ROBOT_RADIUS, resolution: float = GRID_RESOLUTION):
+    """Plan a smooth collision-free route through ``waypoints`` and return it as training commands.
+
+    Args:
+        world: a ``mbnav.sim.World`` (``bounds``, ``occupancy``, ``is_free``).
+        waypoints: [(x, y), ...], at least two, in metres; the route starts at the first and ends
+            (within about speed·control_dt/2 plus a few cm of tracking error) at the last.
+        speed: constant linear speed v (m/s) of every command.
+        heading: initial heading θ (rad); None = toward the first segment of the planned path.
+        clearance: extra margin (m) beyond ``robot_radius`` kept from obstacles by the grid path.
+        control_dt: duration of one control period (s); every command lasts a multiple of it.
+
+    Returns ``Route(name, start=(x0, y0, θ0), commands=[(v, ω, duration), ...])``.
+    Raises ValueError naming the waypoint for points outside the world, inside furniture or
+    unreachable; RuntimeError if no look-ahead gives a collision-free integrated path.
+    """
+    for pname, val in (("speed", speed), ("control_dt", control_dt),
+                       ("robot_radius", robot_radius), ("resolution", resolution)):
+        if not (isinstance(val, int | float) and math.isfinite(val) and val > 0):
+            raise ValueError(f"{pname}={val!r} is invalid: must be a finite number > 0")
+    if not (isinstance(clearance, int | float) and 0 <= clearance < 1.0):
+        raise ValueError(f"clearance={clearance!r} is invalid: must be in [0, 1) m")
+    if heading is not None and not (isinstance(heading, int | float) and math.isfinite(heading)):
+        raise ValueError(f"heading={heading!r} is invalid: must be None or a finite angle (rad)")
+    pts = _check_waypoints(world, waypoints, robot_radius)
+    poly = _grid_polyline(world, pts, robot_radius + clearance, resolution)
+    if heading is None:
+        d = poly[1] - poly[0]
+        heading = math.atan2(d[1], d[0])
+    start = (pts[0][0], pts[0][1], float(heading))
+    cmds = _follow(world, poly, start, float(speed), float(control_dt), robot_radius, clearance)
+    from mbnav.nav.route import Route  # nav's route module
+
+    return Route(name, start=start, commands=cmds)
