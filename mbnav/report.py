@@ -19,13 +19,8 @@ import shlex
 import sys
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-
-from mbnav import analysis as an  # noqa: E402
-from mbnav.analysis.summary import config_table, to_markdown  # noqa: E402
+from mbnav import analysis as an
+from mbnav.analysis.summary import config_table, to_markdown
 
 
 def _slug(name: str) -> str:
@@ -60,7 +55,6 @@ def make_figures(df, out: Path, n_per_group: int = 10) -> dict[str, str]:
     captions = {}
     for name, (fig, caption) in figs.items():
         fig.savefig(out / name, dpi=130)
-        plt.close(fig)
         captions[name] = caption
     return captions
 

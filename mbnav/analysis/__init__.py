@@ -1,4 +1,8 @@
-"""Analysis of result files written by ``mbnav.run`` (no torch, no PyBullet; matplotlib Agg).
+"""Analysis of result files written by ``mbnav.run`` (no torch, no PyBullet).
+
+Figures are built as ``matplotlib.figure.Figure`` objects without pyplot, so they render with
+the Agg canvas whatever backend is active, hold no global pyplot state, and display inline in
+Jupyter as the value of a cell.
 
 ``wilson_interval``, ``save_run_figures`` and ``load_results`` are the helpers ``mbnav.run``
 calls (docs/architecture.md); the rest are the plots and tables the notebooks and

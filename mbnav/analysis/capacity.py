@@ -108,12 +108,10 @@ def plot_false_familiar(table: pd.DataFrame):
     One line per ``kappa`` for: ``predicted``, ``route``, ``random``, ``control``; labels
     name the series and κ.
     """
-    import matplotlib
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6.5, 4.2))
+    fig = Figure(figsize=(6.5, 4.2))
+    ax = fig.subplots()
     styles = {"predicted": dict(ls="-", marker=None), "route": dict(ls="none", marker="o"),
               "random": dict(ls="none", marker="s"), "control": dict(ls="none", marker="x"),
               "predicted_measured_D": dict(ls=":", marker=None)}

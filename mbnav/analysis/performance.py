@@ -15,15 +15,11 @@ from __future__ import annotations
 
 import math
 
-import matplotlib
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-
-from .stats import success_table  # noqa: E402
+from .stats import success_table
 
 N_PN_DEFAULT = 726
 NKC = "encoder.n_kc"
@@ -85,8 +81,8 @@ def plot_success_vs(df: pd.DataFrame, x: str = NKC, hue: str = "model", logx: bo
     for c in (x, hue):
         if c not in df.columns:
             raise ValueError(f"column={c!r} is invalid: must be one of {list(df.columns)}")
-    fig = ax.figure if ax is not None else plt.subplots(figsize=(6, 4))[0]
-    ax = ax if ax is not None else fig.axes[0]
+    fig = ax.figure if ax is not None else Figure(figsize=(6, 4))
+    ax = ax if ax is not None else fig.subplots()
     table = success_table(df, [hue, x])
     for name, t in table.groupby(hue, sort=True, dropna=False):
         has_x = t[x].notna()
@@ -122,7 +118,8 @@ def plot_success_vs_item_bits(df: pd.DataFrame, hue: str = "model") -> Figure:
     entropy bound N_KC·H(κ). Perfect memory is one point at 8·N_PN = 5808 bits in both.
     """
     d = add_item_bits(df)
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
+    fig = Figure(figsize=(11, 4))
+    axes = fig.subplots(1, 2, sharey=True)
     for ax, col, title in ((axes[0], "item_bits", "measured: bits per stored item"),
                            (axes[1], "item_entropy_bits", "entropy bound $N_{KC} H(\\kappa)$")):
         plot_success_vs(d, x=col, hue=hue, ax=ax, xlabel=f"{title}")

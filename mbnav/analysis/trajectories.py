@@ -9,14 +9,11 @@ from __future__ import annotations
 from pathlib import Path
 
 import matplotlib
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-
-from .load import (  # noqa: E402
+from .load import (
     RUN_COLUMN,
     TRIAL_COLUMN,
     load_results,
@@ -24,7 +21,7 @@ from .load import (  # noqa: E402
     load_world,
     trial_arrays,
 )
-from .worldmap import draw_world, route_endpoints  # noqa: E402
+from .worldmap import draw_world, route_endpoints
 
 
 def _training_xy(run_dir: str) -> tuple[np.ndarray, np.ndarray] | None:
@@ -63,7 +60,8 @@ def plot_trajectories(df: pd.DataFrame, by: str | None = None, n_per_group: int 
     groups = _groups(df, by)
     ncols = max(1, min(ncols, len(groups)))
     nrows = int(np.ceil(len(groups) / ncols))
-    fig, axes = plt.subplots(nrows, ncols, figsize=(3.6 * ncols, 4.2 * nrows), squeeze=False)
+    fig = Figure(figsize=(3.6 * ncols, 4.2 * nrows))
+    axes = fig.subplots(nrows, ncols, squeeze=False)
     for ax in axes.flat[len(groups):]:
         ax.remove()
     for ax, (label, g) in zip(axes.flat, groups, strict=False):
@@ -89,14 +87,15 @@ def plot_final_positions(df: pd.DataFrame, by: str | None = None,
     Final positions come from the last sample of each trial's arrays (or the ``final_x`` /
     ``final_y`` columns when present). One scatter collection per group, labelled by group.
     """
-    fig, ax = plt.subplots(figsize=(5.5, 6.0))
+    fig = Figure(figsize=(5.5, 6.0))
+    ax = fig.subplots()
     first = df[RUN_COLUMN].iloc[0]
     world = load_world(first)
     draw_world(ax, world, success_radius=success_radius)
     tr = _training_xy(first)
     if tr is not None:
         ax.plot(*tr, color="black", lw=2.0, gid="training", label="training", zorder=4)
-    colours = plt.get_cmap("viridis")
+    colours = matplotlib.colormaps["viridis"]
     groups = _groups(df, by)
     for i, (label, g) in enumerate(groups):
         xy = np.array([final_xy(r) for _, r in g.iterrows()])
@@ -117,11 +116,19 @@ def final_xy(row: pd.Series) -> tuple[float, float]:
     return float(a["x"][-1]), float(a["y"][-1])
 
 
+def success_radius_of(df: pd.DataFrame, default: float = 2.0) -> float:
+    """The success radius recorded with the trials (``trial.success_radius``), else ``default``."""
+    for col in ("trial.success_radius", "success_radius"):
+        if col in df.columns and df[col].notna().any():
+            return float(df[col].dropna().iloc[0])
+    return default
+
+
 def save_run_figures(run_dir: str | Path) -> list[Path]:
     """Write ``trajectories.png`` and ``final_positions.png`` into ``run_dir``; return the paths."""
     run = Path(run_dir)
     df = load_results(run)
-    radius = float(df["success_radius"].iloc[0]) if "success_radius" in df else 2.0
+    radius = success_radius_of(df)
     out = []
     for name, fig in (
         ("trajectories.png", plot_trajectories(df, by=None, n_per_group=len(df),
@@ -129,10 +136,9 @@ def save_run_figures(run_dir: str | Path) -> list[Path]:
         ("final_positions.png", plot_final_positions(df, success_radius=radius)),
     ):
         fig.savefig(run / name, dpi=120)
-        plt.close(fig)
         out.append(run / name)
     return out
 
 
 __all__ = ["plot_trajectories", "plot_final_positions", "save_run_figures", "final_xy",
-           "route_endpoints"]
+           "route_endpoints", "success_radius_of"]

@@ -7,11 +7,8 @@ and the route's ``start`` / ``end`` either at top level or under ``route``.
 
 from __future__ import annotations
 
-import matplotlib
-
-matplotlib.use("Agg")
-from matplotlib.axes import Axes  # noqa: E402
-from matplotlib.patches import Rectangle  # noqa: E402
+from matplotlib.axes import Axes
+from matplotlib.patches import Circle, Rectangle
 
 
 def _box(b: dict | list) -> tuple[float, float, float, float, tuple | None]:
@@ -72,7 +69,5 @@ def draw_world(ax: Axes, world: dict, success_radius: float | None = None) -> Ax
 
 def plt_circle(centre: tuple, radius: float):
     """Dashed success circle of ``radius`` metres around ``centre``."""
-    from matplotlib.patches import Circle
-
     return Circle((centre[0], centre[1]), radius, fill=False, ls="--", ec="red", lw=1.0,
                   gid="success_radius")
