@@ -9,6 +9,12 @@ calls (docs/architecture.md); the rest are the plots and tables the notebooks an
 ``python -m mbnav.report`` use.
 """
 
+from .capacity import (
+    capacity_table,
+    false_familiar_rates,
+    plot_false_familiar,
+    predicted_false_familiar,
+)
 from .load import (
     find_run_dirs,
     load_results,
@@ -16,11 +22,15 @@ from .load import (
     load_summary,
     load_training,
     load_world,
+    pick_model,
+    results_path,
+    route_views,
     select_model,
     trial_arrays,
 )
 from .performance import (
     add_item_bits,
+    add_memory_bits,
     binary_entropy,
     plot_success_vs,
     plot_success_vs_item_bits,
@@ -33,6 +43,14 @@ from .trajectories import final_xy, plot_final_positions, plot_trajectories, sav
 from .worldmap import draw_world
 
 __all__ = [
+    "add_memory_bits",
+    "capacity_table",
+    "false_familiar_rates",
+    "plot_false_familiar",
+    "predicted_false_familiar",
+    "route_views",
+    "pick_model",
+    "results_path",
     "add_item_bits",
     "binary_entropy",
     "config_table",

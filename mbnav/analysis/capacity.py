@@ -134,3 +134,10 @@ def plot_false_familiar(table: pd.DataFrame):
     ax.legend(fontsize=6)
     fig.tight_layout()
     return fig
+
+
+def capacity_table(views: np.ndarray, n_kcs: list[int], kappas: list[float] = (0.05, 0.1),
+                   n_seeds: int = 10, n_random: int = 200, seed: int = 0) -> pd.DataFrame:
+    """:func:`false_familiar_rates` for each κ in ``kappas``, concatenated."""
+    return pd.concat([false_familiar_rates(views, n_kcs, k, n_seeds, n_random, seed)
+                      for k in kappas], ignore_index=True)

@@ -154,3 +154,47 @@ def select_model(df: pd.DataFrame, model: str, with_perfect: bool = False) -> pd
     if with_perfect and "encoder.n_kc" in df.columns:
         keep |= df["encoder.n_kc"].isna()
     return df[keep]
+
+
+def results_path(default: str, env: str = "MBNAV_RESULTS") -> Path:
+    """The results folder a notebook reads: ``$MBNAV_RESULTS`` if set, else ``default``.
+
+    A relative ``default`` (e.g. ``outputs/multirun/paper_fig3``) is looked up in the current
+    folder and its parents, so a notebook finds it whether Jupyter runs in the repository
+    root or in ``notebooks/``.
+    """
+    import os
+
+    if os.environ.get(env):
+        return Path(os.environ[env])
+    p = Path(default)
+    if p.is_absolute():
+        return p
+    for base in (Path.cwd(), *Path.cwd().parents):
+        if (base / p).exists():
+            return base / p
+    return p
+
+
+def pick_model(df: pd.DataFrame, preferred: str = "FlyHash κ=0.1") -> str:
+    """The hash model Fig. 3 shows: ``preferred`` if present, else the first with an N_KC."""
+    models = set(df["model"])
+    if preferred in models:
+        return preferred
+    hashes = sorted(df.loc[df["encoder.n_kc"].notna(), "model"].unique()) \
+        if "encoder.n_kc" in df.columns else []
+    return hashes[0] if hashes else sorted(models)[0]
+
+
+def route_views(path: str | Path) -> np.ndarray:
+    """The stored training views (N, 726) uint8 of the first run below ``path``.
+
+    Read from ``training.npz`` (key ``views``). ValueError if the run did not store them.
+    """
+    for run in find_run_dirs(path):
+        f = run / "training.npz"
+        if f.is_file():
+            with np.load(f) as z:
+                if "views" in z.files:
+                    return z["views"]
+    raise ValueError(f"path={str(path)!r} is invalid: no training.npz with 'views' below it")

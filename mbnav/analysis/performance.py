@@ -134,3 +134,32 @@ def plot_success_vs_memory(df: pd.DataFrame, hue: str = "model",
     fig = plot_success_vs(df, x=column, hue=hue, xlabel="total memory (bits)")
     fig.axes[0].set_title("route following success vs total memory")
     return fig
+
+
+N_STORED_COLUMNS = ("n_learned", "n_views", "n_stored", "memory_items")
+
+
+def add_memory_bits(df: pd.DataFrame, n_stored_default: int = 25) -> pd.DataFrame:
+    """Ensure a ``memory_bits`` column: total bits the readout holds after training.
+
+    Uses the recorded ``memory_bits`` where present. Otherwise (older runs) it follows the
+    paper's Table 1 conventions: stored memory = m · (bits per item) with m from the first of
+    ``n_learned``/``n_views``/``n_stored`` present (else ``n_stored_default``, the paper's 25);
+    MBON = N_KC bits (weights are 1 or 0 at learning rate 1) or 64·N_KC for other learning rates.
+    """
+    d = add_item_bits(df)
+    if "memory_bits" in d.columns and d["memory_bits"].notna().all():
+        return d
+    m_col = next((c for c in N_STORED_COLUMNS if c in d.columns), None)
+    est = []
+    for _, row in d.iterrows():
+        if row.get("readout") == "MBON":
+            lr = row.get("readout.learning_rate", 1.0)
+            per = 1 if lr is None or pd.isna(lr) or float(lr) >= 1.0 else 64
+            est.append(per * float(row.get(NKC, row["item_bits"])))
+        else:
+            m = row[m_col] if m_col is not None and not pd.isna(row[m_col]) else n_stored_default
+            est.append(float(m) * row["item_bits"])
+    est = pd.Series(est, index=d.index)
+    d["memory_bits"] = d["memory_bits"].fillna(est) if "memory_bits" in d.columns else est
+    return d
