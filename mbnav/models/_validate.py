@@ -1,0 +1,113 @@
+"""Input checks shared by the mushroom-body modules.
+
+Every check raises a one-line
+``ValueError("<param>=<value> is invalid: must be <allowed range>")``.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+
+import numpy as np
+import torch
+
+
+def fail(name: str, value, allowed: str) -> ValueError:
+    """Build the project's one-line ValueError for ``name=value``."""
+    text = repr(value)
+    if len(text) > 80:
+        text = text[:77] + "..."
+    return ValueError(f"{name}={text} is invalid: must be {allowed}")
+
+
+def check_int(name: str, value, low: int, high: int | None = None) -> int:
+    """Return ``value`` as int if it is an integer in [low, high]; raise otherwise."""
+    allowed = f"an integer >= {low}" if high is None else f"an integer in [{low}, {high}]"
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise fail(name, value, allowed)
+    if value < low or (high is not None and value > high):
+        raise fail(name, value, allowed)
+    return int(value)
+
+
+def check_real(name: str, value, low: float, high: float, *, low_open: bool = True,
+               high_open: bool = True) -> float:
+    """Return ``value`` as float if it lies in the interval; raise otherwise."""
+    left, right = ("(" if low_open else "["), (")" if high_open else "]")
+    allowed = f"a finite number in {left}{low}, {high}{right}"
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise fail(name, value, allowed)
+    v = float(value)
+    if not math.isfinite(v):
+        raise fail(name, value, allowed)
+    if (v <= low if low_open else v < low) or (v >= high if high_open else v > high):
+        raise fail(name, value, allowed)
+    return v
+
+
+def check_kappa(kappa, n_kc: int) -> tuple[float, int]:
+    """Check κ ∈ (0, 1) and that k = round(κ·n_kc) ≥ 1; return (κ, k)."""
+    kappa = check_real("kappa", kappa, 0.0, 1.0)
+    k = round(kappa * n_kc)
+    if k < 1:
+        raise fail("kappa", kappa, f"large enough that round(kappa*n_kc) >= 1 (n_kc={n_kc}, "
+                   f"so kappa >= {0.5 / n_kc:.3g})")
+    if k > n_kc:  # cannot happen for kappa < 1, kept for clarity
+        raise fail("kappa", kappa, f"at most 1 (n_kc={n_kc})")
+    return kappa, k
+
+
+def _to_numpy(x, name: str) -> np.ndarray:
+    if isinstance(x, torch.Tensor):
+        return x.detach().cpu().numpy()
+    if isinstance(x, np.ndarray):
+        return x
+    raise fail(f"type({name})", type(x).__name__, "a torch.Tensor or numpy.ndarray")
+
+
+def _check_2d(arr: np.ndarray, name: str, n: int | None) -> bool:
+    """Check shape (B, n) or (n,) with B ≥ 1; return True if the input was 1-D."""
+    width = "n" if n is None else str(n)
+    if arr.ndim not in (1, 2) or arr.shape[-1] < 1 or (arr.ndim == 2 and arr.shape[0] < 1):
+        raise fail(f"{name}.shape", tuple(arr.shape), f"(B, {width}) with B >= 1, or ({width},)")
+    if n is not None and arr.shape[-1] != n:
+        raise fail(f"{name}.shape", tuple(arr.shape), f"(B, {n}) or ({n},)")
+    return arr.ndim == 1
+
+
+def as_pixels(x, n_pn: int, name: str = "x") -> tuple[np.ndarray, bool]:
+    """Validate encoder input and return it as a (B, n_pn) numpy array (no copy when possible).
+
+    Accepts uint8 or floating input, torch or numpy, shape (B, n_pn) or (n_pn,); floating input must
+    be finite. Returns (array, was_1d).
+    """
+    arr = _to_numpy(x, name)
+    if not (arr.dtype == np.uint8 or np.issubdtype(arr.dtype, np.floating)):
+        raise fail(f"{name}.dtype", str(arr.dtype), "uint8 or a floating dtype")
+    was_1d = _check_2d(arr, name, n_pn)
+    if arr.dtype != np.uint8 and not np.isfinite(arr).all():
+        raise fail(name, "<contains NaN or inf>", "finite pixel values")
+    return (arr[None, :] if was_1d else arr), was_1d
+
+
+def as_codes(codes, n: int | None, name: str = "codes", *, binary: bool | None = None
+             ) -> tuple[np.ndarray, bool]:
+    """Validate readout input: bool codes (binary) or finite float/uint8 vectors.
+
+    ``binary`` True demands bool, False demands non-bool, None accepts either. Returns
+    ((B, n) numpy array, was_1d).
+    """
+    arr = _to_numpy(codes, name)
+    is_bool = arr.dtype == np.bool_
+    numeric = arr.dtype == np.uint8 or np.issubdtype(arr.dtype, np.floating)
+    if binary is True and not is_bool:
+        raise fail(f"{name}.dtype", str(arr.dtype), "bool (binary codes)")
+    if binary is False and not numeric:
+        raise fail(f"{name}.dtype", str(arr.dtype), "uint8 or floating (non-binary codes)")
+    if binary is None and not (is_bool or numeric):
+        raise fail(f"{name}.dtype", str(arr.dtype), "bool, uint8 or floating")
+    was_1d = _check_2d(arr, name, n)
+    if numeric and arr.dtype != np.uint8 and not np.isfinite(arr).all():
+        raise fail(name, "<contains NaN or inf>", "finite values")
+    return (arr[None, :] if was_1d else arr), was_1d

@@ -1,0 +1,71 @@
+"""Distances between query codes (B, n) and stored items (M, n), returned as (B, M) float64.
+
+    hamming    D(q, m) = Σ_j [q_j ≠ m_j]                  (binary codes, bit-packed, popcount)
+    euclidean  D(q, m) = ‖q − m‖₂
+    l1         D(q, m) = ‖q − m‖₁
+    cosine     D(q, m) = 1 − q·m / (‖q‖‖m‖) = ½‖q/‖q‖ − m/‖m‖‖²
+
+Cosine distance of a zero vector: 0 to another zero vector, 1 to any non-zero vector (its cosine
+is taken as 0). Euclidean and L1 use exact differences (``torch.cdist`` without the matmul
+shortcut), so a stored item is at distance exactly 0 from itself; cosine uses the normalised
+difference for the same reason.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+METRICS = ("euclidean", "l1", "cosine", "hamming")
+_CHUNK_WORDS = 1 << 22  # bound the (B, M, words) XOR temporary to 32 MiB
+
+
+def pack_bits(codes: np.ndarray) -> np.ndarray:
+    """(B, n) bool → (B, ceil(n/64)) uint64, zero-padded; popcount of XOR = Hamming distance."""
+    packed = np.packbits(codes, axis=1)  # (B, ceil(n/8)) uint8
+    pad = (-packed.shape[1]) % 8
+    if pad:
+        packed = np.pad(packed, ((0, 0), (0, pad)))
+    return np.ascontiguousarray(packed).view(np.uint64)
+
+
+def unpack_bits(packed: np.ndarray, n: int) -> np.ndarray:
+    """Inverse of :func:`pack_bits`: (B, words) uint64 → (B, n) bool."""
+    return np.unpackbits(packed.view(np.uint8), axis=1, count=n).astype(bool)
+
+
+def hamming_packed(q: np.ndarray, m: np.ndarray) -> np.ndarray:
+    """Hamming distances (B, M) between packed codes q (B, W) and m (M, W), both uint64."""
+    b, words = q.shape
+    step = max(1, _CHUNK_WORDS // max(1, m.shape[0] * words))
+    out = np.empty((b, m.shape[0]), dtype=np.float64)
+    for s in range(0, b, step):
+        x = np.bitwise_xor(q[s : s + step, None, :], m[None, :, :])  # (b', M, W)
+        out[s : s + step] = np.bitwise_count(x).sum(axis=2, dtype=np.int64)
+    return out
+
+
+def _normalise(v: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    norm = v.norm(dim=1, keepdim=True)
+    zero = norm[:, 0] == 0
+    return v / torch.where(norm == 0, torch.ones_like(norm), norm), zero
+
+
+def dense_distance(q: np.ndarray, m: np.ndarray, metric: str) -> np.ndarray:
+    """(B, M) float64 distances between real vectors q (B, n) and m (M, n)."""
+    qt = torch.from_numpy(np.asarray(q, dtype=np.float64))
+    mt = torch.from_numpy(np.asarray(m, dtype=np.float64))
+    mode = "donot_use_mm_for_euclid_dist"
+    if metric == "euclidean":
+        d = torch.cdist(qt, mt, p=2.0, compute_mode=mode)
+    elif metric == "l1":
+        d = torch.cdist(qt, mt, p=1.0)
+    elif metric == "cosine":
+        u, uz = _normalise(qt)
+        v, vz = _normalise(mt)
+        d = 0.5 * torch.cdist(u, v, p=2.0, compute_mode=mode) ** 2
+        one_zero = uz[:, None] ^ vz[None, :]
+        d = torch.where(one_zero, torch.ones_like(d), d).clamp_(0.0, 2.0)
+    else:
+        raise ValueError(f"metric={metric!r} is invalid: must be one of euclidean, l1, cosine")
+    return d.numpy()

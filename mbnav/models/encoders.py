@@ -1,0 +1,151 @@
+"""Encoders y = f_W(x): FlyHash, conventional LSH and perfect memory (the paper's §2.2).
+
+All take x of shape (B, N_PN) or (N_PN,), uint8 or floating, as a torch tensor or a numpy array,
+and return codes with the same leading shape: torch.bool (B, N_KC) for the hashes, float32
+(B, N_PN) for perfect memory. A 1-D input gives a 1-D code.
+
+Example:
+    >>> import numpy as np
+    >>> enc = FlyHash(n_pn=726, n_kc=2000, kappa=0.05, seed=0)
+    >>> y = enc(np.random.default_rng(0).integers(0, 256, (2, 726), dtype=np.uint8))
+    >>> y.shape, y.dtype, y.sum(1).tolist()
+    (torch.Size([2, 2000]), torch.bool, [100, 100])
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+from torch import nn
+
+from mbnav.models._validate import as_pixels, check_int, check_kappa, check_real, fail
+from mbnav.models.kwta import kwta, tie_priority
+from mbnav.models.projections import DenseGaussianProjection, SparseBinaryProjection
+
+
+def _float_tensor(x: np.ndarray) -> torch.Tensor:
+    """(B, N_PN) numpy uint8/float → float32 torch tensor (shares memory when already float32)."""
+    t = torch.from_numpy(np.ascontiguousarray(x))
+    return t if t.dtype == torch.float32 else t.to(torch.float32)
+
+
+class FlyHash(nn.Module):
+    """Sparse binary expansion then k-winners-take-all (Dasgupta et al. 2017).
+
+        y = kWTA_k(W·x),   W_ji ~ Bernoulli(θ) i.i.d.,   θ = fan_in / N_PN,   k = round(κ·N_KC)
+
+    Each KC's fan-in is random, Binomial(N_PN, θ), with mean ``fan_in``. Every code has exactly k
+    ones; ties at the k-th activation go to the KC with the higher fixed random priority (see
+    :mod:`mbnav.models.kwta`). W (CSR buffers) and the priorities come from two streams of
+    ``numpy.random.default_rng([seed, stream])``, so the same seed gives bit-identical W and
+    codes in any process.
+    """
+
+    binary = True
+
+    def __init__(self, n_pn: int, n_kc: int, kappa: float = 0.05, fan_in: float = 10.0,
+                 seed: int = 0):
+        super().__init__()
+        self.n_pn = check_int("n_pn", n_pn, 1)
+        self.n_kc = self.n_out = check_int("n_kc", n_kc, 1)
+        self.kappa, self.k = check_kappa(kappa, self.n_kc)
+        self.fan_in = check_real("fan_in", fan_in, 1.0, float(self.n_pn), low_open=False,
+                                 high_open=False)
+        self.seed = check_int("seed", seed, 0)
+        theta = self.fan_in / self.n_pn
+        self.projection = SparseBinaryProjection(self.n_pn, self.n_kc, theta,
+                                                 np.random.default_rng([self.seed, 0]))
+        prio = tie_priority(self.n_kc, np.random.default_rng([self.seed, 1]))
+        self.register_buffer("priority", torch.from_numpy(prio))
+
+    @property
+    def theta(self) -> float:
+        """Connection probability θ = fan_in / N_PN."""
+        return self.fan_in / self.n_pn
+
+    def activations(self, x) -> torch.Tensor:
+        """a = W·x, (B, N_KC) float32 (before k-WTA)."""
+        arr, _ = as_pixels(x, self.n_pn)
+        return self.projection(_float_tensor(arr))
+
+    def forward(self, x) -> torch.Tensor:
+        arr, was_1d = as_pixels(x, self.n_pn)
+        a = self.projection(_float_tensor(arr)).numpy()  # (B, N_KC)
+        y = torch.from_numpy(kwta(a, self.k, self.priority.numpy()))
+        return y[0] if was_1d else y
+
+    def to_dense(self) -> torch.Tensor:
+        """W as a dense (N_KC, N_PN) float32 0/1 matrix (inspection only)."""
+        return self.projection.to_dense()
+
+    def weight_bits(self) -> int:
+        """Bits of W as the paper counts it (Table 1): one bit per entry, N_PN·N_KC."""
+        return self.n_pn * self.n_kc
+
+    def extra_repr(self) -> str:
+        return f"n_pn={self.n_pn}, n_kc={self.n_kc}, kappa={self.kappa}, fan_in={self.fan_in}"
+
+
+class LSH(nn.Module):
+    """Conventional sign random projection (Indyk & Motwani 1998; Charikar 2002).
+
+        y = H(W·x),   W_ji ~ N(0, 1) i.i.d.,   H(a) = 1 if a > 0 else 0
+
+    About half the bits are set on generic inputs (κ = 0.5). W is a float32 (N_KC, N_PN) buffer
+    drawn by ``torch.Generator().manual_seed(seed)``.
+    """
+
+    binary = True
+    kappa = 0.5
+
+    def __init__(self, n_pn: int, n_kc: int, seed: int = 0):
+        super().__init__()
+        self.n_pn = check_int("n_pn", n_pn, 1)
+        self.n_kc = self.n_out = check_int("n_kc", n_kc, 1)
+        self.seed = check_int("seed", seed, 0)
+        self.projection = DenseGaussianProjection(self.n_pn, self.n_kc, self.seed)
+
+    def forward(self, x) -> torch.Tensor:
+        arr, was_1d = as_pixels(x, self.n_pn)
+        y = self.projection(_float_tensor(arr)) > 0  # (B, N_KC) bool
+        return y[0] if was_1d else y
+
+    def to_dense(self) -> torch.Tensor:
+        return self.projection.to_dense()
+
+    def weight_bits(self) -> int:
+        """Bits of W as the paper counts it (Table 1): 64 bits per real entry, 64·N_PN·N_KC."""
+        return 64 * self.n_pn * self.n_kc
+
+    def extra_repr(self) -> str:
+        return f"n_pn={self.n_pn}, n_kc={self.n_kc}"
+
+
+class PerfectMemory(nn.Module):
+    """Identity encoder, y = x: the codes are the pixels, as float32 (B, N_PN)."""
+
+    binary = False
+    kappa = None
+
+    def __init__(self, n_pn: int):
+        super().__init__()
+        self.n_pn = self.n_out = check_int("n_pn", n_pn, 1)
+
+    def forward(self, x) -> torch.Tensor:
+        arr, was_1d = as_pixels(x, self.n_pn)
+        y = torch.from_numpy(np.array(arr, dtype=np.float32))  # a copy: never alias the caller
+        return y[0] if was_1d else y
+
+    def weight_bits(self) -> int:
+        """Perfect memory has no W: 0 bits."""
+        return 0
+
+    def extra_repr(self) -> str:
+        return f"n_pn={self.n_pn}"
+
+
+def check_encoder(encoder) -> None:
+    """Raise ValueError unless ``encoder`` has the encoder interface (n_pn, n_out, binary)."""
+    for attr in ("n_pn", "n_out", "binary"):
+        if not hasattr(encoder, attr):
+            raise fail("encoder", type(encoder).__name__, f"an encoder with .{attr}")

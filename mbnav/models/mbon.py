@@ -1,0 +1,76 @@
+"""A single mushroom-body output neuron (MBON) with plastic KC→MBON weights (Ardin et al. 2016).
+
+    w_j ← 1                      at reset
+    w_j ← w_j·(1 − η)  for every KC j active in a learned view   (anti-Hebbian depression)
+    d(y) = Σ_j w_j·y_j           novelty
+
+With η = 1 a learned KC is silenced for good, and d(y) is the number of active KCs never active in
+training. For m independent views with bits ~ Bernoulli(κ), E[d] = N_KC·κ·(1 − κ)^m and
+P(d = 0) = (1 − κ(1 − κ)^m)^N_KC (see :mod:`mbnav.theory`).
+
+Example:
+    >>> import torch
+    >>> mbon = MBON(4)
+    >>> mbon.learn(torch.tensor([[True, True, False, False]]))
+    >>> mbon.novelty(torch.tensor([[True, False, True, True]])).tolist()
+    [2.0]
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+from torch import nn
+
+from mbnav.models._validate import as_codes, check_int, check_real, fail
+
+
+class MBON(nn.Module):
+    """One output neuron; ``weights`` is a float32 (N_KC,) buffer.
+
+    ``size_bits()``: at η = 1 each weight is 0 or 1, so N_KC bits; for η < 1 the weights are real,
+    stored as float32: 32·N_KC bits. The count does not depend on how many views were learned.
+    """
+
+    def __init__(self, n_kc: int, learning_rate: float = 1.0):
+        super().__init__()
+        self.n_kc = check_int("n_kc", n_kc, 1)
+        self.learning_rate = check_real("learning_rate", learning_rate, 0.0, 1.0,
+                                        high_open=False)
+        self.register_buffer("weights", torch.ones(self.n_kc))
+        self.n_learned = 0
+
+    def reset(self) -> None:
+        """Weights back to 1; nothing learned."""
+        self.weights.fill_(1.0)
+        self.n_learned = 0
+
+    def learn(self, codes) -> None:
+        """Depress the weights of the KCs active in each view of codes (B, N_KC) or (N_KC,), bool.
+
+        Views are applied in turn; since the updates commute this is w ← w·(1 − η)^c with c the
+        number of views in which KC j is active.
+        """
+        arr, _ = as_codes(codes, self.n_kc, binary=True)
+        counts = torch.from_numpy(arr.sum(axis=0, dtype=np.int64))  # (N_KC,)
+        if self.learning_rate == 1.0:
+            self.weights[counts > 0] = 0.0
+        else:
+            factor = torch.pow(torch.tensor(1.0 - self.learning_rate, dtype=torch.float64), counts)
+            self.weights.copy_((self.weights.double() * factor).float())
+        self.n_learned += arr.shape[0]
+
+    def novelty(self, codes) -> torch.Tensor:
+        """d = Σ_j w_j·y_j for each code: (B,) float32 (0-d for a 1-D code)."""
+        if self.n_learned == 0:
+            raise fail("n_learned", 0, ">= 1: learn something before asking for novelty")
+        arr, was_1d = as_codes(codes, self.n_kc, binary=True)
+        d = torch.from_numpy(arr).to(torch.float32) @ self.weights  # (B,)
+        return d[0] if was_1d else d
+
+    def size_bits(self) -> int:
+        """N_KC bits at η = 1 (binary weights), else 32·N_KC (float32 weights)."""
+        return self.n_kc * (1 if self.learning_rate == 1.0 else 32)
+
+    def extra_repr(self) -> str:
+        return f"n_kc={self.n_kc}, learning_rate={self.learning_rate}, n_learned={self.n_learned}"
