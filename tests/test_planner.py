@@ -88,7 +88,6 @@ ROUTE_CASES = [
 
 @pytest.mark.parametrize("waypoints", ROUTE_CASES)
 def test_plan_route_collision_free_and_ends_where_asked(waypoints):
-    pytest.importorskip("mbnav.nav.route")
     world, speed, dt = two_rooms(), 0.33, 0.1
     route = P.plan_route(world, waypoints, speed=speed, control_dt=dt)
     assert route.start[:2] == pytest.approx(waypoints[0])
@@ -107,7 +106,6 @@ def test_plan_route_collision_free_and_ends_where_asked(waypoints):
 
 
 def test_plan_route_heading_is_respected():
-    pytest.importorskip("mbnav.nav.route")
     route = P.plan_route(two_rooms(), [(0.6, 0.6), (1.5, 0.6)], speed=0.2, heading=math.pi / 2)
     assert route.start == pytest.approx((0.6, 0.6, math.pi / 2))
     end = P.replay(route.start, route.commands)[-1]
@@ -144,7 +142,6 @@ def test_plan_route_bad_parameters(kw, name):
 
 def test_plan_route_passes_a_one_metre_doorway():
     """Inflation r + clearance = 0.38 m leaves a 0.24 m corridor through a 1.0 m doorway."""
-    pytest.importorskip("mbnav.nav.route")
     route = P.plan_route(two_rooms(), [(1.0, 2.0), (3.0, 2.0)], speed=0.3)
     poses = P.replay(route.start, route.commands)
     assert poses[:, 0].min() < 1.9 and poses[:, 0].max() > 2.1

@@ -41,6 +41,14 @@ CANDIDATES = ((0.5, 2.5), (0.75, 2.5), (0.35, 2.5), (1.0, 2.5), (0.25, 2.5),
               (0.35, 4.0), (0.25, 4.0), (0.15, 4.0))
 OMEGA_STEP = 0.01  # rad/s: ω is rounded to this grid so that straight stretches merge
 
+# Named waypoint routes for the apartment (planned per world by ``plan_route``):
+# bedroom_out leaves the bedroom north, turns east through the doorway (x = -2.08, y 0.45-1.45)
+# and crosses the living room south-east; about 5.0 m, so with the paper's v_train it lasts ~10.6 s.
+# A blind robot keeps the start heading north and ends > 3 m from the end.
+WAYPOINT_ROUTES = {
+    "bedroom_out": [(-3.0, -0.3), (-2.9, 0.95), (-1.3, 0.9), (-0.5, -1.3)],
+}
+
 _NEIGHBOURS = [(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)]
 
 
