@@ -2,8 +2,8 @@
 
 THE ONE ANALYSIS MODULE THAT BUILDS MODELS. Everything else in ``mbnav.analysis`` reads result
 files only; measuring a false-familiar rate needs the encoder and the MBON themselves, so the
-functions below import ``mbnav.models`` (torch) lazily, inside the function. The views they
-hash come from a run's ``training.npz`` (key ``views``: the stored middle fields, (N, 726) uint8).
+functions below import ``mbnav.models`` (torch) lazily, inside the function. The route views
+they hash are the stored training views of a run (see ``mbnav.analysis.route_views``).
 
 Theory. An MBON starts with all KC→MBON weights at 1; learning a view depresses (to 0, at
 learning rate 1) the weight of every KC active in its hash. A query is *false familiar* when its
@@ -12,18 +12,28 @@ probability κ, independently across KCs and across the m learned views and the 
 
     p_err(m) = (1 − κ (1 − κ)^m)^{N_KC}                                           (1)
 
-(a KC spoils the false alarm iff it is active in the query, κ, and in none of the m stored
-views, (1 − κ)^m). Route views break the independence: consecutive views along a route are
-alike, so their hashes share KCs. Two consequences, both measured here:
+(``mbnav.theory.p_err``; ``theory.p_err_fixed_k`` is its exact form for codes with exactly
+k = round(κ·N_KC) ones, as k-WTA makes them). Four measured rates test the independence:
 
-* the m stored views depress fewer distinct KCs than 1 − (1 − κ)^m, so an *unrelated (random)*
-  query is false familiar LESS often than (1) predicts;
-* a *held-out route view* (a view between two stored ones) activates mostly the KCs its
-  neighbours activated, so it is false familiar FAR MORE often than (1) predicts.
+* ``control`` — uniformly random k-subsets stored and queried: independence holds by
+  construction, so this matches ``predicted_fixed_k`` (checks the formula and the MBON).
+* ``random_views`` — uniform random *images* stored and queried through FlyHash. Their pixels are
+  independent but their hashes are not: pixels are non-negative, so a KC's drive grows with its
+  fan-in (Binomial(N_PN, θ) PNs), and the same high-fan-in KCs win the k-WTA for every image.
+  Stored hashes overlap, depress fewer distinct KCs than 1 − (1 − κ)^m, yet a query activates
+  exactly those KCs: false familiarity far ABOVE (1).
+* ``route`` — even-indexed route views stored, the odd-indexed (held-out, between two stored
+  ones) queried. Consecutive views along a route are alike, so the query shares most active KCs
+  with its stored neighbours: the highest rate, far above (1). For route following this
+  "false" familiarity is the wanted generalisation along the route.
+* ``random`` — route views stored, random images queried. Two effects pull against each other:
+  the alike route views depress few distinct KCs (D well below 1 − (1 − κ)^m), which lowers the
+  rate below (1); the high-fan-in KCs that every hash shares raise it. Which wins depends on
+  the world's views; ``predicted_measured_D`` isolates the first effect.
 
-Formula (1) with the measured depressed fraction D in place of 1 − (1 − κ)^m,
-p = (1 − κ (1 − D))^{N_KC}, corrects the first effect but not the second (the query is still
-correlated with the memory). Random views learned and queried (the control) match (1).
+``predicted_measured_D`` puts the measured depressed fraction D of the stored route views into
+the formula, p = (1 − κ (1 − D))^{N_KC}: it still assumes the query independent of the memory,
+which is why it does not recover the route-view rate.
 """
 
 from __future__ import annotations
@@ -33,107 +43,86 @@ import pandas as pd
 
 
 def predicted_false_familiar(n_kc: int, kappa: float, m: int) -> float:
-    """Formula (1): P(novelty = 0) for an independent query after m independent stored views."""
-    if n_kc < 1:
-        raise ValueError(f"n_kc={n_kc} is invalid: must be >= 1")
-    if not 0.0 < kappa < 1.0:
-        raise ValueError(f"kappa={kappa} is invalid: must be in (0, 1)")
-    if m < 0:
-        raise ValueError(f"m={m} is invalid: must be >= 0")
-    return float((1.0 - kappa * (1.0 - kappa) ** m) ** n_kc)
+    """Formula (1), P(novelty = 0) for an independent query after m independent stored views.
+
+    This is ``mbnav.theory.p_err`` (the one implementation of the formula)."""
+    from mbnav import theory
+
+    return theory.p_err(m, n_kc, kappa)
 
 
-def _rates(enc, stored: np.ndarray, queries: dict[str, np.ndarray], n_kc: int) -> dict:
-    import torch
-
+def _false_familiar(stored, queries: dict, n_kc: int) -> dict[str, float]:
+    """Learn ``stored`` codes (B, N_KC) bool in a fresh MBON; fraction of each query set at 0."""
     from mbnav.models import MBON
 
     mbon = MBON(n_kc=n_kc, learning_rate=1.0)
-    codes = enc(torch.as_tensor(stored))
-    mbon.learn(codes)
-    out = {"depressed_fraction": float(codes.any(dim=0).float().mean())}
+    mbon.learn(stored)
+    out = {"D": float(np.asarray(stored).any(axis=0).mean())}
     for name, q in queries.items():
-        nov = mbon.novelty(enc(torch.as_tensor(q)))
-        out[name] = float((nov <= 0).float().mean())
+        out[name] = float((mbon.novelty(q).numpy() <= 0).mean())
     return out
+
+
+def _random_codes(rng: np.random.Generator, n: int, n_kc: int, k: int) -> np.ndarray:
+    codes = np.zeros((n, n_kc), dtype=bool)
+    for row in codes:
+        row[rng.choice(n_kc, size=k, replace=False)] = True
+    return codes
+
+
+def _one_seed(views, n_kc, kappa, seed, n_random, rng) -> dict[str, float]:
+    from mbnav.models import FlyHash
+
+    enc = FlyHash(n_pn=views.shape[1], n_kc=int(n_kc), kappa=kappa, seed=seed)
+    code = lambda x: enc(x).numpy().astype(bool)  # noqa: E731   (B, N_KC) bool
+    stored, held_out = code(views[0::2]), code(views[1::2])
+    m = len(stored)
+    rand_q = code(rng.integers(0, 256, (n_random, views.shape[1]), dtype=np.uint8))
+    rand_s = code(rng.integers(0, 256, (m, views.shape[1]), dtype=np.uint8))
+    r = _false_familiar(stored, {"route": held_out, "random": rand_q}, n_kc)
+    rv = _false_familiar(rand_s, {"random_views": rand_q}, n_kc)
+    c = _false_familiar(_random_codes(rng, m, n_kc, enc.k),
+                        {"control": _random_codes(rng, n_random, n_kc, enc.k)}, n_kc)
+    return {"k": enc.k, "m": m, "route": r["route"], "random": r["random"],
+            "random_views": rv["random_views"], "control": c["control"],
+            "depressed_fraction": r["D"], "random_views_depressed_fraction": rv["D"],
+            "control_depressed_fraction": c["D"]}
 
 
 def false_familiar_rates(views: np.ndarray, n_kcs: list[int], kappa: float = 0.05,
                          n_seeds: int = 10, n_random: int = 200, seed: int = 0) -> pd.DataFrame:
-    """Predicted and measured false-familiar rates for FlyHash + MBON at each N_KC.
+    """Predicted and measured false-familiar rates for FlyHash + MBON, one row per N_KC.
 
-    ``views`` (N, n_pn) uint8 route views in route order. For each N_KC and each of ``n_seeds``
-    encoder seeds: store the even-indexed views (m = ⌈N/2⌉) and query
-      * ``route``: the odd-indexed (held-out) route views,
-      * ``random``: ``n_random`` uniform random uint8 views;
-    and, as the independence control, store m random views and query random views
-    (``control``). Rates are means over seeds. ``predicted`` is formula (1) with that m;
-    ``predicted_measured_D`` uses the measured depressed fraction D instead of 1 − (1 − κ)^m.
+    ``views`` (N, n_pn) uint8 route views in route order; m = ⌈N/2⌉ are stored. Measured
+    columns (``route``, ``random``, ``random_views``, ``control``, see the module docstring) and
+    depressed fractions are means over ``n_seeds`` encoder seeds. ``predicted`` is formula (1),
+    ``predicted_fixed_k`` its exact fixed-k form, ``independent_depressed_fraction`` is
+    1 − (1 − κ)^m, ``predicted_measured_D`` is (1) with the measured depressed fraction.
     """
-    from mbnav.models import FlyHash
+    from mbnav import theory
 
     views = np.asarray(views)
     if views.ndim != 2 or len(views) < 2:
         raise ValueError(f"views.shape={views.shape} is invalid: must be (N >= 2, n_pn)")
     if n_seeds < 1:
         raise ValueError(f"n_seeds={n_seeds} is invalid: must be >= 1")
+    if n_random < 1:
+        raise ValueError(f"n_random={n_random} is invalid: must be >= 1")
     rng = np.random.default_rng(seed)
-    stored, held_out = views[0::2], views[1::2]
-    m, n_pn = len(stored), views.shape[1]
     rows = []
     for n_kc in n_kcs:
-        acc: dict[str, list[float]] = {}
-        for s in range(n_seeds):
-            enc = FlyHash(n_pn=n_pn, n_kc=int(n_kc), kappa=kappa, seed=seed + s)
-            rand_q = rng.integers(0, 256, (n_random, n_pn), dtype=np.uint8)
-            rand_s = rng.integers(0, 256, (m, n_pn), dtype=np.uint8)
-            r = _rates(enc, stored, {"route": held_out, "random": rand_q}, int(n_kc))
-            c = _rates(enc, rand_s, {"control": rand_q}, int(n_kc))
-            r["control"], r["control_depressed_fraction"] = c["control"], c["depressed_fraction"]
-            for k, v in r.items():
-                acc.setdefault(k, []).append(v)
-        row = {"n_kc": int(n_kc), "kappa": kappa, "m": m, "n_seeds": n_seeds,
-               "predicted": predicted_false_familiar(int(n_kc), kappa, m),
+        runs = pd.DataFrame([_one_seed(views, int(n_kc), kappa, seed + s, n_random, rng)
+                             for s in range(n_seeds)])
+        k, m = int(runs["k"].iloc[0]), int(runs["m"].iloc[0])
+        row = {"n_kc": int(n_kc), "kappa": kappa, "k": k, "m": m, "n_seeds": n_seeds,
+               "predicted": theory.p_err(m, int(n_kc), kappa),
+               "predicted_fixed_k": theory.p_err_fixed_k(m, int(n_kc), k),
                "independent_depressed_fraction": 1.0 - (1.0 - kappa) ** m}
-        row.update({k: float(np.mean(v)) for k, v in acc.items()})
+        row.update(runs.drop(columns=["k", "m"]).mean().to_dict())
         row["predicted_measured_D"] = float(
             (1.0 - kappa * (1.0 - row["depressed_fraction"])) ** int(n_kc))
         rows.append(row)
     return pd.DataFrame(rows)
-
-
-def plot_false_familiar(table: pd.DataFrame):
-    """Predicted (line) vs measured (markers) false-familiar rate against N_KC, log-log-ish.
-
-    One line per ``kappa`` for: ``predicted``, ``route``, ``random``, ``control``; labels
-    name the series and κ.
-    """
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(6.5, 4.2))
-    ax = fig.subplots()
-    styles = {"predicted": dict(ls="-", marker=None), "route": dict(ls="none", marker="o"),
-              "random": dict(ls="none", marker="s"), "control": dict(ls="none", marker="x"),
-              "predicted_measured_D": dict(ls=":", marker=None)}
-    names = {"predicted": "formula (1)", "route": "measured, held-out route views",
-             "random": "measured, random views", "control": "measured, random stored + queried",
-             "predicted_measured_D": "formula with measured depressed fraction"}
-    for i, (kappa, t) in enumerate(table.groupby("kappa", sort=True)):
-        t = t.sort_values("n_kc")
-        colour = f"C{i}"
-        for col, st in styles.items():
-            ax.plot(t["n_kc"], t[col], color=colour, label=f"{names[col]}, κ={kappa:g}", **st)
-    ax.set_xscale("log")
-    ax.set_yscale("symlog", linthresh=1e-3)
-    ax.set_ylim(-1e-4, 1.2)
-    ax.set_xlabel("$N_{KC}$")
-    ax.set_ylabel("false-familiar rate P(novelty = 0)")
-    m = int(table["m"].iloc[0])
-    ax.set_title(f"MBON false familiarity after m = {m} stored route views")
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=6)
-    fig.tight_layout()
-    return fig
 
 
 def capacity_table(views: np.ndarray, n_kcs: list[int], kappas: list[float] = (0.05, 0.1),
@@ -141,3 +130,39 @@ def capacity_table(views: np.ndarray, n_kcs: list[int], kappas: list[float] = (0
     """:func:`false_familiar_rates` for each κ in ``kappas``, concatenated."""
     return pd.concat([false_familiar_rates(views, n_kcs, k, n_seeds, n_random, seed)
                       for k in kappas], ignore_index=True)
+
+
+SERIES = {  # column: (legend text, line style, marker)
+    "predicted": ("formula (1), independent bits", "-", None),
+    "predicted_fixed_k": ("formula, exactly k active", "--", None),
+    "control": ("measured: random k-subsets", "none", "x"),
+    "random_views": ("measured: random images", "none", "^"),
+    "random": ("measured: route stored, random images queried", "none", "s"),
+    "route": ("measured: held-out route views", "none", "o"),
+}
+
+
+def plot_false_familiar(table: pd.DataFrame):
+    """Predicted (lines) and measured (markers) false-familiar rate against N_KC, one panel per κ.
+
+    Each series is a line labelled with its ``SERIES`` legend text; y on a symlog axis (0 shown).
+    """
+    from matplotlib.figure import Figure
+
+    kappas = sorted(table["kappa"].unique())
+    fig = Figure(figsize=(5.2 * len(kappas), 4.2))
+    axes = np.atleast_1d(fig.subplots(1, len(kappas), sharey=True))
+    for ax, kappa in zip(axes, kappas, strict=True):
+        t = table[table["kappa"] == kappa].sort_values("n_kc")
+        for i, (col, (text, ls, marker)) in enumerate(SERIES.items()):
+            ax.plot(t["n_kc"], t[col], color=f"C{i}", ls=ls, marker=marker, label=text)
+        ax.set_xscale("log")
+        ax.set_yscale("symlog", linthresh=1e-3)
+        ax.set_ylim(-1e-4, 1.3)
+        ax.set_xlabel("$N_{KC}$")
+        ax.set_title(f"κ = {kappa:g}, m = {int(t['m'].iloc[0])} stored route views")
+        ax.grid(alpha=0.3, which="both")
+    axes[0].set_ylabel("false-familiar rate P(novelty = 0)")
+    axes[-1].legend(fontsize=7)
+    fig.tight_layout()
+    return fig
