@@ -1,0 +1,67 @@
+# mbnav experiment: a mushroom body (encoder + readout) learns the views along one route in one
+# world, then steers the robot in `trials` closed-loop trials from noisy start poses.
+#   python -m mbnav.run encoder=flyhash                  # ~1 min, prints a table
+#   python -m mbnav.run encoder=lsh encoder.n_kc=4000 trials=100
+#   python -m mbnav.run -m experiment=paper_fig3         # the paper's grid (joblib, all cores)
+# Types come from mbnav/config.py (structured configs); ranges are checked by mbnav.config.validate.
+defaults:
+  - schema
+  - _self_
+  - encoder: flyhash
+  - readout: memory
+  - world: apartment
+  - route: paper
+  - experiment: null
+  - override hydra/launcher: joblib
+  - override hydra/sweeper: grids
+
+seed: 0          # trial i: encoder seed = seed + i, noise from np.random.default_rng([seed, i])
+trials: 10       # trials 0 .. trials-1; a rerun into the same folder skips those already done
+threads: 1       # torch intra-op threads per job (1: jobs run side by side)
+figures: true    # write trajectories.png and final_positions.png (mbnav.analysis)
+cache_dir: outputs/.cache   # training views (keyed by world, route, camera); relative = to the
+                            # folder the command was started in; null = no cache
+
+robot:           # Freight base (mbnav.sim.Simulation arguments)
+  wheel_radius: 0.0613
+  axle_track: 0.372
+  base_radius: 0.28
+camera:          # mbnav.sim.Simulation arguments
+  render_size: 64
+  fov_deg: 90.0
+  camera_height: 0.6
+physics:         # mbnav.sim.Simulation arguments
+  physics_dt: 0.004166666666666667   # 1/240 s
+  control_dt: 0.1
+vision:          # mbnav.nav.Vision arguments: 33x33 grey, 7x7 blur, three 22-column fields
+  size: 33
+  blur: 7
+  field_width: 22
+  left: 0
+  middle: 5
+  right: 11
+steering:
+  alpha: 1.0     # omega = alpha (d_R - d_L) / (d_L + d_R); alpha=0 is the blind control
+trial:
+  v_train: 0.473         # m/s while learning: the paper route in 12 s, 25 views (mbnav.nav.route)
+  v_test: null           # m/s in the trials; null = 0.4 * v_train (the paper's slower test)
+  duration: null         # s; null = route length / v_test
+  success_radius: 2.0    # m; success = final distance to the route end below this (paper: 2 m)
+  snapshot_interval: 0.5 # s between learned views
+noise:           # mbnav.nav.Noise arguments; small but nonzero, so perfect-memory trials differ
+  start_pose: 0.05       # m, sd of the start position along x and along y
+  start_heading: 0.035   # rad (2 deg), sd of the start heading
+  motor: 0.02            # rad/s, sd added to each period's omega (~6% of the route's turn rate)
+  image: 0.0             # grey levels, sd added to each rendered pixel
+
+hydra:
+  job:
+    chdir: false
+    config:
+      override_dirname:
+        exclude_keys: [experiment, trials, cache_dir, threads, figures]
+  run:
+    dir: outputs/runs/${mbnav.dirname:${hydra.job.override_dirname}}
+  sweep:
+    dir: outputs/multirun/${mbnav.dirname:${hydra.runtime.choices.experiment},sweep}
+    subdir: ${mbnav.dirname:${hydra.job.override_dirname}}

@@ -1,0 +1,8 @@
+# Perfect memory: the encoder is the identity, the pixels themselves are stored.
+# Keys = mbnav.models.PerfectMemory's arguments; n_pn is set at run time.
+defaults:
+  - /schema/encoder/perfect@_here_
+  - _self_
+
+_target_: mbnav.models.PerfectMemory
+n_pn: ???

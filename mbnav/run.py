@@ -1,0 +1,235 @@
+"""``python -m mbnav.run``: compose → instantiate → train on the route → run trials → write files.
+
+    python -m mbnav.run encoder=flyhash                   # default experiment, about a minute
+    python -m mbnav.run encoder=lsh encoder.n_kc=4000 trials=100
+    python -m mbnav.run readout=mbon steering.alpha=0     # blind control
+    python -m mbnav.run -m experiment=paper_fig3          # the paper's grid on joblib
+    python -m mbnav.run -m experiment=smoke hydra/launcher=submitit_slurm   # on a cluster
+
+Trial ``i`` builds its own mushroom body: encoder seed ``seed + i`` (its own random W) and noise
+from ``np.random.default_rng([seed, i])``, so any trial can be recomputed alone and a rerun
+into the same folder skips the trials already written (mbnav.results). ``main(cfg)`` is the
+thin Hydra entry point over :func:`run`; :func:`cli` turns bad input into one line on stderr.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import sys
+from pathlib import Path
+from typing import Any
+
+import hydra
+import numpy as np
+from hydra.core.hydra_config import HydraConfig
+from hydra.types import RunMode
+from omegaconf import DictConfig, OmegaConf
+from tqdm import tqdm
+
+from mbnav import config as _config
+from mbnav import results as res
+from mbnav import sweeper as _sweeper  # noqa: F401  (registers hydra/sweeper=grids)
+from mbnav.cli_errors import one_line
+
+CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
+log = logging.getLogger(__name__)
+
+
+def _sized(group: DictConfig, name: str, sizes: dict[str, Any]) -> Any:
+    """``instantiate(group)`` with ``sizes`` filled in where the YAML says ``???``; model errors get
+    the group's prefix (``kappa=2 ...`` → ``encoder.kappa=2 ...``)."""
+    fill = {k: v for k, v in sizes.items() if k in group.keys() and OmegaConf.is_missing(group, k)}
+    try:
+        return hydra.utils.instantiate(OmegaConf.merge(group, fill))
+    except Exception as err:  # instantiate wraps constructor errors in InstantiationException
+        cause = err.__cause__ if isinstance(err.__cause__, ValueError) else err
+        msg = str(cause).splitlines()[0] if str(cause) else repr(cause)
+        key = msg.split("=", 1)[0]
+        if isinstance(cause, ValueError) and key in group:
+            raise ValueError(f"{name}.{msg}") from None
+        raise
+
+
+def build_model(cfg: DictConfig, n_pn: int, seed: int):
+    """MushroomBody(encoder, readout) with ``n_pn`` PNs and encoder seed ``seed``."""
+    from mbnav.models import MushroomBody
+
+    encoder = _sized(cfg.encoder, "encoder", {"n_pn": n_pn, "seed": seed})
+    readout = _sized(cfg.readout, "readout", {"n_kc": encoder.n_out})
+    return MushroomBody(encoder, readout)
+
+
+def build_sim(cfg: DictConfig):
+    from mbnav.sim import Simulation
+
+    try:
+        return Simulation(cfg.world.seed, world=cfg.world.name, **cfg.robot, **cfg.camera,
+                          **cfg.physics)
+    except ValueError as err:  # name the key as the user types it: control_dt → physics.control_dt
+        key = str(err).split("=", 1)[0]
+        section = next((s for s in ("robot", "camera", "physics") if key in cfg[s]), None)
+        if section is None:
+            raise
+        raise ValueError(f"{section}.{err}") from None
+
+
+def _cache_dir(cfg: DictConfig) -> str | None:
+    """``cfg.cache_dir``, relative paths taken from the folder the command started in."""
+    if cfg.cache_dir in (None, ""):
+        return None
+    try:
+        start = Path(HydraConfig.get().runtime.cwd)
+    except ValueError:  # run() called outside Hydra (tests, notebooks)
+        start = Path.cwd()
+    return str(start / Path(cfg.cache_dir).expanduser())
+
+
+def trial_params(cfg: DictConfig, trial: int, n_pn: int, n_out: int, v_test: float) -> dict:
+    """Every parameter of trial ``trial``, flattened, with the run-time ``???`` values filled."""
+    p = res.flatten(OmegaConf.to_container(cfg, resolve=True))
+    for part, sizes in (("encoder", {"n_pn": n_pn, "seed": cfg.seed + trial}),
+                        ("readout", {"n_kc": n_out})):
+        for k, v in sizes.items():
+            if f"{part}.{k}" in p and OmegaConf.is_missing(cfg[part], k):
+                p[f"{part}.{k}"] = v
+    p["trial.v_test"] = v_test
+    return p
+
+
+def _write_world_and_training(run_dir: Path, sim, route, training) -> None:
+    world = sim.world.to_dict()
+    world["route"] = {"name": route.name, "start": [float(v) for v in route.start],
+                      "end": [float(v) for v in training.end], "length": float(training.length)}
+    res.atomic_write_json(run_dir / "world.json", world)
+    path = np.asarray(training.path)
+    res.atomic_save_npz(run_dir / "training.npz", {
+        "path": path, "t": path[:, 0], "x": path[:, 1], "y": path[:, 2], "theta": path[:, 3],
+        "snapshot_poses": np.asarray(training.snapshot_poses)})
+
+
+def _output_dir() -> Path:
+    return Path(HydraConfig.get().runtime.output_dir)
+
+
+def _writable(run_dir: Path) -> Path:
+    try:
+        run_dir.mkdir(parents=True, exist_ok=True)
+        res.atomic_write_bytes(run_dir / ".write_test", b"")
+        (run_dir / ".write_test").unlink()
+    except OSError as err:
+        raise ValueError(f"hydra.run.dir={run_dir} is invalid: must be a writable folder "
+                         f"({err.strerror or err})") from None
+    return run_dir
+
+
+def run(cfg: DictConfig, run_dir: str | Path | None = None) -> dict:
+    """Run (or resume) ``cfg.trials`` trials into ``run_dir`` (default: Hydra's output folder).
+
+    Returns ``{"run_dir", "rows", "summary"}``; writes the files of docs/architecture.md.
+    """
+    import torch
+
+    from mbnav.analysis import save_run_figures, wilson_interval
+    from mbnav.nav import Noise, Vision, get_route, train
+
+    _config.validate(cfg)
+    run_dir = _writable(Path(run_dir) if run_dir is not None else _output_dir())
+    torch.set_num_threads(cfg.threads)
+    vision = Vision(**cfg.vision)
+    n_pn = int(cfg.vision.size * cfg.vision.field_width)
+    probe = build_model(cfg, n_pn, cfg.seed)             # bad model settings fail before training
+    v_test = float(cfg.trial.v_test if cfg.trial.v_test is not None else 0.4 * cfg.trial.v_train)
+    params_of = lambda i: trial_params(cfg, i, n_pn, probe.encoder.n_out, v_test)  # noqa: E731
+    store = res.TrialStore(run_dir)
+    rows = store.done(params_of, cfg.trials)
+    route = get_route(cfg.route.name).scaled(cfg.trial.v_train)
+    sim = build_sim(cfg)
+    try:
+        training = train(sim, route, vision, snapshot_interval=cfg.trial.snapshot_interval,
+                         cache_dir=_cache_dir(cfg))
+        _write_world_and_training(run_dir, sim, route, training)
+        todo = [i for i in range(cfg.trials) if i not in rows]
+        noise = Noise(**cfg.noise)
+        for i in tqdm(todo, desc="trials", unit="trial", total=cfg.trials,
+                      initial=len(rows), dynamic_ncols=True):
+            rows[i] = _one_trial(cfg, i, n_pn, sim, training, vision, noise, v_test,
+                                 params_of(i))
+            store.write(i, rows[i], rows[i].pop("_arrays"))
+    finally:
+        sim.close()
+    ordered = [rows[i] for i in range(cfg.trials)]
+    res.write_table(run_dir, ordered)
+    summary = res.summarize(ordered, wilson_interval)
+    summary["params"] = {k: v for k, v in params_of(0).items() if k != "encoder.seed"}
+    res.atomic_write_json(run_dir / "summary.json", summary)
+    if cfg.figures:
+        save_run_figures(run_dir)
+    return {"run_dir": run_dir, "rows": ordered, "summary": summary}
+
+
+def _one_trial(cfg, i, n_pn, sim, training, vision, noise, v_test, params) -> dict:
+    """Trial ``i``: a fresh model (encoder seed ``seed + i``) learns the route, then drives."""
+    from mbnav.nav import run_trial
+
+    model = build_model(cfg, n_pn, cfg.seed + i)        # run_trial resets it and learns the views
+    result = run_trial(sim, model, training, vision=vision, v_test=v_test,
+                       alpha=cfg.steering.alpha, duration=cfg.trial.duration,
+                       success_radius=cfg.trial.success_radius, noise=noise,
+                       rng=np.random.default_rng([cfg.seed, i]))
+    bits = model.size_bits()
+    row = {res.TRIAL: i, **params, **result.summary(),
+           "weights_bits": bits["weights"], "memory_bits": bits["memory"],
+           "entropy_bound_bits": bits["entropy_bound"],
+           "success_radius": cfg.trial.success_radius}
+    row["_arrays"] = result.arrays()
+    return row
+
+
+def _title(run_dir: Path) -> str:
+    try:
+        choices = HydraConfig.get().runtime.choices
+        name = f"encoder={choices.encoder} readout={choices.readout}"
+    except ValueError:
+        name = "mbnav run"
+    return f"{name}  →  {run_dir}"
+
+
+@hydra.main(config_path=CONF_DIR, config_name="config", version_base="1.3")
+def main(cfg: DictConfig) -> dict:
+    """Hydra entry point: :func:`run` on the composed config, then the summary table."""
+    try:
+        out = run(cfg)
+    except ValueError as err:
+        if HydraConfig.get().mode == RunMode.RUN:   # one line, exit 1, no traceback
+            raise SystemExit(f"mbnav.run: error: {one_line(err)}") from None
+        raise
+    print(res.format_summary(out["summary"], _title(out["run_dir"])), flush=True)
+    return out["summary"]
+
+
+def cli(argv: list[str] | None = None) -> int:
+    """``python -m mbnav.run`` with bad input reported as one line (HYDRA_FULL_ERROR=1: raw)."""
+    raw = os.environ.get("HYDRA_FULL_ERROR") == "1"
+    os.environ["HYDRA_FULL_ERROR"] = "1"       # Hydra re-raises; we print the short form
+    if argv is not None:
+        sys.argv = [sys.argv[0], *argv]
+    try:
+        main()
+    except Exception as err:
+        if raw or not _is_user_error(err):
+            raise
+        print(f"mbnav.run: error: {one_line(err, sys.argv[1:])}", file=sys.stderr)
+        return 2
+    return 0
+
+
+def _is_user_error(err: Exception) -> bool:
+    from hydra.errors import HydraException
+    from omegaconf.errors import OmegaConfBaseException
+
+    return isinstance(err, (ValueError, OSError, HydraException, OmegaConfBaseException))
+
+
+if __name__ == "__main__":
+    sys.exit(cli())

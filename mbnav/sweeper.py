@@ -1,0 +1,75 @@
+"""A Hydra sweeper for a *union* of grids (``hydra/sweeper=grids``, set in ``conf/config.yaml``).
+
+Hydra's basic sweeper runs the cartesian product of its sweeps. The paper's Fig. 3 grid is not
+one product: FlyHash has κ, LSH has no κ, perfect memory has no n_kc. ``GridsSweeper`` takes a
+list ``grids`` of ``{key: sweep}`` mappings, expands each one like the basic sweeper, and
+concatenates the jobs::
+
+    hydra.sweeper.grids:
+      - {encoder: flyhash, encoder.kappa: "0.05,0.1", encoder.n_kc: "250,500"}   # 4 jobs
+      - {encoder: perfect}                                                     # 1 job
+
+Overrides from the command line (and ``hydra.sweeper.params``) join every grid; where a grid
+has the same key, the command line wins (``encoder.n_kc=1000`` narrows every hash grid).
+With ``grids`` empty it behaves exactly as the basic sweeper.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Mapping, Sequence
+
+from hydra.core.plugins import Plugins
+
+Plugins.instance()  # Hydra's first plugin scan re-executes its plugin modules: let it run first
+from hydra._internal.core_plugins.basic_sweeper import BasicSweeper  # noqa: E402
+from hydra.core.override_parser.overrides_parser import OverridesParser  # noqa: E402
+from hydra.core.override_parser.types import Override  # noqa: E402
+
+
+class GridsSweeper(BasicSweeper):
+    """Basic sweeper over the concatenation of several cartesian grids."""
+
+    def __init__(self, max_batch_size: int | None = None,
+                 params: Mapping[str, str] | None = None,
+                 grids: Sequence[Mapping[str, object]] | None = None) -> None:
+        super().__init__(max_batch_size=max_batch_size, params=dict(params or {}))
+        self.grids = [dict(g) for g in (grids or [])]
+
+    def split_arguments(self, overrides: list[Override],
+                        max_batch_size: int | None) -> list[list[list[str]]]:
+        """Jobs of every grid (each merged with ``overrides``), deduplicated, in batches."""
+        if not self.grids:
+            return BasicSweeper.split_arguments(overrides, max_batch_size)
+        parser = OverridesParser.create()
+        given = {o.get_key_element(): o for o in overrides}
+        jobs: list[list[str]] = []
+        seen: set[tuple[str, ...]] = set()
+        for grid in self.grids:
+            own = parser.parse_overrides([f"{k}={_sweep_string(v)}" for k, v in grid.items()])
+            merged = {o.get_key_element(): o for o in own}
+            merged.update(given)
+            for batch in BasicSweeper.split_arguments(list(merged.values()), None):
+                for job in batch:
+                    if tuple(job) not in seen:
+                        seen.add(tuple(job))
+                        jobs.append(job)
+        if max_batch_size is None:
+            return [jobs]
+        return list(BasicSweeper.split_overrides_to_chunks(jobs, max_batch_size))
+
+
+def _sweep_string(value: object) -> str:
+    """A grid value as override text: lists become ``a,b,c``; scalars stay as written."""
+    if isinstance(value, (list, tuple)) or type(value).__name__ == "ListConfig":
+        return ",".join(str(v) for v in value)
+    return str(value)
+
+
+# Hydra instantiates plugins only from the ``hydra_plugins`` namespace and only once registered
+# (``Plugins.register`` is its API for that). This module is aliased there, and
+# ``conf/hydra/sweeper/grids.yaml`` names ``hydra_plugins.mbnav_sweeper.GridsSweeper``.
+PLUGIN_MODULE = "hydra_plugins.mbnav_sweeper"
+GridsSweeper.__module__ = PLUGIN_MODULE
+sys.modules.setdefault(PLUGIN_MODULE, sys.modules[__name__])
+Plugins.instance().register(GridsSweeper)
