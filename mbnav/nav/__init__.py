@@ -1,0 +1,11 @@
+"""Navigation: vision pipeline, steering law, routes, training, trial loop, metrics, diagnostics."""
+
+from mbnav.nav.metrics import path_metrics
+from mbnav.nav.route import ROUTES, V_TEST, V_TRAIN, Route, get_route
+from mbnav.nav.steering import familiarity_signal, steer
+from mbnav.nav.training import Training, train
+from mbnav.nav.trial import Noise, TrialResult, run_trial
+from mbnav.nav.vision import Vision
+
+__all__ = ["ROUTES", "V_TEST", "V_TRAIN", "Noise", "Route", "Training", "TrialResult", "Vision",
+           "familiarity_signal", "get_route", "path_metrics", "run_trial", "steer", "train"]

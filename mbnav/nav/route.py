@@ -1,0 +1,119 @@
+"""Training routes: a start pose and manual (v, ω, duration) commands.
+
+Units: v in m/s, ω in rad/s (counter-clockwise positive), durations in s. The paper quotes
+v_train = 0.5 and v_test = 0.2 in units of 2π·0.0613 ≈ 0.385 m/s (one wheel turn per second); taken
+literally its 25 snapshots every 0.5 s would cover only ~2.3 m, too short for its ≥3 m route. So the
+routes here keep the paper's timing (25 snapshots, t = 0, 0.5, ..., 12.0 s) and pick v_train so the
+route has the paper's geometry; the test speed keeps the paper's ratio v_test / v_train = 0.4.
+
+``ROUTES["paper"]``: the paper's bedroom <-> living-room route (the paper drives (−0.20, 1.00) ->
+(−3.07, −0.72); this one drives the same corridor the other way): start (−3.00, −0.60) in the
+bedroom heading north, 0.95 m north, a 90° right turn of radius 0.60 m through the bedroom doorway,
+2.40 m east along y = 0.95 past the kitchen counter to the end (0.00, 0.95). Length 4.29 m,
+v_train = 0.358 m/s, ω = 0.60 rad/s in the turn (the prototype's 0.6), 12.0 s. Start and end are
+3.35 m apart and the bedroom wall rules out the straight line. A blind robot (ω = 0) drives north
+into the bedroom wall and stays ~3 m from the end, far outside the 2 m success radius. (A version
+ending in the bedroom would leave the blind robot, which drives straight through the doorway
+heading west, only ~2 m from the end.)
+
+``ROUTES["living"]``: a second route in the living room (start (−1.10, 0.30) heading south, 1.2 m
+south, 90° left turn of radius 0.5 m, 1.2 m east), used as the "memory of a different route" control.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True)
+class Route:
+    name: str
+    start: tuple[float, float, float]
+    commands: list[tuple[float, float, float]] = field(default_factory=list)
+
+    def __post_init__(self):
+        if len(self.start) != 3:
+            raise ValueError(f"start={self.start} is invalid: must be (x, y, theta)")
+        if not self.commands:
+            raise ValueError(f"commands={self.commands} is invalid: must hold >= 1 (v, ω, duration)")
+        for c in self.commands:
+            if len(c) != 3 or not c[2] > 0:
+                raise ValueError(f"command={c} is invalid: must be (v, omega, duration > 0)")
+        object.__setattr__(self, "start", tuple(float(s) for s in self.start))
+        object.__setattr__(self, "commands", [tuple(float(x) for x in c) for c in self.commands])
+
+    def duration(self) -> float:
+        return sum(c[2] for c in self.commands)
+
+    def length(self) -> float:
+        """Commanded path length Σ |v|·duration (m)."""
+        return sum(abs(c[0]) * c[2] for c in self.commands)
+
+    def speed(self) -> float:
+        """The largest commanded |v| (m/s)."""
+        return max(abs(c[0]) for c in self.commands)
+
+    def scaled(self, v: float) -> Route:
+        """The same geometry driven at top linear speed ``v``: v, ω × k and durations ÷ k, k = v/speed."""
+        if not v > 0:
+            raise ValueError(f"v={v} is invalid: must be > 0")
+        k = v / self.speed()
+        return Route(self.name, self.start, [(c[0] * k, c[1] * k, c[2] / k) for c in self.commands])
+
+    def command_at(self, t: float) -> tuple[float, float]:
+        """(v, ω) active at time t (the last command after the end)."""
+        acc = 0.0
+        for v, w, d in self.commands:
+            acc += d
+            if t < acc:
+                return v, w
+        return self.commands[-1][:2]
+
+    def end_pose(self) -> tuple[float, float, float]:
+        """Pose after integrating the commands exactly (unicycle kinematics, no physics)."""
+        x, y, th = self.start
+        for v, w, d in self.commands:
+            if abs(w) < 1e-12:
+                x, y = x + v * d * math.cos(th), y + v * d * math.sin(th)
+            else:
+                th2 = th + w * d
+                x += v / w * (math.sin(th2) - math.sin(th))
+                y -= v / w * (math.cos(th2) - math.cos(th))
+                th = th2
+        return x, y, th
+
+    def to_dict(self) -> dict:
+        return {"name": self.name, "start": list(self.start),
+                "commands": [list(c) for c in self.commands]}
+
+
+def from_legs(name: str, start, legs, v: float) -> Route:
+    """Route from legs ``("straight", metres)`` or ``("turn", degrees CCW, radius m)`` at speed v."""
+    cmds = []
+    for leg in legs:
+        if leg[0] == "straight":
+            cmds.append((v, 0.0, leg[1] / v))
+        else:
+            ang, r = math.radians(leg[1]), leg[2]
+            w = math.copysign(v / r, ang)
+            cmds.append((v, w, abs(ang) / abs(w)))
+    return Route(name, start, cmds)
+
+
+_PAPER_LEGS = [("straight", 0.95), ("turn", -90, 0.60), ("straight", 2.40)]
+_PAPER_LENGTH = 0.95 + 2.40 + (math.pi / 2) * 0.60
+V_TRAIN = _PAPER_LENGTH / 12.0  # 0.358 m/s: 12.0 s of driving, 25 snapshots every 0.5 s
+V_TEST = 0.4 * V_TRAIN
+
+ROUTES: dict[str, Route] = {
+    "paper": from_legs("paper", (-3.00, -0.60, math.pi / 2), _PAPER_LEGS, V_TRAIN),
+    "living": from_legs("living", (-1.10, 0.30, -math.pi / 2),
+                        [("straight", 1.20), ("turn", 90, 0.50), ("straight", 1.20)], V_TRAIN),
+}
+
+
+def get_route(name: str) -> Route:
+    if name not in ROUTES:
+        raise ValueError(f"route={name!r} is invalid: must be one of {sorted(ROUTES)}")
+    return ROUTES[name]

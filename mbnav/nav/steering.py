@@ -1,0 +1,34 @@
+"""Lateralised steering: turn toward the less novel (more familiar) side.
+
+    ω = α · (d_R − d_L) / (d_L + d_R),      ω = 0 when d_L + d_R = 0,
+
+with ω counter-clockwise positive (ω > 0 turns left). If the left view is the more familiar one
+(d_L < d_R) the robot turns left. The paper writes ω = α·(d_L − d_R)/(d_L + d_R) with a clockwise-
+positive ω (its iGibson convention, and the authors' code writes the same law with familiarities
+f = −d: ω ∝ (f_R − f_L)/(f_R + f_L) in the opposite sign convention); all three are the same law:
+steer toward the lower novelty. |ω| <= α because novelties are non-negative.
+
+>>> steer(1.0, 3.0, alpha=1.0)   # left more familiar -> turn left (CCW, positive)
+0.5
+>>> steer(0.0, 0.0, alpha=1.0)
+0.0
+"""
+
+from __future__ import annotations
+
+
+def steer(d_left: float, d_right: float, alpha: float) -> float:
+    d_left, d_right = float(d_left), float(d_right)
+    total = d_left + d_right
+    if total == 0.0:
+        return 0.0
+    return float(alpha) * (d_right - d_left) / total
+
+
+def familiarity_signal(d_left: float, d_right: float) -> float:
+    """The normalised lateral difference (d_L − d_R)/(d_L + d_R) in [−1, 1] (0 if both are 0).
+
+    Positive means the right side is more familiar (the robot will turn right, clockwise).
+    """
+    total = float(d_left) + float(d_right)
+    return 0.0 if total == 0.0 else (float(d_left) - float(d_right)) / total

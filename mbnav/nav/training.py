@@ -1,0 +1,101 @@
+"""Training: drive a route once under manual commands and store the middle field every 0.5 s.
+
+The robot starts at ``route.start`` and runs ``round(route.duration() / control_dt)`` control
+periods; at step k (t_k = k·control_dt) it applies the command active at t_k + control_dt/2.
+Snapshots are the middle fields at t = 0, Δ, 2Δ, ... (Δ = ``snapshot_interval``, a multiple of
+control_dt) up to the end, so a 12.0 s route gives 25 views. A route that touches anything but the
+floor, or whose footprint leaves the world, raises ValueError.
+
+Training is deterministic, so with ``cache_dir`` the result is stored in
+``cache_dir/training_<key>.npz`` keyed by a SHA-256 of the simulation settings, the route, the
+vision settings and Δ; the file is written atomically (temporary file + ``os.replace``).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from mbnav.nav.route import Route
+from mbnav.nav.vision import Vision
+
+CACHE_VERSION = 1
+
+
+@dataclass
+class Training:
+    route: Route
+    views: np.ndarray           # (N, n_pn) uint8 middle fields
+    snapshot_poses: np.ndarray  # (N, 3) x, y, θ
+    path: np.ndarray            # (T + 1, 4) t, x, y, θ every control period
+
+    @property
+    def length(self) -> float:
+        """Length of the driven path (m)."""
+        return float(np.hypot(*np.diff(self.path[:, 1:3], axis=0).T).sum())
+
+    @property
+    def end(self) -> tuple[float, float]:
+        return float(self.path[-1, 1]), float(self.path[-1, 2])
+
+    @property
+    def start(self) -> tuple[float, float, float]:
+        return tuple(float(v) for v in self.path[0, 1:4])
+
+
+def cache_key(sim, route: Route, vision: Vision, snapshot_interval: float) -> str:
+    blob = json.dumps({"sim": sim.settings(), "route": route.to_dict(), "vision": vision.settings(),
+                       "snapshot_interval": snapshot_interval, "version": CACHE_VERSION},
+                      sort_keys=True)
+    return hashlib.sha256(blob.encode()).hexdigest()[:24]
+
+
+def _drive(sim, route: Route, vision: Vision, every: int):
+    n_steps = int(round(route.duration() / sim.control_dt))
+    sim.reset(*route.start)
+    dt, rad = sim.control_dt, sim.robot.base_radius
+    path, views, poses = [], [], []
+    for k in range(n_steps + 1):
+        x, y, th = sim.pose()
+        path.append((k * dt, x, y, th))
+        if not sim.world.inside(x, y, rad):
+            raise ValueError(f"route={route.name!r} is invalid: it leaves the world at t={k * dt:.1f}"
+                             f" s, pose ({x:.2f}, {y:.2f}); must stay inside {sim.world.bounds}")
+        if k % every == 0:
+            views.append(vision.fields(sim.render())["middle"])
+            poses.append((x, y, th))
+        if k == n_steps:
+            break
+        hit = sim.step(*route.command_at((k + 0.5) * dt))
+        if hit:
+            raise ValueError(f"route={route.name!r} is invalid: it collides with {', '.join(hit)} at "
+                             f"t={(k + 1) * dt:.1f} s; must be collision-free")
+    return np.array(views, np.uint8), np.array(poses), np.array(path)
+
+
+def train(sim, route: Route, vision: Vision, snapshot_interval: float = 0.5,
+          cache_dir: str | os.PathLike | None = None) -> Training:
+    """Drive ``route`` in ``sim`` and return its :class:`Training` (from the cache when present)."""
+    every = snapshot_interval / sim.control_dt
+    if not snapshot_interval > 0 or abs(every - round(every)) > 1e-6:
+        raise ValueError(f"snapshot_interval={snapshot_interval} is invalid: must be a positive "
+                         f"multiple of control_dt={sim.control_dt}")
+    path = None
+    if cache_dir is not None:
+        path = Path(cache_dir) / f"training_{cache_key(sim, route, vision, snapshot_interval)}.npz"
+        if path.exists():
+            with np.load(path) as f:
+                return Training(route, f["views"], f["snapshot_poses"], f["path"])
+    views, poses, trail = _drive(sim, route, vision, int(round(every)))
+    if path is not None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp")
+        with open(tmp, "wb") as f:
+            np.savez(f, views=views, snapshot_poses=poses, path=trail)
+        os.replace(tmp, path)
+    return Training(route, views, poses, trail)

@@ -1,0 +1,125 @@
+"""One test trial: start at the route's start, drive at constant v_test, steer by novelty.
+
+Each control period k (t_k = k·control_dt):
+
+    rgb   = render at the current pose (+ image noise, σ_image grey levels, clipped to [0, 255])
+    d_L, d_R = model.novelty([left field, right field])
+    ω_k   = steer(d_L, d_R, α) (+ motor noise σ_motor rad/s);  v_k = v_test
+    sim.step(v_k, ω_k)
+
+The model is reset and taught the training views first (``model.reset(); model.learn(views)``),
+so a trial is self-contained. The test lasts ``duration`` (default: training path length / v_test).
+Noise is drawn from ``rng`` (a ``numpy.random.Generator``); with all noise zero a trial is
+deterministic. ``alpha = 0`` gives the blind controller (ω = 0).
+
+Arrays: t, x, y, theta hold T + 1 poses (the start and the pose after each period); v, omega,
+d_left, d_right hold the T commands and the novelties they were computed from.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from mbnav.nav.metrics import path_metrics
+from mbnav.nav.steering import steer
+from mbnav.nav.training import Training
+from mbnav.nav.vision import Vision
+
+
+@dataclass(frozen=True)
+class Noise:
+    """Trial noise (all zero by default): ω noise σ (rad/s) per period, pixel noise σ (grey levels
+    on the RGB render), start position σ (m, each axis) and start heading σ (rad)."""
+
+    motor: float = 0.0
+    image: float = 0.0
+    start_pose: float = 0.0
+    start_heading: float = 0.0
+
+    def __post_init__(self):
+        for k in ("motor", "image", "start_pose", "start_heading"):
+            if getattr(self, k) < 0:
+                raise ValueError(f"noise.{k}={getattr(self, k)} is invalid: must be >= 0")
+
+
+@dataclass
+class TrialResult:
+    t: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    theta: np.ndarray
+    v: np.ndarray
+    omega: np.ndarray
+    d_left: np.ndarray
+    d_right: np.ndarray
+    collisions: list = field(default_factory=list)  # (t, body name) of each new contact
+    metrics: dict = field(default_factory=dict)
+    time_per_step_s: float = 0.0
+
+    def summary(self) -> dict:
+        return {**self.metrics, "n_collisions": len(self.collisions), "steps": len(self.v),
+                "time_per_step_s": self.time_per_step_s}
+
+    def arrays(self) -> dict:
+        return {k: getattr(self, k) for k in
+                ("t", "x", "y", "theta", "v", "omega", "d_left", "d_right")}
+
+
+def _novelty(model, left: np.ndarray, right: np.ndarray) -> tuple[float, float]:
+    d = model.novelty(np.stack([left, right]))
+    d = d.detach().cpu().numpy() if hasattr(d, "detach") else np.asarray(d)
+    return float(d[0]), float(d[1])
+
+
+def _start(sim, training: Training, noise: Noise, rng) -> None:
+    x, y, th = training.start
+    if noise.start_pose > 0 or noise.start_heading > 0:
+        for _ in range(100):  # redraw starts that land in furniture
+            dx, dy = rng.normal(0.0, noise.start_pose, size=2)
+            if sim.world.is_free(x + dx, y + dy, sim.robot.base_radius):
+                break
+        x, y, th = x + dx, y + dy, th + rng.normal(0.0, noise.start_heading)
+    sim.reset(x, y, th)
+
+
+def run_trial(sim, model, training: Training, *, vision: Vision, v_test: float, alpha: float,
+              duration: float | None = None, success_radius: float = 2.0, noise: Noise = Noise(),
+              rng: np.random.Generator | None = None, learn: bool = True) -> TrialResult:
+    """Run one closed-loop test of ``model`` on ``training``'s route; see the module docstring."""
+    if not v_test > 0:
+        raise ValueError(f"v_test={v_test} is invalid: must be > 0")
+    if alpha < 0:
+        raise ValueError(f"alpha={alpha} is invalid: must be >= 0")
+    if not success_radius > 0:
+        raise ValueError(f"success_radius={success_radius} is invalid: must be > 0")
+    rng = np.random.default_rng(0) if rng is None else rng
+    if learn:
+        model.reset()
+        model.learn(training.views)
+    duration = training.length / v_test if duration is None else duration
+    n = int(round(duration / sim.control_dt))
+    _start(sim, training, noise, rng)
+    poses = np.empty((n + 1, 3))
+    cmds = np.empty((n, 4))  # v, ω, d_L, d_R
+    hits = []
+    poses[0] = sim.pose()
+    t0 = time.perf_counter()
+    for k in range(n):
+        rgb = sim.render()
+        if noise.image > 0:
+            rgb = np.clip(rgb + rng.normal(0.0, noise.image, rgb.shape), 0, 255).astype(np.uint8)
+        f = vision.fields(rgb)
+        dl, dr = _novelty(model, f["left"], f["right"])
+        w = steer(dl, dr, alpha) + (rng.normal(0.0, noise.motor) if noise.motor > 0 else 0.0)
+        hits += [((k + 1) * sim.control_dt, h) for h in sim.step(v_test, w)]
+        cmds[k] = (v_test, w, dl, dr)
+        poses[k + 1] = sim.pose()
+    elapsed = time.perf_counter() - t0
+    res = TrialResult(np.arange(n + 1) * sim.control_dt, poses[:, 0], poses[:, 1], poses[:, 2],
+                      cmds[:, 0], cmds[:, 1], cmds[:, 2], cmds[:, 3], hits,
+                      time_per_step_s=elapsed / max(n, 1))
+    res.metrics = path_metrics(poses[:, :2], training.path[:, 1:3], training.end, success_radius)
+    return res

@@ -1,0 +1,63 @@
+"""The paper's visual pipeline: RGB render -> 33x33 grey, 7x7 box blur -> left/middle/right fields.
+
+    rgb (H, W, 3) uint8 --cv2.resize(INTER_AREA)--> (33, 33, 3) --cv2.cvtColor(RGB2GRAY)--> (33, 33)
+        --cv2.blur(7x7)--> view (33, 33) uint8
+    field_f = view[:, c_f : c_f + 22].reshape(-1)    (726 PNs, row-major)  with c = 0 / 5 / 11
+
+Column 0 is the leftmost column of the robot's view; row 0 is the top. The left field (columns 0-21)
+sees the robot's left, the right field (11-32) its right, the middle field (5-26) straight ahead.
+
+>>> v = Vision()
+>>> f = v.fields(np.zeros((64, 64, 3), np.uint8))
+>>> sorted(f), f["middle"].shape, f["middle"].dtype
+(['left', 'middle', 'right'], (726,), dtype('uint8'))
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+
+class Vision:
+    def __init__(self, size: int = 33, blur: int = 7, field_width: int = 22, left: int = 0,
+                 middle: int = 5, right: int = 11):
+        if int(size) != size or size < 1:
+            raise ValueError(f"size={size} is invalid: must be a positive integer")
+        if int(blur) != blur or blur < 1:
+            raise ValueError(f"blur={blur} is invalid: must be a positive integer")
+        if int(field_width) != field_width or not 1 <= field_width <= size:
+            raise ValueError(f"field_width={field_width} is invalid: must be an integer in [1, {size}]")
+        for name, c in (("left", left), ("middle", middle), ("right", right)):
+            if int(c) != c or c < 0 or c + field_width > size:
+                raise ValueError(f"{name}={c} is invalid: field columns [{name}, {name}+field_width="
+                                 f"{field_width}) must fit in [0, {size}]")
+        self.size, self.blur, self.field_width = int(size), int(blur), int(field_width)
+        self.columns = {"left": int(left), "middle": int(middle), "right": int(right)}
+
+    @property
+    def n_pn(self) -> int:
+        """PNs per field: size rows x field_width columns."""
+        return self.size * self.field_width
+
+    def settings(self) -> dict:
+        return {"size": self.size, "blur": self.blur, "field_width": self.field_width,
+                **self.columns}
+
+    def process(self, rgb: np.ndarray) -> np.ndarray:
+        """(H, W, 3) uint8 RGB -> (size, size) uint8 blurred grey view."""
+        rgb = np.asarray(rgb)
+        if rgb.ndim != 3 or rgb.shape[2] != 3 or min(rgb.shape[:2]) < self.size:
+            raise ValueError(f"rgb.shape={rgb.shape} is invalid: must be (H, W, 3) with H, W >= "
+                             f"{self.size}")
+        small = cv2.resize(rgb, (self.size, self.size), interpolation=cv2.INTER_AREA)
+        grey = cv2.cvtColor(small, cv2.COLOR_RGB2GRAY)
+        return cv2.blur(grey, (self.blur, self.blur))
+
+    def split(self, view: np.ndarray) -> dict[str, np.ndarray]:
+        """(size, size) view -> {'left', 'middle', 'right'}: (size·field_width,) uint8 each."""
+        w = self.field_width
+        return {k: np.ascontiguousarray(view[:, c:c + w]).reshape(-1) for k, c in self.columns.items()}
+
+    def fields(self, rgb: np.ndarray) -> dict[str, np.ndarray]:
+        return self.split(self.process(rgb))

@@ -1,0 +1,48 @@
+"""The robot's forward camera: view and projection matrices, TinyRenderer image.
+
+The camera sits on the robot's vertical axis at ``height`` metres and looks along the heading θ
+(horizontal, no tilt); "up" is +z. Images are square, so PyBullet's ``computeProjectionMatrixFOV``
+(which takes the *vertical* field of view) gives the same horizontal field of view ``fov_deg``.
+Column 0 of the image is the leftmost column of the robot's view (the side at θ + fov/2);
+row 0 is the top. Renders use ``ER_TINY_RENDERER`` with ``shadow=0`` and a fixed directional light.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pybullet as p
+
+NEAR, FAR = 0.05, 30.0
+# Mostly ambient light with a weak directional part: flat colours stay close to their values
+# (windows bright, pictures near black or white) while faces of different orientation still differ.
+LIGHT_DIRECTION = (0.5, 0.3, 0.8)
+LIGHT = {"lightAmbientCoeff": 0.85, "lightDiffuseCoeff": 0.2, "lightSpecularCoeff": 0.0}
+
+
+class Camera:
+    def __init__(self, client: int, size: int = 64, fov_deg: float = 90.0, height: float = 0.6):
+        if not 0.0 < fov_deg < 180.0:
+            raise ValueError(f"fov_deg={fov_deg} is invalid: must be in (0, 180)")
+        if int(size) != size or size < 33:
+            raise ValueError(f"render_size={size} is invalid: must be an integer >= 33")
+        if not 0.0 < height:
+            raise ValueError(f"camera_height={height} is invalid: must be > 0")
+        self.client, self.size, self.fov_deg, self.height = client, int(size), fov_deg, height
+        self.projection = p.computeProjectionMatrixFOV(fov_deg, 1.0, NEAR, FAR,
+                                                       physicsClientId=client)
+
+    def view_matrix(self, x: float, y: float, theta: float):
+        eye = [x, y, self.height]
+        target = [x + math.cos(theta), y + math.sin(theta), self.height]
+        return p.computeViewMatrix(eye, target, [0, 0, 1], physicsClientId=self.client)
+
+    def render(self, x: float, y: float, theta: float) -> np.ndarray:
+        """(size, size, 3) uint8 RGB image from pose (x, y, θ)."""
+        _, _, rgba, _, _ = p.getCameraImage(
+            self.size, self.size, self.view_matrix(x, y, theta), self.projection,
+            renderer=p.ER_TINY_RENDERER, shadow=0, lightDirection=LIGHT_DIRECTION, **LIGHT,
+            flags=p.ER_NO_SEGMENTATION_MASK, physicsClientId=self.client)
+        img = np.asarray(rgba, dtype=np.uint8).reshape(self.size, self.size, 4)
+        return np.ascontiguousarray(img[:, :, :3])

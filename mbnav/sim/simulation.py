@@ -1,0 +1,145 @@
+"""``Simulation``: one PyBullet client holding a world, the robot and its camera.
+
+Each control period (``control_dt``, default 0.1 s) :meth:`Simulation.step` sets the two wheel
+velocity motors from (v, ω) and runs ``control_dt / physics_dt`` physics steps (default 24 of 1/240 s).
+Any contact between the robot and a body other than the floor is a collision; ``step`` returns the
+names of bodies newly in contact. The client is ``p.DIRECT`` unless ``gui=True``; every PyBullet call
+names its client, so many simulations can live in one process. No ``resetSimulation`` (it leaks):
+:meth:`reset` teleports the robot.
+
+>>> with Simulation(0) as sim:            # doctest: +SKIP
+...     sim.reset(-0.2, 0.9, 3.14159)
+...     sim.step(0.3, 0.0)
+...     img = sim.render()                # (64, 64, 3) uint8
+"""
+
+from __future__ import annotations
+
+import pybullet as p
+
+from mbnav.sim.apartment import make_world
+from mbnav.sim.build import build
+from mbnav.sim.camera import Camera
+from mbnav.sim.robot import Robot
+from mbnav.sim.world import World
+
+# 10 constraint-solver iterations (PyBullet's default is 50) keep (v, ω) within ~5% of the command
+# on a flat floor (tests/test_sim_robot.py) at a third of the physics cost.
+SOLVER_ITERATIONS = 10
+
+
+def _positive(name: str, value: float) -> None:
+    if not value > 0:
+        raise ValueError(f"{name}={value} is invalid: must be > 0")
+
+
+class Simulation:
+    def __init__(self, world_seed: int = 0, *, world: str = "apartment", render_size: int = 64,
+                 fov_deg: float = 90.0, camera_height: float = 0.6, physics_dt: float = 1 / 240,
+                 control_dt: float = 0.1, wheel_radius: float = 0.0613, axle_track: float = 0.372,
+                 base_radius: float = 0.28, gui: bool = False):
+        for name, val in (("physics_dt", physics_dt), ("control_dt", control_dt),
+                          ("wheel_radius", wheel_radius), ("axle_track", axle_track),
+                          ("base_radius", base_radius)):
+            _positive(name, val)
+        n_sub = control_dt / physics_dt
+        if abs(n_sub - round(n_sub)) > 1e-6 or round(n_sub) < 1:
+            raise ValueError(f"control_dt={control_dt} is invalid: must be a positive integer "
+                             f"multiple of physics_dt={physics_dt}")
+        self.n_substeps = int(round(n_sub))
+        self.world_seed, self.world_name = int(world_seed), world
+        self.physics_dt, self.control_dt = physics_dt, control_dt
+        self.world: World = make_world(world, world_seed)
+        self.client = p.connect(p.GUI if gui else p.DIRECT)
+        try:
+            self.camera = Camera(self.client, render_size, fov_deg, camera_height)
+            p.setGravity(0, 0, -9.81, physicsClientId=self.client)
+            p.setPhysicsEngineParameter(fixedTimeStep=physics_dt, numSubSteps=0,
+                                        numSolverIterations=SOLVER_ITERATIONS,
+                                        physicsClientId=self.client)
+            self.floor_id, self.names = build(self.client, self.world)
+            self.robot = Robot(self.client, wheel_radius, axle_track, base_radius, visual=gui)
+        except Exception:
+            p.disconnect(self.client)
+            raise
+        self._contacts: set[str] = set()
+        self.time = 0.0
+
+    # ---- configuration -------------------------------------------------------------------------
+    def settings(self) -> dict:
+        """Everything that changes a rendered image or a trajectory (used in cache keys)."""
+        r = self.robot
+        return {"world": self.world_name, "world_seed": self.world_seed,
+                "render_size": self.camera.size, "fov_deg": self.camera.fov_deg,
+                "camera_height": self.camera.height, "physics_dt": self.physics_dt,
+                "control_dt": self.control_dt, "wheel_radius": r.wheel_radius,
+                "axle_track": r.axle_track, "base_radius": r.base_radius, "version": 1}
+
+    # ---- motion --------------------------------------------------------------------------------
+    def reset(self, x: float, y: float, theta: float) -> None:
+        """Put the robot at rest at (x, y, θ); ValueError if its footprint is not free."""
+        rad = self.robot.base_radius
+        if not self.world.inside(x, y, rad):
+            raise ValueError(f"start pose=({x:.3f}, {y:.3f}) is invalid: the robot (radius {rad}) "
+                             f"must lie inside the world bounds {self.world.bounds}")
+        hit = self.world.blocking(x, y, rad)
+        if hit:
+            raise ValueError(f"start pose=({x:.3f}, {y:.3f}) is invalid: the robot (radius {rad}) "
+                             f"overlaps {', '.join(hit)}; must be on free floor")
+        self.robot.place(x, y, theta)
+        self._contacts = set()
+        self.time = 0.0
+
+    def step(self, v: float, omega: float) -> list[str]:
+        """One control period at (v m/s, ω rad/s CCW+); returns names of bodies newly touched."""
+        self.robot.command(v, omega)
+        for _ in range(self.n_substeps):
+            p.stepSimulation(physicsClientId=self.client)
+        self.time += self.control_dt
+        now = self.contacts()
+        new = sorted(now - self._contacts)
+        self._contacts = now
+        return new
+
+    def contacts(self) -> set[str]:
+        """Names of bodies other than the floor that the robot touches now."""
+        pts = p.getContactPoints(bodyA=self.robot.id, physicsClientId=self.client)
+        return {self.names.get(c[2], str(c[2])) for c in pts if c[2] != self.floor_id}
+
+    def pose(self) -> tuple[float, float, float]:
+        return self.robot.pose()
+
+    def velocity(self) -> tuple[float, float]:
+        """(forward speed m/s, yaw rate rad/s) of the base now."""
+        import math
+
+        lin, ang = p.getBaseVelocity(self.robot.id, physicsClientId=self.client)
+        th = self.pose()[2]
+        return lin[0] * math.cos(th) + lin[1] * math.sin(th), ang[2]
+
+    # ---- vision --------------------------------------------------------------------------------
+    def render(self):
+        """(render_size, render_size, 3) uint8 RGB image from the robot's camera."""
+        return self.camera.render(*self.pose())
+
+    def render_at(self, x: float, y: float, theta: float):
+        """Camera image at a pose without moving the robot (the robot itself is invisible)."""
+        return self.camera.render(x, y, theta)
+
+    # ---- lifetime ------------------------------------------------------------------------------
+    def close(self) -> None:
+        if self.client is not None and p.isConnected(self.client):
+            p.disconnect(self.client)
+        self.client = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:
+            pass
