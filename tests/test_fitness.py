@@ -1,0 +1,85 @@
+"""World fitness check: diagnostic scores, tables, and a real small run (1 seed, 1 route)."""
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from mbnav import fitness as F
+
+OFFSETS = np.arange(-90, 91, 15)
+
+
+def test_familiarity_scores_sharp_minimum_at_zero():
+    nov = np.abs(OFFSETS)[None, :].astype(float) + 1.0  # V shape, min 1 at 0, far mean ≥ 46
+    err, depth = F.familiarity_scores(OFFSETS, nov)
+    far = np.abs(OFFSETS) >= 45
+    assert err == 0.0
+    assert depth == pytest.approx((nov[0, far].mean() - 1.0) / nov[0, far].mean())
+
+
+def test_familiarity_scores_misplaced_and_flat_minimum():
+    nov = np.vstack([np.abs(OFFSETS - 30.0), np.abs(OFFSETS + 60.0)]) + 1.0
+    err, _ = F.familiarity_scores(OFFSETS, nov)
+    assert err == 45.0  # median of 30 and 60
+    flat = np.ones((2, len(OFFSETS)))
+    assert F.familiarity_scores(OFFSETS, flat)[1] == 0.0  # no dip at the route heading
+
+
+def test_signal_score_counts_restoring_turns():
+    off = np.array([-30, -15, 0, 15, 30])
+    restoring = np.sign(off)[None, :] * 0.4  # signal has the offset's sign: turns back
+    assert F.signal_score(off, restoring) == 1.0
+    assert F.signal_score(off, -restoring) == 0.0
+    assert F.signal_score(off, np.array([[0.1, -0.1, 0.0, 0.2, -0.3]])) == 0.5
+
+
+def test_pose_indices_avoid_route_ends():
+    idx = F._pose_indices(24, 3)
+    assert len(idx) == 3 and idx.min() > 0 and idx.max() < 23
+
+
+def test_summary_applies_targets():
+    cells = pd.DataFrame(columns=F.CELL_COLUMNS, data=[
+        {"world_seed": 0, "route": "r", "controller": c, "trials": 10, "successes": k,
+         "success_rate": k / 10, "median_final_distance": 0.5, "median_mean_deviation": 0.1,
+         "collisions": 0, "within_1m": k / 10, "rf_error_deg": 0.0, "rf_depth": 0.5,
+         "rf_restoring": 1.0, "route_length": 4.0, "seconds": 1.0}
+        for c, k in zip(F.CONTROLLERS, (10, 9, 8, 2, 8), strict=True)])
+    s = F.summary_table(cells).set_index("controller")
+    assert s.loc["pm_euclidean", "meets_target"] == "yes"  # 100 % >= 95 %
+    assert s.loc["pm_cosine", "meets_target"] == "NO"  # 80 % < 90 %
+    assert s.loc["blind", "meets_target"] == "NO"  # 20 % > 10 %
+    assert s.loc["flyhash", "meets_target"] == "yes"  # 80 % >= 80 %
+    assert s.loc["pm_l1", "meets_target"] == ""  # no target
+    assert s.loc["pm_cosine", "ci_low"] < 0.8 < s.loc["pm_cosine", "ci_high"]
+    assert "| pm_cosine | 8/10 = 80% |" in F.format_summary(s.reset_index())
+
+
+@pytest.mark.parametrize("kw, name", [({"trials": 0}, "trials"), ({"workers": 3}, "workers"),
+                                      ({"world_seeds": []}, "world_seeds")])
+def test_fitness_bad_arguments(kw, name):
+    args = {"world_seeds": [0], "routes": ["paper"], "trials": 1, **kw}
+    with pytest.raises(ValueError, match=rf"^{name}=.* invalid"):
+        F.fitness(args.pop("world_seeds"), args.pop("routes"), args.pop("trials"), **args)
+
+
+def test_fitness_small_grid_runs_and_returns_expected_columns(tmp_path):
+    """A real run: 1 world seed × 1 route × 2 trials, short trials, small FlyHash."""
+    cells = F.fitness([0], ["paper"], trials=2, duration=4.0, n_kc=2000, familiarity_poses=1,
+                      offsets_deg=(-60, -30, 0, 30, 60), n_views=2, workers=1, out=tmp_path,
+                      verbose=False)
+    assert list(cells.columns) == F.CELL_COLUMNS
+    assert list(cells.controller) == list(F.CONTROLLERS)
+    assert (cells.trials == 2).all() and cells.success_rate.between(0, 1).all()
+    assert (cells.median_final_distance >= 0).all() and (cells.route_length > 1).all()
+    assert cells.rf_error_deg.isin([0, 30, 60]).all()
+    trials = pd.read_csv(tmp_path / "trials.csv")
+    assert len(trials) == 2 * len(F.CONTROLLERS)
+    for kind in ("views", "familiarity"):
+        assert (tmp_path / f"{kind}_s0_paper.png").stat().st_size > 1000
+    assert "pm_euclidean" in (tmp_path / "summary.md").read_text()
+    # trials differ through the start-pose noise: trial 0 and 1 of a controller start apart
+    blind = trials[trials.controller == "blind"]
+    assert not math.isclose(*blind.final_distance.tolist(), abs_tol=1e-9)
