@@ -1,24 +1,76 @@
-"""Tests of mbnav.analysis: intervals against known values; plots against a real tiny run."""
+"""Tests of mbnav.analysis: intervals against known values; every plot against a real tiny run.
+
+The results folder is made once per session by ``mbnav.run.run`` (real PyBullet, real torch
+models, real Hydra composition): five configurations × 3 short trials, laid out like a
+multirun folder (``<root>/0 … <root>/4``). ``tiny_results`` is shared with test_report.py and
+test_notebooks.py through the file system (the first caller builds it, the others reuse it).
+"""
 
 from __future__ import annotations
 
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
 import pytest
 
+from mbnav import analysis as an
 from mbnav.analysis import wilson_interval
 
+# Grid of the tiny multirun: (overrides, trials). Short trials keep the session fast; the
+# perfect-memory run is long enough to reach the route's end, so success rates differ.
+TINY_GRID = [
+    (["encoder=perfect"], 3),
+    (["encoder=flyhash", "encoder.n_kc=300", "encoder.kappa=0.1"], 3),
+    (["encoder=flyhash", "encoder.n_kc=1200", "encoder.kappa=0.1"], 3),
+    (["encoder=flyhash", "encoder.n_kc=300", "encoder.kappa=0.1", "readout=mbon"], 3),
+    (["encoder=lsh", "encoder.n_kc=300"], 3),
+]
+TINY_COMMON = ["seed=0"]
 
+
+def build_tiny_results(base: Path) -> Path:
+    """Run TINY_GRID with mbnav.run.run into ``base/multi/<i>``; reuse it if already complete."""
+    root = base / "multi"
+    if (root / "COMPLETE").is_file():
+        return root
+    from hydra import compose, initialize_config_dir
+
+    from mbnav.run import CONF_DIR, run
+
+    with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
+        for i, (overrides, trials) in enumerate(TINY_GRID):
+            cfg = compose("config", overrides=[*overrides, *TINY_COMMON, f"trials={trials}",
+                                               f"cache_dir={base / 'cache'}"])
+            run(cfg, run_dir=root / str(i))
+    (root / "COMPLETE").write_text("done\n")
+    return root
+
+
+@pytest.fixture(scope="session")
+def tiny_results(tmp_path_factory) -> Path:
+    return build_tiny_results(tmp_path_factory.getbasetemp() / "mbnav_tiny")
+
+
+@pytest.fixture(scope="session")
+def df(tiny_results) -> pd.DataFrame:
+    return an.load_results(tiny_results)
+
+
+# --- intervals --------------------------------------------------------------------------------
 @pytest.mark.parametrize(
     ("k", "n", "conf", "expected"),
     [
-        # Wilson score interval, values from the closed form (e.g. Newcombe 1998, Table I).
+        # Wilson score interval; the 95 % rows are Newcombe (1998), Stat. Med. 17:857, Table I.
+        (81, 263, 0.95, (0.2553, 0.3662)),
+        (15, 148, 0.95, (0.0624, 0.1605)),
+        (0, 20, 0.95, (0.0, 0.1611)),
+        (1, 29, 0.95, (0.0061, 0.1718)),
         (8, 10, 0.95, (0.4902, 0.9433)),
-        (0, 10, 0.95, (0.0, 0.2775)),
         (10, 10, 0.95, (0.7225, 1.0)),
         (50, 100, 0.95, (0.4038, 0.5962)),
-        (15, 148, 0.95, (0.0624, 0.1605)),
-        (1, 29, 0.95, (0.0061, 0.1718)),
-        (0, 20, 0.95, (0.0, 0.1611)),
-        (81, 263, 0.95, (0.2553, 0.3662)),
     ],
 )
 def test_wilson_interval_known_values(k, n, conf, expected):
@@ -30,8 +82,10 @@ def test_wilson_interval_known_values(k, n, conf, expected):
 def test_wilson_interval_contains_rate_and_narrows_with_n():
     lo1, hi1 = wilson_interval(5, 10)
     lo2, hi2 = wilson_interval(50, 100)
+    lo3, hi3 = wilson_interval(50, 100, confidence=0.99)
     assert lo1 < 0.5 < hi1 and lo2 < 0.5 < hi2
-    assert hi2 - lo2 < hi1 - lo1
+    assert hi2 - lo2 < hi1 - lo1 < 1
+    assert lo3 < lo2 and hi3 > hi2
 
 
 @pytest.mark.parametrize(
@@ -42,3 +96,200 @@ def test_wilson_interval_contains_rate_and_narrows_with_n():
 def test_wilson_interval_rejects_bad_input(k, n, conf, param):
     with pytest.raises(ValueError, match=param):
         wilson_interval(k, n, conf)
+
+
+def test_binary_entropy_matches_paper():
+    # The paper: hashes compress to at most 0.4690 N_KC (κ = 0.1) and 0.2864 N_KC (κ = 0.05).
+    assert an.binary_entropy(0.1) == pytest.approx(0.4690, abs=1e-4)
+    assert an.binary_entropy(0.05) == pytest.approx(0.2864, abs=1e-4)
+    assert an.binary_entropy(0.5) == 1.0 and an.binary_entropy(0.0) == 0.0
+    with pytest.raises(ValueError, match="kappa"):
+        an.binary_entropy(1.5)
+
+
+# --- loading ----------------------------------------------------------------------------------
+def test_load_results_multirun_and_single(tiny_results, df):
+    assert len(df) == sum(t for _, t in TINY_GRID)
+    assert df["run_dir"].nunique() == len(TINY_GRID)
+    for col in ("final_distance", "success", "encoder._target_", "seed", "trial", "model"):
+        assert col in df.columns
+    assert df["success"].dtype == bool
+    assert set(df["model"]) == {"PerfectMemory", "FlyHash κ=0.1", "FlyHash κ=0.1 + MBON", "LSH"}
+    one = an.load_results(tiny_results / "1")
+    assert len(one) == 3 and one["run_dir"].nunique() == 1
+    assert one["encoder.n_kc"].eq(300).all()
+
+
+def test_load_results_falls_back_to_trial_json(tiny_results, tmp_path):
+    run = tmp_path / "interrupted"
+    shutil.copytree(tiny_results / "2", run)
+    (run / "trials.csv").unlink()            # as if killed before trials.csv was assembled
+    (run / "trials" / "000002.json").unlink()  # ... and before trial 2 finished
+    got = an.load_results(run)
+    full = an.load_results(tiny_results / "2")
+    assert list(got["trial"]) == [0, 1]
+    for col in ("final_distance", "success", "steps", "encoder.n_kc"):
+        np.testing.assert_allclose(got[col].astype(float), full[col].astype(float)[:2])
+
+
+def test_load_results_rejects_empty_folder(tmp_path):
+    with pytest.raises(ValueError, match="path="):
+        an.load_results(tmp_path)
+    with pytest.raises(ValueError, match="path="):
+        an.load_results(tmp_path / "missing")
+
+
+# --- trajectories and final positions ----------------------------------------------------------
+def _lines(ax, gid):
+    return [ln for ln in ax.get_lines() if ln.get_gid() == gid]
+
+
+def test_plot_trajectories_draws_each_trial_over_the_map(df):
+    sub = an.select_model(df, "FlyHash κ=0.1", with_perfect=True)
+    fig = an.plot_trajectories(sub, by="encoder.n_kc", n_per_group=2)
+    axes = fig.axes
+    assert len(axes) == 3                      # N_KC ∈ {none (perfect), 300, 1200}
+    titles = [ax.get_title() for ax in axes]
+    assert any("300" in t for t in titles) and any("1200" in t for t in titles)
+    assert any("none" in t for t in titles)
+    for ax in axes:
+        assert ax.get_xlabel() == "x (m)" and ax.get_ylabel() == "y (m)"
+        assert len(_lines(ax, "trial")) == 2
+        assert any(p.get_gid() == "obstacle" for p in ax.patches)
+    ax = axes[[i for i, t in enumerate(titles) if "= 300" in t][0]]
+    row = sub[sub["encoder.n_kc"] == 300].iloc[0]
+    arr = an.trial_arrays(row["run_dir"], row["trial"])
+    np.testing.assert_allclose(_lines(ax, "trial")[0].get_xdata(), arr["x"])
+    np.testing.assert_allclose(_lines(ax, "trial")[0].get_ydata(), arr["y"])
+    tr = an.load_training(row["run_dir"])
+    np.testing.assert_allclose(_lines(ax, "training")[0].get_xdata(), tr["x"])
+
+
+def test_plot_final_positions_scatters_last_pose_of_every_trial(df):
+    fig = an.plot_final_positions(df, by="model")
+    ax = fig.axes[0]
+    offsets = np.vstack([c.get_offsets() for c in ax.collections])
+    assert len(offsets) == len(df)
+    expected = np.array([an.trial_arrays(r.run_dir, r.trial)["x"][-1] for r in df.itertuples()])
+    np.testing.assert_allclose(np.sort(offsets[:, 0]), np.sort(expected))
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert "model = LSH" in labels and "training" in labels
+
+
+def test_save_run_figures_writes_pngs(tiny_results):
+    run = tiny_results / "1"
+    for f in ("trajectories.png", "final_positions.png"):   # mbnav.run already called it
+        assert (run / f).stat().st_size > 1000
+    paths = an.save_run_figures(run)
+    assert [p.name for p in paths] == ["trajectories.png", "final_positions.png"]
+    assert all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in paths)
+
+
+# --- success against size -----------------------------------------------------------------------
+def _curve(ax, label):
+    """The data line of the errorbar curve labelled ``label`` (or a plain line so labelled)."""
+    found = [c.lines[0] for c in ax.containers if c.get_label() == label]
+    found += [ln for ln in ax.get_lines() if ln.get_label() == label]
+    assert found, f"no curve {label!r}: {[c.get_label() for c in ax.containers]}"
+    return found[0]
+
+
+def _bars(ax, label):
+    """(low, high) ends of the error bars of the curve labelled ``label``."""
+    cont = next(c for c in ax.containers if c.get_label() == label)
+    segs = cont.lines[2][0].get_segments()
+    return np.array([s[0][1] for s in segs]), np.array([s[1][1] for s in segs])
+
+
+def test_success_table_matches_wilson(df):
+    t = an.success_table(df, ["model", "encoder.n_kc"])
+    assert t["n"].sum() == len(df)
+    for r in t.itertuples():
+        assert (r.low, r.high) == pytest.approx(wilson_interval(r.successes, r.n))
+    with pytest.raises(ValueError, match="by="):
+        an.success_table(df, ["nope"])
+
+
+def test_plot_success_vs_nkc_data(df):
+    fig = an.plot_success_vs_nkc(df)
+    ax = fig.axes[0]
+    assert ax.get_xscale() == "log" and "N_{KC}" in ax.get_xlabel()
+    assert "success" in ax.get_ylabel()
+    fh = df[df["model"] == "FlyHash κ=0.1"]
+    line = _curve(ax, "FlyHash κ=0.1")
+    np.testing.assert_array_equal(line.get_xdata(), [300, 1200])
+    rates = fh.groupby("encoder.n_kc")["success"].mean().to_numpy()
+    np.testing.assert_allclose(line.get_ydata(), rates)
+    low, high = _bars(ax, "FlyHash κ=0.1")
+    counts = fh.groupby("encoder.n_kc")["success"].agg(["sum", "size"])
+    expected = np.array([wilson_interval(int(k), int(n)) for k, n in counts.to_numpy()])
+    np.testing.assert_allclose(low, expected[:, 0])
+    np.testing.assert_allclose(high, expected[:, 1])
+    perfect = [ln for ln in ax.get_lines() if ln.get_gid() == "PerfectMemory"]
+    assert len(perfect) == 1
+    rate = df.loc[df["model"] == "PerfectMemory", "success"].mean()
+    np.testing.assert_allclose(perfect[0].get_ydata(), [rate, rate])
+
+
+def test_item_bits_agree_with_the_models_own_sizes(df, tiny_results):
+    d = an.add_item_bits(df)
+    n_views = len(an.load_training(tiny_results / "0")["snapshot_poses"])
+    stored = d[d["readout"] == "StoredMemory"]
+    # bits per item (Table 1 convention) × number of stored views = MushroomBody.size_bits()
+    np.testing.assert_allclose(stored["item_bits"] * n_views, stored["memory_bits"])
+    fh = d[d["model"] == "FlyHash κ=0.1"]
+    np.testing.assert_allclose(fh["item_entropy_bits"], fh["encoder.n_kc"] * 0.4689955936)
+    perfect = d[d["model"] == "PerfectMemory"]
+    assert (perfect["item_bits"] == 8 * 726).all()
+
+
+def test_plot_success_vs_item_bits_data(df):
+    fig = an.plot_success_vs_item_bits(df)
+    left, right = fig.axes
+    assert left.get_xscale() == right.get_xscale() == "log"
+    assert "measured" in left.get_title() and "entropy" in right.get_title()
+    np.testing.assert_allclose(_curve(left, "FlyHash κ=0.1").get_xdata(), [300, 1200])
+    np.testing.assert_allclose(_curve(right, "FlyHash κ=0.1").get_xdata(),
+                               np.array([300, 1200]) * an.binary_entropy(0.1))
+    np.testing.assert_allclose(_curve(right, "LSH").get_xdata(), [300])
+    np.testing.assert_allclose(_curve(left, "PerfectMemory").get_xdata(), [5808])
+
+
+def test_plot_success_vs_memory_uses_recorded_bits(df):
+    d = an.add_memory_bits(df)
+    np.testing.assert_allclose(d["memory_bits"], df["memory_bits"])   # recorded: kept as is
+    fig = an.plot_success_vs_memory(d)
+    ax = fig.axes[0]
+    mbon = d[d["model"] == "FlyHash κ=0.1 + MBON"]
+    np.testing.assert_allclose(_curve(ax, "FlyHash κ=0.1 + MBON").get_xdata(),
+                               sorted(mbon["memory_bits"].unique()))
+    stored = d[d["model"] == "FlyHash κ=0.1"]
+    assert mbon["memory_bits"].max() < stored["memory_bits"].min()   # one neuron vs 25+ hashes
+
+
+def test_add_memory_bits_estimates_missing_column(df):
+    est = an.add_memory_bits(df.drop(columns=["memory_bits"]))
+    # the estimate (Table 1 conventions, 25 stored views by default) is positive and MBON < memory
+    assert (est["memory_bits"] > 0).all()
+    fh = est[est["encoder"] == "FlyHash"]
+    assert fh.loc[fh["readout"] == "MBON", "memory_bits"].max() < \
+        fh.loc[fh["readout"] == "StoredMemory", "memory_bits"].min()
+
+
+def test_config_table_one_row_per_run(df):
+    t = an.config_table(df)
+    assert len(t) == len(TINY_GRID)
+    assert "encoder.n_kc" in t.columns and "model" in t.columns
+    assert t["n"].tolist() == [3] * len(TINY_GRID)
+    md = an.to_markdown(t)
+    assert md.count("\n") == len(t) + 1 and "FlyHash κ=0.1 + MBON" in md
+
+
+def test_world_json_has_route_endpoints(tiny_results):
+    world = json.loads((tiny_results / "0" / "world.json").read_text())
+    from mbnav.analysis.worldmap import route_endpoints, world_bounds
+
+    start, end = route_endpoints(world)
+    xmin, xmax, ymin, ymax = world_bounds(world)
+    assert start is not None and end is not None
+    assert xmin < start[0] < xmax and ymin < end[1] < ymax

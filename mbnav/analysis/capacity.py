@@ -148,6 +148,7 @@ def plot_false_familiar(table: pd.DataFrame):
     Each series is a line labelled with its ``SERIES`` legend text; y on a symlog axis (0 shown).
     """
     from matplotlib.figure import Figure
+    from matplotlib.ticker import NullFormatter
 
     kappas = sorted(table["kappa"].unique())
     fig = Figure(figsize=(5.2 * len(kappas), 4.2))
@@ -157,6 +158,7 @@ def plot_false_familiar(table: pd.DataFrame):
         for i, (col, (text, ls, marker)) in enumerate(SERIES.items()):
             ax.plot(t["n_kc"], t[col], color=f"C{i}", ls=ls, marker=marker, label=text)
         ax.set_xscale("log")
+        ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_yscale("symlog", linthresh=1e-3)
         ax.set_ylim(-1e-4, 1.3)
         ax.set_xlabel("$N_{KC}$")

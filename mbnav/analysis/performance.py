@@ -65,8 +65,11 @@ def add_item_bits(df: pd.DataFrame, n_pn: int = N_PN_DEFAULT) -> pd.DataFrame:
 
 def _curve(ax, t: pd.DataFrame, x: str, label: str, **kw):
     t = t.sort_values(x)
-    yerr = np.vstack([t["rate"] - t["low"], t["high"] - t["rate"]])
-    return ax.errorbar(t[x], t["rate"], yerr=yerr, marker="o", ms=4, capsize=3, label=label, **kw)
+    xs, rate = t[x].to_numpy(float), t["rate"].to_numpy(float)
+    yerr = np.vstack([rate - t["low"].to_numpy(float), t["high"].to_numpy(float) - rate])
+    cont = ax.errorbar(xs, rate, yerr=yerr, marker="o", ms=4, capsize=3, label=label, **kw)
+    cont.lines[0].set_gid(label)
+    return cont
 
 
 def plot_success_vs(df: pd.DataFrame, x: str = NKC, hue: str = "model", logx: bool = True,

@@ -18,7 +18,8 @@ def config_columns(df: pd.DataFrame) -> list[str]:
     """Parameter columns that differ between run folders but not within one (the grid axes)."""
     cols = []
     for c in df.columns:
-        if c in TRIAL_VARYING or c in SCALARS or c == RUN_COLUMN or c.startswith("hydra"):
+        if (c in TRIAL_VARYING or c in SCALARS or c == RUN_COLUMN or c.startswith("hydra")
+                or c.endswith("_bits")):
             continue
         if df[c].astype(str).nunique(dropna=False) < 2:
             continue
