@@ -1,0 +1,156 @@
+"""conf/: every group option composes and instantiates; types and ranges are checked."""
+
+from __future__ import annotations
+
+import inspect
+import itertools
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hydra import compose, initialize_config_dir
+from hydra.core.override_parser.overrides_parser import OverridesParser
+from hydra.errors import ConfigCompositionException, MissingConfigException
+from omegaconf import OmegaConf
+
+from mbnav import config as mbconfig
+from mbnav.models import LSH, MBON, FlyHash, MushroomBody, PerfectMemory, StoredMemory
+from mbnav.nav import ROUTES
+from mbnav.run import CONF_DIR, build_model, trial_params
+from mbnav.sweeper import GridsSweeper
+
+ENCODERS = {"flyhash": FlyHash, "lsh": LSH, "perfect": PerfectMemory}
+READOUTS = {"memory": StoredMemory, "mbon": MBON}
+ROUTE_OPTIONS = sorted(p.stem for p in (Path(CONF_DIR) / "route").glob("*.yaml"))
+
+
+def make(overrides=(), hydra=False):
+    with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
+        return compose("config", overrides=list(overrides), return_hydra_config=hydra)
+
+
+def test_group_options_are_the_documented_ones():
+    opts = {g: sorted(p.stem for p in (Path(CONF_DIR) / g).glob("*.yaml"))
+            for g in ("encoder", "readout", "world", "experiment")}
+    assert opts == {"encoder": ["flyhash", "lsh", "perfect"], "readout": ["mbon", "memory"],
+                    "world": ["apartment"],
+                    "experiment": ["memory_vs_mbon", "paper_fig3", "smoke"]}
+    assert "paper" in ROUTE_OPTIONS and len(ROUTE_OPTIONS) >= 2
+    for name in ROUTE_OPTIONS:                  # every route option names a real route
+        assert make([f"route={name}"]).route.name in ROUTES
+
+
+@pytest.mark.parametrize("encoder,readout,route",
+                         list(itertools.product(ENCODERS, READOUTS, ROUTE_OPTIONS)))
+def test_compose_and_instantiate_every_combination(encoder, readout, route):
+    small = [] if encoder == "perfect" else ["encoder.n_kc=300"]
+    cfg = make([f"encoder={encoder}", f"readout={readout}", f"route={route}", *small])
+    assert OmegaConf.is_missing(cfg.encoder, "n_pn")       # run-time sizes stay ???
+    if (encoder, readout) == ("perfect", "mbon"):          # an MBON needs binary codes
+        with pytest.raises(ValueError, match="encoder=.* is invalid: must be a binary encoder"):
+            build_model(cfg, n_pn=726, seed=5)
+        return
+    model = build_model(cfg, n_pn=726, seed=5)
+    assert isinstance(model, MushroomBody)
+    assert isinstance(model.encoder, ENCODERS[encoder])
+    assert isinstance(model.readout, READOUTS[readout])
+    assert model.encoder.n_pn == 726
+    if readout == "mbon":
+        assert model.readout.n_kc == model.encoder.n_out
+    # YAML keys are exactly the constructor's arguments (plus _target_)
+    args = set(inspect.signature(ENCODERS[encoder]).parameters)
+    assert set(cfg.encoder.keys()) - {"_target_"} == args
+
+
+def test_trial_seed_gives_each_trial_its_own_projection():
+    cfg = make(["encoder.n_kc=300"])
+    a, b = build_model(cfg, 726, seed=0), build_model(cfg, 726, seed=1)
+    x = np.random.default_rng(0).integers(0, 255, (4, 726)).astype(np.uint8)
+    assert not (a.encode(x) == b.encode(x)).all()
+    p = trial_params(cfg, 3, 726, 300, 0.2)
+    assert p["encoder.seed"] == cfg.seed + 3 and p["encoder.n_pn"] == 726
+    assert p["trial.v_test"] == 0.2
+
+
+def test_user_keys_exist_with_documented_defaults():
+    cfg = make()
+    for key in ("encoder.n_kc", "encoder.kappa", "encoder.fan_in", "steering.alpha",
+                "trial.v_train", "trial.v_test", "trial.success_radius", "trials", "seed",
+                "world.seed"):
+        assert OmegaConf.select(cfg, key, default="absent") != "absent", key
+    assert make(["readout=mbon"]).readout.learning_rate == 1.0
+    assert cfg.trial.v_test is None                          # = 0.4 * v_train at run time
+    assert 0 < cfg.encoder.kappa < 1 and cfg.trials >= 1
+
+
+@pytest.mark.parametrize("override", ["encoder.n_kc=abc", "trials=1.5", "encoder.kappa=high",
+                                      "world.seed=x", "steering.alpha=fast"])
+def test_types_are_checked_while_composing(override):
+    with pytest.raises(ConfigCompositionException):
+        make([override])
+
+
+def test_unknown_option_is_a_composition_error():
+    with pytest.raises(MissingConfigException):
+        make(["encoder=foo"])
+
+
+@pytest.mark.parametrize("override,message", [
+    ("encoder.kappa=1.5", "encoder.kappa=1.5 is invalid: must be in (0, 1)"),
+    ("encoder.kappa=0", "encoder.kappa=0.0 is invalid: must be in (0, 1)"),
+    ("encoder.n_kc=0", "encoder.n_kc=0 is invalid: must be >= 1"),
+    ("trials=0", "trials=0 is invalid: must be >= 1"),
+    ("readout=mbon", None),
+    ("steering.alpha=0", None),
+    ("trial.success_radius=-1", "trial.success_radius=-1.0 is invalid: must be > 0 (m)"),
+])
+def test_validate_names_key_value_and_range(override, message):
+    cfg = make([override])
+    if message is None:
+        mbconfig.validate(cfg)
+        return
+    with pytest.raises(ValueError) as err:
+        mbconfig.validate(cfg)
+    assert str(err.value) == message
+
+
+def _jobs(overrides, cmdline=()):
+    cfg = make(overrides, hydra=True)
+    sweeper = GridsSweeper(grids=OmegaConf.to_container(cfg.hydra.sweeper.grids))
+    parsed = OverridesParser.create().parse_overrides([*overrides, *cmdline])
+    return [job for batch in sweeper.split_arguments(parsed, None) for job in batch]
+
+
+def test_paper_fig3_grid_is_valid_and_complete():
+    jobs = _jobs(["experiment=paper_fig3"])
+    assert len(jobs) == 3 * 8 + 8 + 1
+    assert len({tuple(j) for j in jobs}) == len(jobs)
+    lsh = [j for j in jobs if "encoder=lsh" in j]
+    assert len(lsh) == 8 and not any("kappa" in o for j in lsh for o in j)
+    perfect = [j for j in jobs if "encoder=perfect" in j]
+    assert perfect == [["encoder=perfect", "experiment=paper_fig3"]]
+    for job in (jobs[0], lsh[-1], perfect[0]):          # representative jobs compose and build
+        cfg = make(job)
+        assert cfg.trials == 100
+        mbconfig.validate(cfg)
+    assert make(jobs[0]).encoder.kappa == 0.05 and make(lsh[-1]).encoder.n_kc == 32000
+
+
+def test_command_line_narrows_every_grid():
+    jobs = _jobs(["experiment=paper_fig3"], ["encoder.n_kc=1000", "trials=5"])
+    assert len(jobs) == 3 + 1 + 1
+    assert all("trials=5" in j for j in jobs)
+    hashes = [j for j in jobs if "encoder=perfect" not in j]
+    assert all("encoder.n_kc=1000" in j for j in hashes)
+
+
+def test_memory_vs_mbon_and_smoke_grids():
+    jobs = _jobs(["experiment=memory_vs_mbon"])
+    assert len(jobs) == 2 * 2 * 4
+    assert {o for j in jobs for o in j if o.startswith("readout=")} == {"readout=memory",
+                                                                        "readout=mbon"}
+    smoke = _jobs(["experiment=smoke"])
+    assert len(smoke) == 2
+    for job in smoke:
+        cfg = make(job)
+        assert cfg.trials <= 2 and cfg.encoder.n_kc <= 1000
