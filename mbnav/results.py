@@ -19,6 +19,7 @@ import io
 import json
 import math
 import os
+import zipfile
 from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 from typing import Any
@@ -115,7 +116,7 @@ class TrialStore:
             row = json.loads(js.read_text())
             with np.load(npz) as z:
                 z.files  # noqa: B018  (reads the zip directory: fails on a truncated file)
-        except (OSError, ValueError, EOFError):
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile):
             return None
         return row if isinstance(row, dict) and row.get(TRIAL) == i else None
 
