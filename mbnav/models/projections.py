@@ -63,8 +63,9 @@ class SparseBinaryProjection(nn.Module):
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         """x (B, N_PN) float32 → a (B, N_KC) float32."""
         table = x.t().contiguous()  # (N_PN, B): one "embedding" row per PN
-        a = F.embedding_bag(self.indices, table, self.indptr[:-1], mode="sum")  # (N_KC, B)
-        return a.t()
+        a = F.embedding_bag(self.indices, table, self.indptr, mode="sum",
+                            include_last_offset=True)  # (N_KC, B)
+        return a.t().contiguous()  # (B, N_KC), row-major for the k-WTA that follows
 
     def to_dense(self) -> torch.Tensor:
         """W as a dense (N_KC, N_PN) float32 0/1 matrix, for inspection only."""

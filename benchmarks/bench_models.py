@@ -1,0 +1,53 @@
+"""Speed of the mushroom-body models on one thread (a benchmark, not a test).
+
+    python benchmarks/bench_models.py [--n-kc 1000 32000] [--repeats 7]
+
+Prints encode / novelty / step times for FlyHash, LSH and perfect memory, then the two targets of
+issue 2, measured in the same run: FlyHash encoding of a batch of 2 at N_KC = 32,000, κ = 0.05 at
+least 10× faster than LSH; novelty over 25 stored 32,000-bit items at most 100 µs per query.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import torch
+
+from mbnav.benchmarking import format_table, measure
+
+
+def _pick(rows, op, model_prefix, n_kc):
+    return next(r for r in rows if r["operation"] == op and r["model"].startswith(model_prefix)
+                and r["n_kc"] == n_kc)
+
+
+def main(argv=None) -> list[dict]:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--n-kc", type=int, nargs="+", default=[1000, 32000])
+    parser.add_argument("--repeats", type=int, default=7)
+    parser.add_argument("--number", type=int, default=20)
+    args = parser.parse_args(argv)
+    torch.set_num_threads(1)
+    rows = []
+    for n_kc in args.n_kc:
+        rows += measure(n_kc, repeats=args.repeats, number=args.number)
+    print(f"torch {torch.__version__}, {torch.get_num_threads()} thread")
+    print(format_table(rows))
+    if 32000 in args.n_kc:
+        fh = _pick(rows, "encode", "flyhash", 32000)["us_per_call"]
+        lsh = _pick(rows, "encode", "lsh", 32000)["us_per_call"]
+        nov = _pick(rows, "novelty", "flyhash k=0.05", 32000)
+        per_query = nov["us_per_call"] / nov["batch"]
+        print()
+        print(f"FlyHash vs LSH encode, batch 2, N_KC=32000: {fh:.0f} us vs {lsh:.0f} us "
+              f"-> FlyHash {lsh / fh:.1f}x faster (target >= 10x: "
+              f"{'met' if lsh / fh >= 10 else 'MISSED'})")
+        print(f"Hamming novelty over 25 stored 32000-bit items: {per_query:.1f} us per query "
+              f"(target <= 100 us: {'met' if per_query <= 100 else 'MISSED'})")
+        step = _pick(rows, "step", "flyhash k=0.05", 32000)["us_per_call"]
+        print(f"FlyHash + stored memory, whole novelty(left, right) step: {step:.0f} us")
+    return rows
+
+
+if __name__ == "__main__":
+    main()
