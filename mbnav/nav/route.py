@@ -6,15 +6,13 @@ literally its 25 snapshots every 0.5 s would cover only ~2.3 m, too short for it
 routes here keep the paper's timing (25 snapshots, t = 0, 0.5, ..., 12.0 s) and pick v_train so the
 route has the paper's geometry; the test speed keeps the paper's ratio v_test / v_train = 0.4.
 
-``ROUTES["paper"]``: the paper's bedroom <-> living-room route (the paper drives (−0.20, 1.00) ->
-(−3.07, −0.72); this one drives the same corridor the other way): start (−3.00, −0.60) in the
-bedroom heading north, 0.95 m north, a 90° right turn of radius 0.60 m through the bedroom doorway,
-2.40 m east along y = 0.95 past the kitchen counter to the end (0.00, 0.95). Length 4.29 m,
-v_train = 0.358 m/s, ω = 0.60 rad/s in the turn (the prototype's 0.6), 12.0 s. Start and end are
-3.35 m apart and the bedroom wall rules out the straight line. A blind robot (ω = 0) drives north
-into the bedroom wall and stays ~3 m from the end, far outside the 2 m success radius. (A version
-ending in the bedroom would leave the blind robot, which drives straight through the doorway
-heading west, only ~2 m from the end.)
+``ROUTES["paper"]``: the paper's living-room -> bedroom route ((−0.20, 1.00) -> (−3.07, −0.72)
+in the paper): start (−0.20, 0.90) heading west, 2.05 m west along y = 0.90 past the kitchen
+counter, a 90° left turn of radius 0.65 m through the bedroom doorway, 1.90 m south to the end
+(−2.90, −1.65). Length 4.97 m, v_train = 0.414 m/s (ω = 0.64 rad/s in the turn), 12.0 s. Start and
+end are 3.68 m apart and the bedroom wall rules out the straight line. The south leg is longer than
+the paper's so that a blind robot (ω = 0), which drives straight west into the wardrobe, stays
+~2.6 m from the end, outside the 2 m success radius.
 
 ``ROUTES["living"]``: a second route in the living room (start (−1.10, 0.30) heading south, 1.2 m
 south, 90° left turn of radius 0.5 m, 1.2 m east), used as the "memory of a different route" control.
@@ -101,13 +99,13 @@ def from_legs(name: str, start, legs, v: float) -> Route:
     return Route(name, start, cmds)
 
 
-_PAPER_LEGS = [("straight", 0.95), ("turn", -90, 0.60), ("straight", 2.40)]
-_PAPER_LENGTH = 0.95 + 2.40 + (math.pi / 2) * 0.60
-V_TRAIN = _PAPER_LENGTH / 12.0  # 0.358 m/s: 12.0 s of driving, 25 snapshots every 0.5 s
+_PAPER_LEGS = [("straight", 2.05), ("turn", 90, 0.65), ("straight", 1.90)]
+_PAPER_LENGTH = 2.05 + 1.90 + (math.pi / 2) * 0.65
+V_TRAIN = _PAPER_LENGTH / 12.0  # 0.414 m/s: 12.0 s of driving, 25 snapshots every 0.5 s
 V_TEST = 0.4 * V_TRAIN
 
 ROUTES: dict[str, Route] = {
-    "paper": from_legs("paper", (-3.00, -0.60, math.pi / 2), _PAPER_LEGS, V_TRAIN),
+    "paper": from_legs("paper", (-0.20, 0.90, math.pi), _PAPER_LEGS, V_TRAIN),
     "living": from_legs("living", (-1.10, 0.30, -math.pi / 2),
                         [("straight", 1.20), ("turn", 90, 0.50), ("straight", 1.20)], V_TRAIN),
 }
