@@ -1,0 +1,73 @@
+"""World geometry, simulation construction and bad-input errors (mbnav.sim)."""
+
+import json
+
+import numpy as np
+import pytest
+
+from mbnav.sim import Simulation, apartment, make_world
+
+
+def test_apartment_layout_and_seed_determinism():
+    w0, w0b, w1 = apartment(0), apartment(0), apartment(1)
+    assert w0.bounds == (-4.02, 1.94, -4.12, 3.51)
+    assert w0.to_dict() == w0b.to_dict()
+    assert w0.to_dict() != w1.to_dict()  # colours / pictures differ with the seed
+    names = {b.name for b in w0.obstacles}
+    assert {"bed", "sofa", "counter", "wall_bed_east_m", "wardrobe"} <= names
+    assert sum(b.name.startswith("window") for b in w0.decor) == 6
+    assert sum(b.name.startswith("picture") for b in w0.decor) == 10
+    json.dumps(w0.to_dict())
+
+
+def test_is_free_and_occupancy_agree():
+    w = apartment(0)
+    assert w.is_free(-0.2, 0.9, 0.28)          # route start
+    assert not w.is_free(-3.7, -1.0, 0.1)      # on the bed
+    assert not w.is_free(-2.08, 0.0, 0.1)      # in the bedroom wall
+    assert w.is_free(-2.08, 0.95, 0.28)        # in the doorway
+    assert not w.is_free(5.0, 0.0, 0.0)        # outside
+    grid, (x0, y0), res = w.occupancy(0.05)
+    assert grid.shape == (int(np.ceil(7.63 / 0.05)), int(np.ceil(5.96 / 0.05)))
+    i, j = int((0.9 - y0) / res), int((-0.2 - x0) / res)
+    assert not grid[i, j]
+    i, j = int((-1.0 - y0) / res), int((-3.7 - x0) / res)
+    assert grid[i, j]
+    inflated, _, _ = w.occupancy(0.05, inflate=0.28)
+    assert inflated.sum() > grid.sum()
+    with pytest.raises(ValueError, match="resolution"):
+        w.occupancy(0.0)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"fov_deg": 0.0}, "fov_deg"), ({"fov_deg": 180.0}, "fov_deg"),
+    ({"render_size": 32}, "render_size"), ({"control_dt": 0.1003}, "control_dt"),
+    ({"world": "castle"}, "world"),
+])
+def test_bad_simulation_arguments(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        Simulation(0, **kwargs)
+
+
+def test_reset_rejects_furniture_and_outside_and_renders():
+    with Simulation(0) as sim:
+        with pytest.raises(ValueError, match="overlaps bed"):
+            sim.reset(-3.7, -1.0, 0.0)
+        with pytest.raises(ValueError, match="inside the world"):
+            sim.reset(1.9, 0.0, 0.0)
+        sim.reset(-0.2, 0.9, np.pi)
+        img = sim.render()
+        assert img.shape == (64, 64, 3) and img.dtype == np.uint8
+        assert img.std() > 10  # a structured view, not a blank frame
+        np.testing.assert_array_equal(img, sim.render_at(*sim.pose()))
+        assert sim.settings()["fov_deg"] == 90.0
+
+
+def test_collision_with_wall_is_reported():
+    with Simulation(0, world="empty") as sim:
+        sim.reset(4.5, 0.0, 0.0)  # 0.22 m from the east wall's face
+        hits = []
+        for _ in range(10):
+            hits += sim.step(0.3, 0.0)
+        assert hits == ["wall_east"]
+        assert make_world("empty").is_free(0.0, 0.0, 0.28)
