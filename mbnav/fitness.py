@@ -75,6 +75,9 @@ def resolve_route(spec, world, speed: float | None = None):
     if isinstance(spec, str) and spec in WAYPOINT_ROUTES and spec not in ROUTES:
         return plan_route(world, WAYPOINT_ROUTES[spec], speed=v, name=spec)
     if isinstance(spec, str) and ";" not in spec:
+        if spec not in ROUTES:
+            raise ValueError(f"route={spec!r} is invalid: must be one of {sorted(ROUTES)} "
+                             f"(scripted), {sorted(WAYPOINT_ROUTES)} (planned) or 'x,y;x,y;...'")
         return get_route(spec)
     pts = spec
     if isinstance(spec, str):
@@ -124,11 +127,12 @@ def _as_tensor(views):
 
 
 # ------------------------------------------------------------------ one world seed × route
-def _trial_rows(job, sim, training, vision, pms, v_test: float) -> list[dict]:
-    """All controllers × trials of one cell; trial t shares its start-pose noise across them."""
+def _trial_rows(job, sim, training, vision, pms, v_test: float) -> tuple[list, dict]:
+    """All controllers × trials of one cell; trial t shares its start-pose noise across them.
+    Returns the summary rows and, per controller, the (T, 2) paths of its trials."""
     from mbnav.nav.trial import Noise, run_trial
 
-    rows = []
+    rows, paths = [], {c: [] for c in CONTROLLERS}
     for t in range(job["trials"]):
         fh = flyhash(training.views, job["n_kc"], job["kappa"], seed=t)
         for ctrl in CONTROLLERS:
@@ -140,7 +144,8 @@ def _trial_rows(job, sim, training, vision, pms, v_test: float) -> list[dict]:
                             noise=Noise(**job["noise"]), rng=rng)
             rows.append({"world_seed": job["world_seed"], "route": job["label"],
                          "controller": ctrl, "trial": t, **res.summary()})
-    return rows
+            paths[ctrl].append(np.stack([res.x, res.y], axis=1).astype(np.float32))
+    return rows, paths
 
 
 def familiarity_scores(offsets_deg, novelty) -> tuple[float, float]:
@@ -214,14 +219,15 @@ def run_cell(job: dict) -> dict:
         training = train(sim, route, vision)
         pms = {f"pm_{m}": perfect_memory(training.views, m) for m in METRICS}
         v_test = job["v_test"] or 0.4 * max(abs(c[0]) for c in route.commands)
-        rows = _trial_rows(job, sim, training, vision, pms, v_test)
+        rows, paths = _trial_rows(job, sim, training, vision, pms, v_test)
         models = {**pms, "flyhash": flyhash(training.views, job["n_kc"], job["kappa"], seed=0)}
         fam = _familiarity(job, sim, training, vision, models)
         idx = _pose_indices(len(training.snapshot_poses), job["n_views"])
         poses = np.asarray(training.snapshot_poses)[idx]
         rgb = [sim.render_at(*map(float, p)) for p in poses]
         world = sim.world.to_dict()
-    return {"job": job, "trials": rows, "familiarity": fam, "view_poses": poses, "rgb": rgb,
+    return {"job": job, "trials": rows, "paths": paths, "familiarity": fam, "view_poses": poses,
+            "rgb": rgb,
             "grey": [vision.process(im) for im in rgb], "path": np.asarray(training.path),
             "route_length": float(training.length), "world": world,
             "seconds": time.perf_counter() - t0}
@@ -318,13 +324,41 @@ def plot_views(res: dict):
         axes[0, k].imshow(res["rgb"][k])
         axes[0, k].set_title(f"({x:.1f}, {y:.1f}) {np.degrees(th):.0f}°", fontsize=7)
         axes[1, k].imshow(res["grey"][k], cmap="gray", vmin=0, vmax=255)
-        for c in (5, 11, 21.5, 26.5):  # field edges: left 0-21, middle 5-26, right 11-32
+        for c in (4.5, 10.5, 21.5, 26.5):  # field edges: left 0-21, middle 5-26, right 11-32
             axes[1, k].axvline(c, color="tab:red", lw=0.4, alpha=0.6)
         for a in axes[:, k]:
             a.set_xticks([])
             a.set_yticks([])
     job = res["job"]
     fig.suptitle(f"views along route {job['label']}, world seed {job['world_seed']}", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def plot_trajectories(res: dict):
+    """Top-down map per controller: training path (black) and trial paths (green: success)."""
+    from matplotlib.figure import Figure
+
+    from mbnav.analysis import draw_world
+
+    job = res["job"]
+    df = pd.DataFrame(res["trials"])
+    fig = Figure(figsize=(3.0 * len(CONTROLLERS), 3.8))
+    axes = fig.subplots(1, len(CONTROLLERS), squeeze=False)[0]
+    world = {**res["world"], "start": res["path"][0, 1:3].tolist(),
+             "end": res["path"][-1, 1:3].tolist()}
+    for ax, ctrl in zip(axes, CONTROLLERS, strict=True):
+        draw_world(ax, world, success_radius=job["success_radius"])
+        ax.plot(res["path"][:, 1], res["path"][:, 2], color="k", lw=1.5)
+        ok = df[df.controller == ctrl].success.tolist()
+        for xy, good in zip(res["paths"][ctrl], ok, strict=True):
+            ax.plot(xy[:, 0], xy[:, 1], color="tab:green" if good else "tab:red", lw=0.8)
+        ax.set_title(f"{ctrl}: {sum(ok)}/{len(ok)}", fontsize=8)
+        ax.set_aspect("equal")
+        ax.set_xlabel("")
+        ax.set_ylabel("")
+    fig.suptitle(f"trials, route {job['label']}, world seed {job['world_seed']}", fontsize=9)
+    fig.tight_layout()
     return fig
 
 
@@ -363,7 +397,8 @@ def save_figures(results: list[dict], out: Path) -> list[Path]:
     paths = []
     for res in results:
         tag = f"s{res['job']['world_seed']}_{res['job']['label']}"
-        for kind, fn in (("views", plot_views), ("familiarity", plot_familiarity)):
+        for kind, fn in (("views", plot_views), ("familiarity", plot_familiarity),
+                         ("trajectories", plot_trajectories)):
             if kind == "familiarity" and not len(res["familiarity"]["poses"]):
                 continue
             path = out / f"{kind}_{tag}.png"

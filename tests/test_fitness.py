@@ -77,7 +77,7 @@ def test_fitness_small_grid_runs_and_returns_expected_columns(tmp_path):
     assert cells.rf_error_deg.isin([0, 30, 60]).all()
     trials = pd.read_csv(tmp_path / "trials.csv")
     assert len(trials) == 2 * len(F.CONTROLLERS)
-    for kind in ("views", "familiarity"):
+    for kind in ("views", "familiarity", "trajectories"):
         assert (tmp_path / f"{kind}_s0_paper.png").stat().st_size > 1000
     assert "pm_euclidean" in (tmp_path / "summary.md").read_text()
     # trials differ through the start-pose noise: trial 0 and 1 of a controller start apart

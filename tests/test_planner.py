@@ -146,3 +146,32 @@ def test_plan_route_passes_a_one_metre_doorway():
     poses = P.replay(route.start, route.commands)
     assert poses[:, 0].min() < 1.9 and poses[:, 0].max() > 2.1
     assert P.clearance_along(two_rooms(), poses).min() > RADIUS
+
+
+# ------------------------------------------------------------------ the apartment
+@pytest.mark.parametrize("seed", range(5))
+def test_named_routes_plan_on_every_apartment_seed(seed):
+    from mbnav.sim.apartment import apartment
+
+    world = apartment(seed)
+    for name, wp in P.WAYPOINT_ROUTES.items():
+        route = P.plan_route(world, wp, speed=0.4, name=name)
+        poses = P.replay(route.start, route.commands, step=0.01)
+        assert P.clearance_along(world, poses).min() > RADIUS, name
+        assert math.hypot(*(poses[-1, :2] - np.asarray(wp[-1]))) < 0.1, name
+
+
+def test_planned_route_is_collision_free_in_physics():
+    """Driven by the PyBullet robot (train raises on any contact), the route ends near its goal.
+
+    Physics adds wheel slip on turns; 0.15 m is still small next to the 1-2 m success radius.
+    """
+    from mbnav.nav import V_TRAIN, Vision, train
+    from mbnav.sim import Simulation
+
+    wp = P.WAYPOINT_ROUTES["living_u"]
+    with Simulation(0) as sim:
+        route = P.plan_route(sim.world, wp, speed=V_TRAIN, name="living_u")
+        training = train(sim, route, Vision())
+        assert P.clearance_along(sim.world, training.path[:, 1:3]).min() > RADIUS
+    assert math.hypot(training.end[0] - wp[-1][0], training.end[1] - wp[-1][1]) < 0.15

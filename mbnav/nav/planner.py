@@ -34,18 +34,24 @@ import numpy as np
 
 ROBOT_RADIUS = 0.28  # m, Simulation(base_radius=0.28)
 GRID_RESOLUTION = 0.05  # m per occupancy cell
-MAX_CURVATURE = 2.5  # 1/m: turning radius >= 0.4 m (the paper's route turns at ~0.55 m)
+MAX_CURVATURE = 1.8  # 1/m: turning radius >= 0.55 m, as the paper route's turns
 # (look-ahead m, max curvature 1/m) tried in this order; the first whose path keeps
 # robot_radius + clearance/2 from every obstacle wins, else the one with the largest clearance.
-CANDIDATES = ((0.5, 2.5), (0.75, 2.5), (0.35, 2.5), (1.0, 2.5), (0.25, 2.5),
+# Gentle settings first (round corners are easier to follow by familiarity), tight ones last.
+CANDIDATES = ((0.75, 1.8), (0.5, 1.8), (1.0, 1.8), (0.35, 1.8),
+              (0.75, 2.5), (0.5, 2.5), (1.0, 2.5), (0.35, 2.5), (0.25, 2.5),
               (0.35, 4.0), (0.25, 4.0), (0.15, 4.0))
 OMEGA_STEP = 0.01  # rad/s: ω is rounded to this grid so that straight stretches merge
 
-# Named waypoint routes for the apartment (planned per world by ``plan_route``):
-# bedroom_out leaves the bedroom north, turns east through the doorway (x = -2.08, y 0.45-1.45)
-# and crosses the living room south-east; about 5.0 m, so with the paper's v_train it lasts ~10.6 s.
-# A blind robot keeps the start heading north and ends > 3 m from the end.
+# Named waypoint routes for the apartment, planned per world by ``plan_route`` (at the paper's
+# v_train = 0.473 m/s; lengths measured on world seed 0):
+# * living_u: a U through the living room: east along the sofa's north side, north past the dining
+#   table's west end, west to the floor lamp; 3.6 m, 7.6 s. A blind robot keeps heading east and
+#   ends ~2.9 m from the end (outside the 2 m success radius).
+# * bedroom_out: north out of the bedroom, east through its doorway (x = -2.08, y 0.45-1.45), then
+#   south-east across the living room; 5.0 m, 10.6 s. Blind: heads north, ends > 3 m away.
 WAYPOINT_ROUTES = {
+    "living_u": [(-0.6, -1.45), (0.3, -1.4), (0.3, 0.0), (-1.2, 0.2)],
     "bedroom_out": [(-3.0, -0.3), (-2.9, 0.95), (-1.3, 0.9), (-0.5, -1.3)],
 }
 
