@@ -293,3 +293,74 @@ def test_world_json_has_route_endpoints(tiny_results):
     xmin, xmax, ymin, ymax = world_bounds(world)
     assert start is not None and end is not None
     assert xmin < start[0] < xmax and ymin < end[1] < ymax
+
+
+# --- capacity (the one analysis module that builds models) ----------------------------------------
+def test_route_views_are_the_runs_training_views(tiny_results):
+    views = an.route_views(tiny_results)
+    poses = an.load_training(tiny_results / "0")["snapshot_poses"]
+    assert views.dtype == np.uint8 and views.shape == (len(poses), 726)
+    assert views.std() > 5                     # real images, not blanks
+
+
+def test_false_familiar_rates_against_formula_on_real_views(tiny_results):
+    from mbnav import theory
+
+    views = an.route_views(tiny_results)
+    t = an.false_familiar_rates(views, n_kcs=[40, 400], kappa=0.1, n_seeds=4, n_random=100)
+    assert list(t["n_kc"]) == [40, 400] and (t["m"] == (len(views) + 1) // 2).all()
+    np.testing.assert_allclose(t["predicted"], [theory.p_err(m, n, 0.1)
+                                                for m, n in zip(t["m"], t["n_kc"], strict=True)])
+    # independent k-subsets follow the exact fixed-k formula (within sampling error)
+    se = np.sqrt(t["predicted_fixed_k"] * (1 - t["predicted_fixed_k"]) / (4 * 100))
+    assert (abs(t["control"] - t["predicted_fixed_k"]) < 4 * se + 0.02).all()
+    # correlated route views: held-out views look familiar far more often than the formula says
+    assert (t["route"] > t["predicted"] + 0.2).all()
+    # alike route views depress fewer KCs than independent views would
+    assert (t["depressed_fraction"] < t["independent_depressed_fraction"]).all()
+    fig = an.plot_false_familiar(t)
+    ax = fig.axes[0]
+    assert ax.get_xscale() == "log" and "κ = 0.1" in ax.get_title()
+    route = next(ln for ln in ax.get_lines() if ln.get_label().endswith("held-out route views"))
+    np.testing.assert_allclose(route.get_ydata(), t["route"])
+
+
+def test_false_familiar_rates_rejects_bad_input():
+    with pytest.raises(ValueError, match="views.shape"):
+        an.false_familiar_rates(np.zeros((1, 726), np.uint8), [100])
+    with pytest.raises(ValueError, match="n_seeds"):
+        an.false_familiar_rates(np.zeros((4, 726), np.uint8), [100], n_seeds=0)
+
+
+# --- tables -------------------------------------------------------------------------------------
+def test_model_size_table_matches_paper_table1():
+    t = an.model_size_table(n_pn=726, n_kcs=[16000, 32000], kappa=0.05, n_items=25)
+    fh = t[t["model"] == "FlyHash κ=0.05"].set_index("N_KC")
+    lsh = t[t["model"] == "LSH"].set_index("N_KC")
+    assert fh.loc[32000, "W bits (paper)"] == 726 * 32000          # binary W
+    assert lsh.loc[32000, "W bits (paper)"] == 64 * 726 * 32000    # 64-bit reals
+    assert fh.loc[32000, "item bits"] == 32000
+    assert fh.loc[32000, "item entropy bound"] == pytest.approx(0.2864 * 32000, rel=1e-3)
+    assert fh.loc[32000, "item bits (index list)"] == pytest.approx(0.8 * 32000)  # paper §4
+    perfect = t[t["model"] == "PerfectMemory"].iloc[0]
+    assert perfect["item bits"] == 5808 and perfect["W bits (paper)"] == 0
+    assert len(t) == 5
+
+
+def test_operation_table_matches_paper_table2():
+    t = an.operation_table(n_pn=726, n_kcs=[1000], kappa=0.05).set_index("model")
+    assert t.loc["FlyHash κ=0.05", "encoding: addition"] == 9 * 1000
+    assert t.loc["FlyHash κ=0.05", "encoding: multiplication"] == 0
+    assert t.loc["FlyHash κ=0.05", "evaluating: addition"] == pytest.approx(2 * 0.05 * 1000)
+    assert t.loc["LSH", "encoding: multiplication"] == 726 * 1000
+    assert t.loc["LSH", "encoding: addition"] == 725 * 1000
+    assert t.loc["PerfectMemory", "evaluating: multiplication"] == 727
+    assert t.loc["PerfectMemory", "evaluating: addition"] == 2 * 726 - 1
+
+
+def test_step_time_table_from_runs(df):
+    t = an.step_time_table(df)
+    assert t["trials"].sum() == len(df)
+    assert (t["median step (ms)"] > 0).all()
+    with pytest.raises(ValueError, match="time_per_step_s"):
+        an.step_time_table(df.drop(columns=["time_per_step_s"]))

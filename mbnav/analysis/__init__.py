@@ -39,14 +39,22 @@ from .performance import (
 )
 from .stats import success_table, wilson_interval
 from .summary import config_table, to_markdown
-from .tables import model_size_table, operation_table, step_time_table
+from .tables import (
+    model_size_table,
+    operation_table,
+    operations_with_times,
+    step_time_table,
+    timing_table,
+)
 from .trajectories import final_xy, plot_final_positions, plot_trajectories, save_run_figures
 from .worldmap import draw_world
 
 __all__ = [
     "model_size_table",
     "operation_table",
+    "operations_with_times",
     "step_time_table",
+    "timing_table",
     "add_memory_bits",
     "capacity_table",
     "false_familiar_rates",

@@ -2,11 +2,13 @@
 and time tables: measured encode/novelty times and the per-step times recorded by runs.
 
 ``mbnav.theory`` is pure Python (no torch), so these tables import nothing heavy; only
-:func:`timing_table` builds real models (lazily, through the models' own timing function).
+:func:`timing_table` builds real models (lazily, through ``mbnav.benchmarking.measure``) — with
+``capacity``, the only places in ``mbnav.analysis`` that touch torch.
 """
 
 from __future__ import annotations
 
+import numpy as np
 import pandas as pd
 
 from mbnav import theory
@@ -45,7 +47,9 @@ def model_size_table(n_pn: int = 726, n_kcs: list[int] = (1000, 4000, 16000, 320
                 f"memory bits ({n_items} items)": size["memory"],
                 "MBON bits": None if enc == "perfect" else theory.mbon_bits(n_kc),
             })
-    return pd.DataFrame(rows)
+    t = pd.DataFrame(rows)
+    t["N_KC"], t["MBON bits"] = t["N_KC"].astype("Int64"), t["MBON bits"].astype("Int64")
+    return t
 
 
 def operation_table(n_pn: int = 726, n_kcs: list[int] = (1000, 4000, 16000, 32000),
@@ -64,7 +68,9 @@ def operation_table(n_pn: int = 726, n_kcs: list[int] = (1000, 4000, 16000, 3200
             for phase, counts in ops.items():
                 row.update({f"{phase}: {op}": v for op, v in counts.items()})
             rows.append(row)
-    return pd.DataFrame(rows)
+    t = pd.DataFrame(rows)
+    t["N_KC"] = t["N_KC"].astype("Int64")
+    return t
 
 
 def step_time_table(df: pd.DataFrame) -> pd.DataFrame:
@@ -76,3 +82,62 @@ def step_time_table(df: pd.DataFrame) -> pd.DataFrame:
     out = pd.DataFrame({"trials": g.size(), "median step (ms)": 1e3 * g.median(),
                         "p90 step (ms)": 1e3 * g.quantile(0.9)})
     return out.reset_index()
+
+
+def _label(bench_name: str) -> str:
+    """``mbnav.benchmarking`` model names → this package's ``model`` labels."""
+    if bench_name.startswith("perfect"):
+        return "PerfectMemory"
+    if bench_name.startswith("lsh"):
+        return "LSH"
+    name = bench_name.replace("flyhash k=", "FlyHash κ=")
+    return name
+
+
+def timing_table(n_pn: int = 726, n_kcs: list[int] = (1000, 4000), kappa: float = 0.05,
+                 n_stored: int = 25, batch: int = 2, repeats: int = 5,
+                 number: int = 10) -> pd.DataFrame:
+    """Measured µs per image to encode, to compute novelty against ``n_stored`` items, and both
+    (a control step's model work), per model and N_KC, on one torch thread.
+
+    Builds real models through ``mbnav.benchmarking.measure`` (imported lazily: it needs torch),
+    the models engineer's timing function, so the notebook and ``benchmarks/`` agree.
+    """
+    from mbnav.benchmarking import measure
+
+    rows = []
+    for n_kc in n_kcs:
+        rows += measure(int(n_kc), n_pn=n_pn, kappa=kappa, batch=batch, n_items=n_stored,
+                        repeats=repeats, number=number, threads=1)
+    raw = pd.DataFrame(rows)
+    raw["model"] = raw["model"].map(_label)
+    raw["N_KC"] = raw["n_kc"].where(raw["model"] != "PerfectMemory")
+    raw = raw[(raw["model"] != "PerfectMemory") | (raw["n_kc"] == n_kcs[0])]
+    t = raw.pivot_table(index=["model", "N_KC"], columns="operation", values="us_per_image",
+                        dropna=False, aggfunc="first").reset_index()
+    t = t.dropna(subset=[c for c in ("novelty", "step") if c in t.columns], how="all")
+    t.columns.name = None
+    t = t.rename(columns={"encode": "encode (µs/image)", "novelty": "novelty (µs/image)",
+                          "step": "encode + novelty (µs/image)"})
+    t["N_KC"] = t["N_KC"].astype("Int64")
+    return t.reset_index(drop=True)
+
+
+def operations_with_times(ops: pd.DataFrame, times: pd.DataFrame) -> pd.DataFrame:
+    """Table 2 (``operation_table``) with the measured times (``timing_table``) beside it.
+
+    Rows are matched on model and N_KC (perfect memory on model alone). An MBON row keeps its
+    encoder's encoding counts; its evaluating counts are left empty (Table 2 counts distances to
+    stored items, not the MBON's Σ w·y).
+    """
+    times = times.copy()
+    key = times["model"].str.replace(" + MBON", "", regex=False)
+    perfect = key == "PerfectMemory"
+    ops = ops.copy()
+    ops_perfect = ops["model"] == "PerfectMemory"
+    ops["_key"] = ops["model"] + ":" + ops["N_KC"].astype(str).where(~ops_perfect, "")
+    times["_key"] = key + ":" + times["N_KC"].astype(str).where(~perfect, "")
+    out = times.merge(ops.drop(columns=["model", "N_KC"]), on="_key", how="outer")
+    mbon = out["model"].str.endswith("+ MBON").fillna(False)
+    out.loc[mbon, [c for c in out.columns if c.startswith("evaluating:")]] = np.nan
+    return out.drop(columns="_key")
