@@ -128,12 +128,12 @@ def run(cfg: DictConfig, run_dir: str | Path | None = None) -> dict:
 
     Returns ``{"run_dir", "rows", "summary"}``; writes the files of docs/architecture.md.
     """
+    _config.validate(cfg)
     import torch
 
     from mbnav.analysis import save_run_figures, wilson_interval
     from mbnav.nav import Noise, Vision, get_route, train
 
-    _config.validate(cfg)
     run_dir = _writable(Path(run_dir) if run_dir is not None else _output_dir())
     torch.set_num_threads(cfg.threads)
     vision = Vision(**cfg.vision)
@@ -201,9 +201,10 @@ def main(cfg: DictConfig) -> dict:
     try:
         out = run(cfg)
     except ValueError as err:
-        if HydraConfig.get().mode == RunMode.RUN:   # one line, exit 1, no traceback
-            raise SystemExit(f"mbnav.run: error: {one_line(err)}") from None
-        raise
+        if HydraConfig.get().mode != RunMode.RUN:   # multirun: the sweep reports it
+            raise
+        print(f"mbnav.run: error: {one_line(err)}", file=sys.stderr)   # one line, no traceback
+        raise SystemExit(2) from None
     print(res.format_summary(out["summary"], _title(out["run_dir"])), flush=True)
     return out["summary"]
 

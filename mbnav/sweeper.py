@@ -11,7 +11,9 @@ concatenates the jobs::
 
 Overrides from the command line (and ``hydra.sweeper.params``) join every grid; where a grid
 has the same key, the command line wins (``encoder.n_kc=1000`` narrows every hash grid).
-With ``grids`` empty it behaves exactly as the basic sweeper.
+With ``grids`` empty it expands like the basic sweeper. Before launching, every job's config
+is composed and range-checked (:func:`mbnav.config.validate`), so a bad value in one job stops
+the sweep before any job runs.
 """
 
 from __future__ import annotations
@@ -57,6 +59,14 @@ class GridsSweeper(BasicSweeper):
         if max_batch_size is None:
             return [jobs]
         return list(BasicSweeper.split_overrides_to_chunks(jobs, max_batch_size))
+
+    def validate_batch_is_legal(self, batch: Sequence[Sequence[str]]) -> None:
+        """Compose every job of ``batch`` and check its ranges before any job starts."""
+        from mbnav.config import validate
+
+        for overrides in batch:
+            validate(self.hydra_context.config_loader.load_sweep_config(
+                master_config=self.config, sweep_overrides=list(overrides)))
 
 
 def _sweep_string(value: object) -> str:
