@@ -12,7 +12,7 @@ import numpy as np
 
 
 def project(points: np.ndarray, path: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Distances (P,) and arc-length positions (P,) of ``points`` (P, 2) on the polyline (S+1, 2)."""
+    """Distances (P,) and arc-length positions (P,) of ``points`` (P, 2) on a polyline (S+1, 2)."""
     a, b = path[:-1], path[1:]  # (S, 2)
     ab = b - a
     seg = np.hypot(ab[:, 0], ab[:, 1])

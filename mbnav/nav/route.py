@@ -15,7 +15,8 @@ the paper's so that a blind robot (ω = 0), which drives straight west into the 
 ~2.6 m from the end, outside the 2 m success radius.
 
 ``ROUTES["living"]``: a second route in the living room (start (−1.10, 0.30) heading south, 1.2 m
-south, 90° left turn of radius 0.5 m, 1.2 m east), used as the "memory of a different route" control.
+south, 90° left turn of radius 0.5 m, 1.2 m east), used as the "memory of a different route"
+control.
 """
 
 from __future__ import annotations
@@ -34,7 +35,8 @@ class Route:
         if len(self.start) != 3:
             raise ValueError(f"start={self.start} is invalid: must be (x, y, theta)")
         if not self.commands:
-            raise ValueError(f"commands={self.commands} is invalid: must hold >= 1 (v, ω, duration)")
+            raise ValueError(f"commands={self.commands} is invalid: must hold >= 1 "
+                             "(v, omega, duration)")
         for c in self.commands:
             if len(c) != 3 or not c[2] > 0:
                 raise ValueError(f"command={c} is invalid: must be (v, omega, duration > 0)")
@@ -53,7 +55,7 @@ class Route:
         return max(abs(c[0]) for c in self.commands)
 
     def scaled(self, v: float) -> Route:
-        """The same geometry driven at top linear speed ``v``: v, ω × k and durations ÷ k, k = v/speed."""
+        """The same geometry at top linear speed ``v``: v, ω × k, durations ÷ k, k = v/speed."""
         if not v > 0:
             raise ValueError(f"v={v} is invalid: must be > 0")
         k = v / self.speed()
@@ -87,7 +89,7 @@ class Route:
 
 
 def from_legs(name: str, start, legs, v: float) -> Route:
-    """Route from legs ``("straight", metres)`` or ``("turn", degrees CCW, radius m)`` at speed v."""
+    """Route from legs ``("straight", m)`` or ``("turn", degrees CCW, radius m)`` at speed v."""
     cmds = []
     for leg in legs:
         if leg[0] == "straight":

@@ -64,7 +64,8 @@ def _drive(sim, route: Route, vision: Vision, every: int):
         x, y, th = sim.pose()
         path.append((k * dt, x, y, th))
         if not sim.world.inside(x, y, rad):
-            raise ValueError(f"route={route.name!r} is invalid: it leaves the world at t={k * dt:.1f}"
+            raise ValueError(f"route={route.name!r} is invalid: it leaves the world at "
+                             f"t={k * dt:.1f}"
                              f" s, pose ({x:.2f}, {y:.2f}); must stay inside {sim.world.bounds}")
         if k % every == 0:
             views.append(vision.fields(sim.render())["middle"])
@@ -73,7 +74,8 @@ def _drive(sim, route: Route, vision: Vision, every: int):
             break
         hit = sim.step(*route.command_at((k + 0.5) * dt))
         if hit:
-            raise ValueError(f"route={route.name!r} is invalid: it collides with {', '.join(hit)} at "
+            raise ValueError(f"route={route.name!r} is invalid: it collides with "
+                             f"{', '.join(hit)} at "
                              f"t={(k + 1) * dt:.1f} s; must be collision-free")
     return np.array(views, np.uint8), np.array(poses), np.array(path)
 

@@ -27,10 +27,12 @@ class Vision:
         if int(blur) != blur or blur < 1:
             raise ValueError(f"blur={blur} is invalid: must be a positive integer")
         if int(field_width) != field_width or not 1 <= field_width <= size:
-            raise ValueError(f"field_width={field_width} is invalid: must be an integer in [1, {size}]")
+            raise ValueError(f"field_width={field_width} is invalid: must be an integer in "
+                             f"[1, {size}]")
         for name, c in (("left", left), ("middle", middle), ("right", right)):
             if int(c) != c or c < 0 or c + field_width > size:
-                raise ValueError(f"{name}={c} is invalid: field columns [{name}, {name}+field_width="
+                raise ValueError(f"{name}={c} is invalid: field columns "
+                                 f"[{name}, {name}+field_width="
                                  f"{field_width}) must fit in [0, {size}]")
         self.size, self.blur, self.field_width = int(size), int(blur), int(field_width)
         self.columns = {"left": int(left), "middle": int(middle), "right": int(right)}
@@ -57,7 +59,8 @@ class Vision:
     def split(self, view: np.ndarray) -> dict[str, np.ndarray]:
         """(size, size) view -> {'left', 'middle', 'right'}: (size·field_width,) uint8 each."""
         w = self.field_width
-        return {k: np.ascontiguousarray(view[:, c:c + w]).reshape(-1) for k, c in self.columns.items()}
+        return {k: np.ascontiguousarray(view[:, c:c + w]).reshape(-1)
+                for k, c in self.columns.items()}
 
     def fields(self, rgb: np.ndarray) -> dict[str, np.ndarray]:
         return self.split(self.process(rgb))

@@ -21,7 +21,8 @@ near-black (0.08) or near-white (0.95) pictures of 0.4-1.0 m hung at 1.0-1.7 m, 
 (0.05-0.25) for sofa, TV cabinet, counters, shelves, wardrobe and cabinets, light bed, fridge and
 tables. No fine floor or ceiling texture (TinyRenderer would alias it).
 
-The seed varies colours, picture placement and a small jitter of movable furniture, deterministically.
+The seed varies colours, picture placement and a small jitter of movable furniture,
+deterministically.
 Furniture keeps clear of the routes in :mod:`mbnav.nav.route`.
 """
 
@@ -95,7 +96,8 @@ PICTURE_FACES = [
 ]
 
 # Faces that always carry one picture (indices into PICTURE_FACES): the bedroom's north and east
-# walls, the living room's east wall and the kitchen side of the bedroom wall, which the routes face.
+# walls, the living room's east wall and the kitchen side of the bedroom wall (the routes face
+# them).
 ANCHORED = (3, 1, 5, 0)
 
 
@@ -151,7 +153,8 @@ def _panel(name, normal, c, a, b, z0, z1, rgb) -> Box:
 
 
 def _windows(rng) -> list[Box]:
-    faces = {"south": ("+y", YMIN), "north": ("-y", YMAX), "west": ("+x", XMIN), "east": ("-x", XMAX)}
+    faces = {"south": ("+y", YMIN), "north": ("-y", YMAX), "west": ("+x", XMIN),
+             "east": ("-x", XMAX)}
     out = []
     for i, (wall, centre) in enumerate(WINDOWS):
         normal, c = faces[wall]

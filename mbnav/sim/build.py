@@ -17,7 +17,8 @@ def _body(client: int, box: Box, collide: bool) -> int:
     he = box.half_extents
     rgba = [*box.rgb, 1.0]
     vis = p.createVisualShape(p.GEOM_BOX, halfExtents=he, rgbaColor=rgba, physicsClientId=client)
-    col = p.createCollisionShape(p.GEOM_BOX, halfExtents=he, physicsClientId=client) if collide else -1
+    col = (p.createCollisionShape(p.GEOM_BOX, halfExtents=he, physicsClientId=client)
+           if collide else -1)
     return p.createMultiBody(baseMass=0, baseCollisionShapeIndex=col, baseVisualShapeIndex=vis,
                              basePosition=box.center, physicsClientId=client)
 

@@ -1,20 +1,21 @@
 """A Freight-like differential-drive base: URDF text, loading, wheel motors.
 
-The base is a cylinder of radius ``base_radius`` (0.28 m) and 0.30 m height standing 0.03 m above the
-floor, 70 kg with its centre of mass over the wheel axle. Two driven wheels of radius ``wheel_radius``
+The base is a cylinder of radius ``base_radius`` (0.28 m) and 0.30 m height standing 0.03 m above
+the floor, 70 kg. Two driven wheels of radius ``wheel_radius``
 (0.0613 m) sit ``axle_track`` (0.372 m) apart on the y axis of the base; two low-friction spherical
 casters at the front and back keep it level. Differential drive (ω counter-clockwise positive):
 
     u_left  = (v - ω·L/2) / r,      u_right = (v + ω·L/2) / r      [rad/s]
 
-set as ``VELOCITY_CONTROL`` targets each control period. Contact geometry decides how well the command is tracked:
+set as ``VELOCITY_CONTROL`` targets each control period. Contact geometry decides how well the
+command is tracked:
 
 * each wheel collides as a sphere of the wheel's radius, so it touches the floor at one point on its
   mid-plane (a cylinder touches at either rim, which changes the effective track by ±10%);
 * wheels have μ = 1 with a friction anchor and no spinning or rolling friction;
-* the casters are frictionless spheres on the base link hanging 2 mm above the floor, and the centre of
-  mass sits 2 cm ahead of the axle, so the wheels carry the weight and the base leans on its front
-  caster.
+* the casters are frictionless spheres on the base link hanging 2 mm above the floor, and the
+  centre of mass sits 2 cm ahead of the axle, so the wheels carry the weight and the base leans
+  on its front caster.
 
 Measured on a flat floor, (v, ω) is tracked within ~5% (tests/test_sim_robot.py). The pose is the
 axle centre (PyBullet reports the centre of mass; :meth:`Robot.pose` corrects for the offset).
@@ -43,7 +44,8 @@ _URDF = """<?xml version="1.0"?>
   <link name="base_link">
     <inertial><origin xyz="{com_x} 0 {zc}"/><mass value="{mass}"/>
       <inertia ixx="{ixx}" iyy="{ixx}" izz="{izz}" ixy="0" ixz="0" iyz="0"/></inertial>
-    <collision><origin xyz="0 0 {zc}"/><geometry><cylinder radius="{R}" length="{H}"/></geometry></collision>
+    <collision><origin xyz="0 0 {zc}"/>
+      <geometry><cylinder radius="{R}" length="{H}"/></geometry></collision>
     <collision><origin xyz="{cx} 0 {cz}"/><geometry><sphere radius="{cr}"/></geometry></collision>
     <collision><origin xyz="-{cx} 0 {cz}"/><geometry><sphere radius="{cr}"/></geometry></collision>
     {base_visual}
@@ -53,7 +55,8 @@ _URDF = """<?xml version="1.0"?>
 """
 
 _WHEEL = """  <link name="{name}">
-    <inertial><mass value="1.5"/><inertia ixx="0.0016" iyy="0.0028" izz="0.0016" ixy="0" ixz="0" iyz="0"/></inertial>
+    <inertial><mass value="1.5"/>
+      <inertia ixx="0.0016" iyy="0.0028" izz="0.0016" ixy="0" ixz="0" iyz="0"/></inertial>
     <collision><geometry><sphere radius="{r}"/></geometry></collision>
     {visual}
   </link>
@@ -62,7 +65,7 @@ _WHEEL = """  <link name="{name}">
     <origin xyz="0 {y} {r}"/><axis xyz="0 1 0"/>
   </joint>"""
 
-# Without any visual shape PyBullet would draw the collision shapes; this speck hides inside the base.
+# Without a visual shape PyBullet would draw the collision shapes; this speck hides in the base.
 _HIDDEN = '<visual><geometry><sphere radius="0.0001"/></geometry></visual>'
 
 
@@ -89,7 +92,7 @@ def urdf_text(wheel_radius: float = 0.0613, axle_track: float = 0.372, base_radi
 
 
 def urdf_path(**kwargs) -> str:
-    """Write :func:`urdf_text` to a content-addressed file in the temp folder (atomic) and return it."""
+    """Write :func:`urdf_text` to a content-addressed temp file (atomically); return its path."""
     text = urdf_text(**kwargs)
     digest = hashlib.sha256(text.encode()).hexdigest()[:16]
     folder = Path(tempfile.gettempdir()) / "mbnav_urdf"

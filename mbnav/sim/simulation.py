@@ -1,11 +1,12 @@
 """``Simulation``: one PyBullet client holding a world, the robot and its camera.
 
 Each control period (``control_dt``, default 0.1 s) :meth:`Simulation.step` sets the two wheel
-velocity motors from (v, ω) and runs ``control_dt / physics_dt`` physics steps (default 24 of 1/240 s).
+velocity motors from (v, ω) and runs ``control_dt / physics_dt`` physics steps (default 24 of
+1/240 s).
 Any contact between the robot and a body other than the floor is a collision; ``step`` returns the
-names of bodies newly in contact. The client is ``p.DIRECT`` unless ``gui=True``; every PyBullet call
-names its client, so many simulations can live in one process. No ``resetSimulation`` (it leaks):
-:meth:`reset` teleports the robot.
+names of bodies newly in contact. The client is ``p.DIRECT`` unless ``gui=True``; every PyBullet
+call names its client, so many simulations can live in one process. No ``resetSimulation`` (it
+leaks): :meth:`reset` teleports the robot.
 
 >>> with Simulation(0) as sim:            # doctest: +SKIP
 ...     sim.reset(-0.2, 0.9, 3.14159)

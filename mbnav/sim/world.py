@@ -20,7 +20,7 @@ import numpy as np
 
 @dataclass(frozen=True)
 class Box:
-    """An axis-aligned box ``[xmin, xmax] x [ymin, ymax] x [zmin, zmax]`` with an RGB colour in [0, 1]."""
+    """Axis-aligned box ``[xmin, xmax] x [ymin, ymax] x [zmin, zmax]``, RGB colour in [0, 1]."""
 
     name: str
     xmin: float
@@ -33,15 +33,18 @@ class Box:
 
     def __post_init__(self):
         if not (self.xmax > self.xmin and self.ymax > self.ymin and self.zmax > self.zmin):
-            raise ValueError(f"box {self.name!r} is invalid: must have xmax>xmin, ymax>ymin, zmax>zmin")
+            raise ValueError(f"box {self.name!r} is invalid: must have xmax>xmin, ymax>ymin, "
+                             "zmax>zmin")
 
     @property
     def center(self) -> tuple[float, float, float]:
-        return ((self.xmin + self.xmax) / 2, (self.ymin + self.ymax) / 2, (self.zmin + self.zmax) / 2)
+        return ((self.xmin + self.xmax) / 2, (self.ymin + self.ymax) / 2,
+                (self.zmin + self.zmax) / 2)
 
     @property
     def half_extents(self) -> tuple[float, float, float]:
-        return ((self.xmax - self.xmin) / 2, (self.ymax - self.ymin) / 2, (self.zmax - self.zmin) / 2)
+        return ((self.xmax - self.xmin) / 2, (self.ymax - self.ymin) / 2,
+                (self.zmax - self.zmin) / 2)
 
     def distance(self, x: float, y: float) -> float:
         """Euclidean distance in the floor plane from (x, y) to the box's footprint (0 inside)."""
@@ -82,9 +85,10 @@ class World:
     def occupancy(self, resolution: float = 0.05, inflate: float = 0.0):
         """Occupancy grid of the interior.
 
-        Returns ``(grid, (x0, y0), resolution)``: ``grid`` is bool ``(ny, nx)``, True where occupied;
-        cell ``(i, j)`` has its centre at ``(x0 + (j + 0.5)·res, y0 + (i + 0.5)·res)``. Obstacles are
-        grown by ``inflate`` metres and cells within ``inflate`` of the outer walls are occupied.
+        Returns ``(grid, (x0, y0), resolution)``: ``grid`` is bool ``(ny, nx)``, True where
+        occupied; cell ``(i, j)`` has its centre at ``(x0 + (j + 0.5)·res, y0 + (i + 0.5)·res)``.
+        Obstacles are grown by ``inflate`` metres and cells within ``inflate`` of the outer walls
+        are occupied.
         """
         if resolution <= 0:
             raise ValueError(f"resolution={resolution} is invalid: must be > 0")
@@ -96,7 +100,8 @@ class World:
         xs = xmin + (np.arange(nx) + 0.5) * resolution
         ys = ymin + (np.arange(ny) + 0.5) * resolution
         X, Y = np.meshgrid(xs, ys)  # (ny, nx)
-        grid = (X < xmin + inflate) | (X > xmax - inflate) | (Y < ymin + inflate) | (Y > ymax - inflate)
+        grid = ((X < xmin + inflate) | (X > xmax - inflate) | (Y < ymin + inflate)
+                | (Y > ymax - inflate))
         for b in self.obstacles:
             dx = np.maximum(np.maximum(b.xmin - X, 0.0), X - b.xmax)
             dy = np.maximum(np.maximum(b.ymin - Y, 0.0), Y - b.ymax)
