@@ -14,9 +14,10 @@ controller                    model                                             
 ============================  ==========================================================  ======
 
 FlyHash trials also differ in the random PN→KC matrix W (seed = trial). The rotational-familiarity
-diagnostic rotates the camera in place at a few snapshot poses of the route and records the
-novelty of the *middle* field for each model; a world is fit when the novelty has one clear minimum
-at offset 0 under every metric. Two numbers summarise it per model:
+diagnostic rotates the camera in place at a few poses of the training path half-way between two
+stored views (so the minimum is not trivially a stored view) and records the novelty of the
+*middle* field and the steering signal for each model. A world is fit when the novelty has one
+clear minimum at offset 0 under every metric. Three numbers summarise it per model:
 
 * ``rf_error_deg`` — median over poses of |argmin_offset novelty(offset)| (0 is ideal);
 * ``rf_depth`` — median over poses of (mean novelty over |offset| ≥ 45° − novelty(0)) / mean
@@ -27,13 +28,19 @@ at offset 0 under every metric. Two numbers summarise it per model:
 ``success_rate`` uses ``success_radius`` (default 2 m, the experiment's); ``within_1m`` is the
 stricter fraction of final distances under 1 m.
 
-Command (quick look: ``--trials 3 --world-seeds 0 1``)::
+Routes: scripted ``mbnav.nav.ROUTES`` names, planned ``mbnav.nav.planner.WAYPOINT_ROUTES`` names
+(default second route: ``living_u``), or waypoints ``"x,y;x,y;..."`` planned on each world.
 
-    python -m mbnav.fitness --world-seeds 0 1 2 3 4 --routes paper <other> --trials 10 --out DIR
+Command (quick look: ``--trials 3 --world-seeds 0 1``; about 1.5 s of CPU per trial-minute)::
 
-prints the per-controller table, writes ``cells.csv`` (one row per seed × route × controller),
-``trials.csv``, ``summary.csv``/``summary.md`` and figures ``views_s<seed>_<route>.png`` and
-``familiarity_s<seed>_<route>.png`` into DIR.
+    python -m mbnav.fitness --world-seeds 0 1 2 3 4 --routes paper living_u --trials 10 --out DIR
+
+prints the grid (successes and median final distance per seed × route × controller) and the
+per-controller table, and writes into DIR ``cells.csv`` (one row per seed × route × controller),
+``trials.csv``, ``summary.csv``, ``summary.md`` and, per seed × route, the figures
+``views_s<seed>_<route>.png`` (renders and 33×33 views along the route),
+``familiarity_s<seed>_<route>.png`` (novelty and steering signal vs heading, per metric) and
+``trajectories_s<seed>_<route>.png`` (every trial on the map, per controller).
 """
 
 from __future__ import annotations
@@ -57,6 +64,7 @@ CELL_COLUMNS = ["world_seed", "route", "controller", "trials", "successes", "suc
                 "within_1m", "rf_error_deg", "rf_depth", "rf_restoring", "route_length",
                 "seconds"]
 OFFSETS_DEG = tuple(range(-90, 91, 5))
+SNAPSHOT_INTERVAL = 0.5  # s between stored views (the paper's)
 # start-pose noise of the trials (mbnav.nav.Noise fields), as conf/config.yaml: 5 cm and 2°
 DEFAULT_NOISE = {"start_pose": 0.05, "start_heading": math.radians(2.0)}
 
@@ -181,6 +189,15 @@ def _pose_indices(n_snapshots: int, n: int) -> np.ndarray:
     return np.unique(np.linspace(0, n_snapshots - 1, n + 2).round().astype(int)[1:-1])
 
 
+def between_snapshots(training, n: int, control_dt: float) -> np.ndarray:
+    """``n`` poses (n, 3) of the training path half-way between consecutive stored views, so
+    that the diagnostic tests generalisation (novelty at offset 0 is not trivially zero)."""
+    every = int(round(SNAPSHOT_INTERVAL / control_dt))
+    idx = _pose_indices(len(training.snapshot_poses) - 1, n) * every + every // 2
+    path = np.asarray(training.path)
+    return path[np.clip(idx, 0, len(path) - 1), 1:4]
+
+
 def _familiarity(job, sim, training, vision, models) -> dict:
     """Rotational-familiarity curves (P, O) of every model at a few snapshot poses."""
     if job["familiarity_poses"] == 0:
@@ -188,8 +205,7 @@ def _familiarity(job, sim, training, vision, models) -> dict:
                 "curves": {}, "signals": {}}
     from mbnav.nav.familiarity import rotational_familiarity
 
-    poses = np.asarray(training.snapshot_poses)[_pose_indices(len(training.snapshot_poses),
-                                                              job["familiarity_poses"])]
+    poses = between_snapshots(training, job["familiarity_poses"], sim.control_dt)
     curves, signals = {}, {}
     for name, model in models.items():
         out = rotational_familiarity(model, sim, training, poses, job["offsets_deg"], vision)
@@ -216,7 +232,7 @@ def run_cell(job: dict) -> dict:
     with Simulation(job["world_seed"], world=job["world"]) as sim:
         route = resolve_route(job["route"], sim.world, job["v_train"])
         vision = Vision()
-        training = train(sim, route, vision)
+        training = train(sim, route, vision, snapshot_interval=SNAPSHOT_INTERVAL)
         pms = {f"pm_{m}": perfect_memory(training.views, m) for m in METRICS}
         v_test = job["v_test"] or 0.4 * max(abs(c[0]) for c in route.commands)
         rows, paths = _trial_rows(job, sim, training, vision, pms, v_test)
@@ -408,7 +424,7 @@ def save_figures(results: list[dict], out: Path) -> list[Path]:
 
 
 # ------------------------------------------------------------------ the check
-def fitness(world_seeds=(0, 1, 2, 3, 4), routes=("paper",), trials: int = 10, *,
+def fitness(world_seeds=(0, 1, 2, 3, 4), routes=("paper", "living_u"), trials: int = 10, *,
             world: str = "apartment", v_train: float | None = None, v_test: float | None = None,
             alpha: float = 1.0, duration: float | None = None, success_radius: float = 2.0,
             noise: dict | None = None, n_kc: int = 16000, kappa: float = 0.5,
@@ -478,7 +494,7 @@ def _write(out: Path, results, cells, summary) -> None:
 def main(argv=None) -> pd.DataFrame:
     ap = argparse.ArgumentParser(prog="python -m mbnav.fitness", description=__doc__.split("\n")[0])
     ap.add_argument("--world-seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
-    ap.add_argument("--routes", nargs="+", default=["paper"],
+    ap.add_argument("--routes", nargs="+", default=["paper", "living_u"],
                     help="route names from mbnav.nav.ROUTES or waypoints 'x,y;x,y;...'")
     ap.add_argument("--trials", type=int, default=10)
     ap.add_argument("--world", default="apartment")

@@ -40,6 +40,18 @@ def test_pose_indices_avoid_route_ends():
     assert len(idx) == 3 and idx.min() > 0 and idx.max() < 23
 
 
+def test_familiarity_poses_lie_between_stored_views():
+    from mbnav.nav import Training, get_route
+
+    t = np.arange(0, 12.01, 0.1)
+    path = np.stack([t, 0.4 * t, np.zeros_like(t), np.zeros_like(t)], axis=1)  # 0.4 m/s east
+    snaps = path[::5, 1:4]
+    tr = Training(get_route("paper"), np.zeros((len(snaps), 726), np.uint8), snaps, path)
+    poses = F.between_snapshots(tr, 3, control_dt=0.1)
+    gaps = np.abs(poses[:, None, 0] - snaps[None, :, 0]).min(axis=1)
+    assert poses.shape == (3, 3) and np.allclose(gaps, 0.08)  # 0.2 s after a view, 0.3 s before
+
+
 def test_summary_applies_targets():
     cells = pd.DataFrame(columns=F.CELL_COLUMNS, data=[
         {"world_seed": 0, "route": "r", "controller": c, "trials": 10, "successes": k,
