@@ -148,10 +148,10 @@ def test_plot_trajectories_draws_each_trial_over_the_map(df):
     sub = an.select_model(df, "FlyHash κ=0.1", with_perfect=True)
     fig = an.plot_trajectories(sub, by="encoder.n_kc", n_per_group=2)
     axes = fig.axes
-    assert len(axes) == 3                      # N_KC ∈ {none (perfect), 300, 1200}
+    assert len(axes) == 3                      # N_KC ∈ {300, 1200, no KC (perfect memory)}
     titles = [ax.get_title() for ax in axes]
-    assert any("300" in t for t in titles) and any("1200" in t for t in titles)
-    assert any("none" in t for t in titles)
+    assert titles[0].startswith("N_KC = 300 ") and titles[1].startswith("N_KC = 1200 ")
+    assert titles[2].startswith("no KC (perfect memory)")
     for ax in axes:
         assert ax.get_xlabel() == "x (m)" and ax.get_ylabel() == "y (m)"
         assert len(_lines(ax, "trial")) == 2

@@ -42,10 +42,14 @@ def config_table(df: pd.DataFrame, confidence: float = 0.95) -> pd.DataFrame:
 
 
 def _fmt(v: object) -> str:
+    if v is None or (not isinstance(v, str) and pd.isna(v)):
+        return "–"
     if isinstance(v, float):
-        if pd.isna(v):
-            return "–"
-        return f"{int(v)}" if v.is_integer() and abs(v) >= 1 else f"{v:.3g}"
+        if v.is_integer() and abs(v) >= 1:
+            return f"{int(v):,}" if abs(v) >= 1e4 else f"{int(v)}"
+        return f"{v:,.0f}" if abs(v) >= 100 else f"{v:.3g}"
+    if isinstance(v, int) and not isinstance(v, bool):
+        return f"{v:,}" if abs(v) >= 1e4 else str(v)
     return str(v).replace("|", "\\|")
 
 

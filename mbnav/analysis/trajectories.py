@@ -32,14 +32,19 @@ def _training_xy(run_dir: str) -> tuple[np.ndarray, np.ndarray] | None:
     return (tr["x"], tr["y"]) if "x" in tr else None
 
 
+SHORT_NAMES = {"encoder.n_kc": "N_KC", "encoder.kappa": "κ"}
+
+
 def _group_label(key: object, by: str | None) -> str:
+    """Panel/legend text for group ``key`` of column ``by``: "N_KC = 300", "no KC (perfect
+    memory)" for a missing N_KC (the paper's "No KC"), "all trials" without grouping."""
     if by is None:
         return "all trials"
     if key is None or (isinstance(key, float) and np.isnan(key)):
-        return f"{by}: none"
+        return "no KC (perfect memory)" if by == "encoder.n_kc" else f"{by}: none"
     if isinstance(key, float) and key.is_integer():
         key = int(key)
-    return f"{by} = {key}"
+    return f"{SHORT_NAMES.get(by, by)} = {key}"
 
 
 def _groups(df: pd.DataFrame, by: str | None) -> list[tuple[str, pd.DataFrame]]:

@@ -1,0 +1,69 @@
+"""``python -m mbnav.report`` on a real tiny multirun: it writes every figure and summary.md."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from test_analysis import TINY_GRID, build_tiny_results
+
+from mbnav import report
+
+
+@pytest.fixture(scope="session")
+def tiny_results(tmp_path_factory) -> Path:
+    return build_tiny_results(tmp_path_factory.getbasetemp() / "mbnav_tiny")
+
+
+@pytest.fixture(scope="session")
+def written(tiny_results, tmp_path_factory) -> tuple[Path, list[Path]]:
+    out = tmp_path_factory.mktemp("report")
+    return out, report.write_report(tiny_results, out)
+
+
+def test_report_writes_every_figure(written):
+    out, paths = written
+    names = {p.name for p in paths}
+    for expected in ("summary.md", "fig4a_success_vs_nkc.png", "fig4b_success_vs_item_bits.png",
+                     "fig3a_trajectories_flyhash_kappa0.1.png", "fig3b_final_positions_lsh.png",
+                     "success_vs_memory_bits.png", "memory_vs_mbon_success_vs_nkc.png",
+                     "memory_vs_mbon_success_vs_memory_bits.png", "capacity_false_familiar.png"):
+        assert expected in names
+    for p in paths:
+        assert p.is_file() and p.stat().st_size > 500
+        if p.suffix == ".png":
+            assert p.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_summary_tables_and_commands(written, tiny_results):
+    out, paths = written
+    md = (out / "summary.md").read_text()
+    cmd = f"python -m mbnav.report {tiny_results} --out {out}"
+    figures = [p.name for p in paths if p.suffix == ".png"]
+    for name in figures:                      # each figure shown, with its command beside it
+        assert f"]({name})" in md
+        block = md.split(f"### {name}")[1].split("###")[0]
+        assert f"Regenerate: `{cmd}`" in block
+    success = md.split("## Success per configuration")[1].split("##")[0]
+    rows = [ln for ln in success.splitlines() if ln.startswith("| ") and "model" not in ln]
+    assert len(rows) == len(TINY_GRID)
+    assert any("FlyHash κ=0.1 + MBON" in r and "| 300 |" in r for r in rows)
+    assert "Table 1" in md and "| 23,232,000 |" in md        # 726 · 32,000 bits of binary W
+    assert re.search(r"\| PerfectMemory \| – \| 0 \| 0 \| 0 \| 0 \| 727 \| 1451 \|", md)
+
+
+def test_cli_runs_and_reports_errors(tiny_results, tmp_path):
+    ok = subprocess.run([sys.executable, "-m", "mbnav.report", str(tiny_results / "0"),
+                         "--out", str(tmp_path / "r"), "--no-capacity"],
+                        capture_output=True, text=True, timeout=120)
+    assert ok.returncode == 0, ok.stderr
+    assert (tmp_path / "r" / "summary.md").is_file()
+    assert "--no-capacity" in (tmp_path / "r" / "summary.md").read_text()
+    assert not (tmp_path / "r" / "capacity_false_familiar.png").exists()
+    bad = subprocess.run([sys.executable, "-m", "mbnav.report", str(tmp_path / "nothing")],
+                         capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2
+    assert bad.stderr.strip().startswith("error: path=") and bad.stderr.count("\n") == 1
