@@ -25,14 +25,23 @@ import torch
 
 def time_call(fn: Callable[[], object], repeats: int = 7, number: int = 20) -> float:
     """Best (minimum) over ``repeats`` of the mean wall time (µs) of ``number`` calls of ``fn``."""
-    fn()  # warm up (allocations, lazy caches)
-    samples = []
+    return time_calls({"fn": fn}, repeats, number)["fn"]
+
+
+def time_calls(fns: dict[str, Callable[[], object]], repeats: int = 7, number: int = 20
+               ) -> dict[str, float]:
+    """Like :func:`time_call` for several functions, interleaved: each repeat times every function
+    in turn, so a change in machine load affects all of them alike and ratios stay fair."""
+    for fn in fns.values():
+        fn()  # warm up (allocations, lazy caches)
+    best = {name: float("inf") for name in fns}
     for _ in range(repeats):
-        t0 = time.perf_counter()
-        for _ in range(number):
-            fn()
-        samples.append((time.perf_counter() - t0) / number * 1e6)
-    return min(samples)
+        for name, fn in fns.items():
+            t0 = time.perf_counter()
+            for _ in range(number):
+                fn()
+            best[name] = min(best[name], (time.perf_counter() - t0) / number * 1e6)
+    return best
 
 
 def _models(n_pn: int, n_kc: int, kappa: float, seed: int):
@@ -66,21 +75,21 @@ def measure(n_kc: int, *, n_pn: int = 726, kappa: float = 0.05, batch: int = 2,
         rng = np.random.default_rng(seed)
         train = rng.integers(0, 256, (n_items, n_pn), dtype=np.uint8)
         query = rng.integers(0, 256, (batch, n_pn), dtype=np.uint8)
-        rows, encoded = [], set()
+        jobs, encoded = {}, set()
         for name, enc, readout in _models(n_pn, n_kc, kappa, seed):
             mb = MushroomBody(enc, readout)
             mb.learn(train)
             codes = enc(query)
-            base = {"model": name, "n_kc": n_kc, "batch": batch, "n_items": n_items}
-            timings = [("novelty", lambda r=readout, c=codes: r.novelty(c)),
-                       ("step", lambda m=mb: m.novelty(query))]
             if id(enc) not in encoded:  # an encoder shared by two models is timed once
                 encoded.add(id(enc))
-                timings.insert(0, ("encode", lambda e=enc: e(query)))
-            for op, fn in timings:
-                us = time_call(fn, repeats, number)
-                rows.append({"operation": op, **base, "us_per_call": us,
-                             "us_per_image": us / batch})
+                jobs[("encode", name)] = lambda e=enc: e(query)
+            jobs[("novelty", name)] = lambda r=readout, c=codes: r.novelty(c)
+            jobs[("step", name)] = lambda m=mb: m.novelty(query)
+        times = time_calls(jobs, repeats, number)
+        rows = [{"operation": op, "model": name, "n_kc": n_kc, "batch": batch,
+                 "n_items": n_items, "us_per_call": us, "us_per_image": us / batch}
+                for (op, name), us in times.items()]
+        rows.sort(key=lambda r: (["encode", "novelty", "step"].index(r["operation"]), r["model"]))
         return rows
     finally:
         torch.set_num_threads(old)

@@ -54,6 +54,17 @@ def test_flyhash_tie_break_uses_the_priority():
     np.testing.assert_array_equal(enc(x).numpy(), expected)
 
 
+def test_flyhash_codes_do_not_depend_on_the_batch():
+    """Small uint8 batches take the sparse mat-vec path, larger ones the embedding bag."""
+    enc = FlyHash(726, 5000, kappa=0.05, seed=6)
+    x = images(12, seed=6)
+    big = enc(x)
+    for b in range(12):
+        assert torch.equal(enc(x[b]), big[b])
+    assert torch.equal(enc(x[:2]), big[:2]) and torch.equal(enc(x[3:7]), big[3:7])
+    assert torch.equal(enc.activations(x[:2]), enc.activations(x.astype(np.float32))[:2])
+
+
 def test_flyhash_activations_equal_dense_product():
     enc = FlyHash(726, 800, seed=3)
     x = images(4, seed=3)

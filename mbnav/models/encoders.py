@@ -66,11 +66,12 @@ class FlyHash(nn.Module):
     def activations(self, x) -> torch.Tensor:
         """a = W·x, (B, N_KC) float32 (before k-WTA)."""
         arr, _ = as_pixels(x, self.n_pn)
-        return self.projection(_float_tensor(arr))
+        return self.projection(_float_tensor(arr), integer_valued=arr.dtype == np.uint8)
 
     def forward(self, x) -> torch.Tensor:
         arr, was_1d = as_pixels(x, self.n_pn)
-        a = self.projection(_float_tensor(arr)).numpy()  # (B, N_KC)
+        a = self.projection(_float_tensor(arr), integer_valued=arr.dtype == np.uint8)  # (B, N_KC)
+        a = a.numpy()
         y = torch.from_numpy(kwta(a, self.k, self.priority.numpy()))
         return y[0] if was_1d else y
 

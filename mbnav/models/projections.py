@@ -6,6 +6,8 @@ and held in registered buffers (never Parameters). Same seed → bit-identical W
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import torch
 import torch.nn.functional as F
@@ -43,10 +45,20 @@ class SparseBinaryProjection(nn.Module):
     """a_j = Σ_i W_ji x_i with W_ji ~ Bernoulli(θ) i.i.d., stored in CSR form.
 
     Buffers: ``indices`` (nnz,) int32 column (PN) indices, ``indptr`` (N_KC + 1,) int32 row
-    offsets. The hot path is ``F.embedding_bag(mode='sum')`` over the CSR rows: each KC's bag
-    sums the pixels of its fan-in, for the whole batch at once. With uint8 pixels and fan-in below
-    65,000 the float32 sums are exact integers.
+    offsets. Two exact kernels over the same CSR arrays:
+
+    - ``F.embedding_bag(mode='sum')``: each KC's bag sums the pixels of its fan-in, for the whole
+      batch in one pass over the indices (its cost hardly grows with the batch);
+    - for a few integer-valued inputs (the closed loop's left/right pair), one sparse
+      matrix-vector product per input (``torch.mv`` on a CSR view of the same buffers), about
+      4× cheaper per input than one embedding-bag pass.
+
+    With integer inputs and partial sums below 2^24 (uint8 pixels: fan-in < 65,000) both give
+    exact integer float32 sums, so a code never depends on the batch it came in. Non-integer
+    inputs always take the embedding-bag path.
     """
+
+    SMALL_BATCH = 4  # at most this many integer inputs → one sparse mat-vec each
 
     def __init__(self, n_pn: int, n_kc: int, theta: float, rng: np.random.Generator):
         super().__init__()
@@ -54,14 +66,42 @@ class SparseBinaryProjection(nn.Module):
         indptr, indices = bernoulli_csr(n_kc, n_pn, theta, rng)
         self.register_buffer("indptr", torch.from_numpy(indptr))
         self.register_buffer("indices", torch.from_numpy(indices))
+        self._csr_cache: tuple | None = None
 
     @property
     def fan_in(self) -> torch.Tensor:
         """(N_KC,) int number of PNs feeding each KC."""
         return self.indptr[1:] - self.indptr[:-1]
 
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        """x (B, N_PN) float32 → a (B, N_KC) float32."""
+    def _csr(self) -> tuple[torch.Tensor | None, bool]:
+        """(W as a sparse CSR tensor sharing the buffers, whether uint8 sums stay exact), built
+        once per set of buffers."""
+        key = (self.indptr.data_ptr(), self.indices.data_ptr(), self.indices.numel())
+        if self._csr_cache is None or self._csr_cache[0] != key:
+            w, exact = None, False
+            if self.indices.numel() > 0:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore", UserWarning)  # "sparse CSR support is beta"
+                    w = torch.sparse_csr_tensor(self.indptr, self.indices,
+                                                torch.ones(self.indices.numel()),
+                                                size=(self.n_kc, self.n_pn),
+                                                check_invariants=False)
+                exact = 255 * int(self.fan_in.max()) < 2**24
+            self._csr_cache = (key, w, exact)
+        return self._csr_cache[1], self._csr_cache[2]
+
+    def forward(self, x: torch.Tensor, integer_valued: bool = False) -> torch.Tensor:
+        """x (B, N_PN) float32 → a (B, N_KC) float32. ``integer_valued``: the caller vouches
+        that every x is an integer in [0, 255] (uint8 input), which allows the mat-vec path."""
+        if integer_valued and x.shape[0] <= self.SMALL_BATCH:
+            w, exact = self._csr()
+        else:
+            w, exact = None, False
+        if exact:
+            out = torch.empty(x.shape[0], self.n_kc)
+            for b in range(x.shape[0]):
+                torch.mv(w, x[b], out=out[b])
+            return out
         table = x.t().contiguous()  # (N_PN, B): one "embedding" row per PN
         a = F.embedding_bag(self.indices, table, self.indptr, mode="sum",
                             include_last_offset=True)  # (N_KC, B)
