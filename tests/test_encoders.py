@@ -136,7 +136,7 @@ x = np.random.default_rng(11).integers(0, 256, (8, 726), dtype=np.uint8)
 out = {}
 encs = (("flyhash", FlyHash(726, 3000, kappa=0.05, seed=7)), ("lsh", LSH(726, 500, seed=7)))
 for name, enc in encs:
-    for key, t in list(enc.state_dict().items()) + [("codes", enc(x))]:
+    for key, t in list(enc.state_dict().items()) + [("codes", enc(x)), ("pair", enc(x[:2]))]:
         out[name + "." + key] = hashlib.sha256(t.numpy().tobytes()).hexdigest()
 print(json.dumps(out, sort_keys=True))
 """
@@ -146,7 +146,7 @@ def test_same_seed_identical_in_two_processes():
     runs = [subprocess.run([sys.executable, "-c", _SCRIPT], capture_output=True, text=True,
                            check=True, timeout=120).stdout for _ in range(2)]
     first, second = json.loads(runs[0]), json.loads(runs[1])
-    assert first == second and len(first) == 6
+    assert first == second and len(first) == 8
     here = hashlib.sha256(FlyHash(726, 3000, kappa=0.05, seed=7).projection.indices.numpy()
                           .tobytes()).hexdigest()
     assert first["flyhash.projection.indices"] == here

@@ -52,7 +52,7 @@ def check_kappa(kappa, n_kc: int) -> tuple[float, int]:
     k = round(kappa * n_kc)
     if k < 1:
         raise fail("kappa", kappa, f"large enough that round(kappa*n_kc) >= 1 (n_kc={n_kc}, "
-                   f"so kappa >= {0.5 / n_kc:.3g})")
+                   f"so kappa > {0.5 / n_kc:.3g})")
     if k > n_kc:  # cannot happen for kappa < 1, kept for clarity
         raise fail("kappa", kappa, f"at most 1 (n_kc={n_kc})")
     return kappa, k

@@ -34,11 +34,14 @@ class FlyHash(nn.Module):
 
         y = kWTA_k(W·x),   W_ji ~ Bernoulli(θ) i.i.d.,   θ = fan_in / N_PN,   k = round(κ·N_KC)
 
-    Each KC's fan-in is random, Binomial(N_PN, θ), with mean ``fan_in``. Every code has exactly k
-    ones; ties at the k-th activation go to the KC with the higher fixed random priority (see
+    Each KC's fan-in is random, Binomial(N_PN, θ), with mean ``fan_in``. k uses Python's
+    ``round`` (half to even: κ·N_KC = 16.5 gives k = 16). Every code has exactly k ones; ties at
+    the k-th activation go to the KC with the higher fixed random priority (see
     :mod:`mbnav.models.kwta`). W (CSR buffers) and the priorities come from two streams of
-    ``numpy.random.default_rng([seed, stream])``, so the same seed gives bit-identical W and
-    codes in any process.
+    ``numpy.random.default_rng([seed, stream])``, so the same seed gives bit-identical W in any
+    process, and bit-identical codes for uint8 (or integer-valued) input, whose sums are exact.
+    Non-integer float input is summed in float32; two machines with different CPU kernels could
+    differ in the last bit of an activation, which changes a code only at an exact tie.
     """
 
     binary = True
