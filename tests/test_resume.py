@@ -71,32 +71,38 @@ def test_rerun_skips_done_trials_and_extends(tmp_path):
         run(make([*SMALL, cache, "trials=3", "seed=7"]), run_dir)
 
 
-def test_sigkill_loses_only_trials_in_flight(tmp_path):
-    """Kill -9 a run after two trials are on disk; the rerun completes the table, no duplicates."""
-    n = 6
-    args = [sys.executable, "-m", "mbnav.run", *SMALL, f"trials={n}",
-            f"hydra.run.dir={tmp_path / 'run'}", f"cache_dir={tmp_path / 'cache'}"]
+def test_sigkill_of_a_sweep_loses_only_trials_in_flight(tmp_path):
+    """SIGKILL a 2-job joblib sweep (its whole process group) once trials are on disk; the same
+    command again completes both tables, keeps the finished trials and duplicates none."""
+    n = 3
+    sweep = tmp_path / "sweep"
+    args = [sys.executable, "-m", "mbnav.run", "-m", "encoder=flyhash,lsh", *SMALL,
+            f"trials={n}", f"hydra.sweep.dir={sweep}", f"cache_dir={tmp_path / 'cache'}"]
     env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"}
-    trials = tmp_path / "run" / "trials"
+    written = lambda: sorted(sweep.glob("*/trials/*.json"))  # noqa: E731
     proc = subprocess.Popen(args, cwd=tmp_path, env=env, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL)
+                            stderr=subprocess.DEVNULL, start_new_session=True)
     try:
         deadline = time.monotonic() + 120
-        while len(list(trials.glob("*.json"))) < 2:
-            assert proc.poll() is None, "run ended before it could be killed"
+        while len(written()) < 2:
+            assert proc.poll() is None, "sweep ended before it could be killed"
             assert time.monotonic() < deadline, "no trials written in 120 s"
             time.sleep(0.05)
-        os.kill(proc.pid, signal.SIGKILL)
+        os.killpg(proc.pid, signal.SIGKILL)                 # parent and joblib workers
     finally:
         proc.wait(timeout=30)
     assert proc.returncode == -signal.SIGKILL
-    kept = {p.name: p.read_bytes() for p in trials.glob("*.json")}
-    assert 2 <= len(kept) < n and not (tmp_path / "run" / "trials.csv").exists()
+    kept = {p: p.read_bytes() for p in written()}
+    assert 2 <= len(kept) < 2 * n and not list(sweep.glob("*/trials.csv"))
 
     p = subprocess.run(args, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stderr[-2000:]
-    for name, data in kept.items():                         # finished trials were not redone
-        assert (trials / name).read_bytes() == data
-    df = pd.read_csv(tmp_path / "run" / "trials.csv")
-    assert sorted(df["trial"]) == list(range(n)) and df["trial"].is_unique
-    assert len(list(trials.glob("*.json"))) == n and len(list(trials.glob("*.npz"))) == n
+    for path, data in kept.items():                         # finished trials were not redone
+        assert path.read_bytes() == data
+    runs = sorted(d for d in sweep.iterdir() if d.is_dir() and not d.name.startswith("."))
+    assert [d.name for d in runs] == ["encoder.n_kc=300,encoder=flyhash,route=living",
+                                      "encoder.n_kc=300,encoder=lsh,route=living"]
+    for run_dir in runs:
+        df = pd.read_csv(run_dir / "trials.csv")
+        assert list(df["trial"]) == list(range(n))
+        assert len(list((run_dir / "trials").glob("*.json"))) == n
