@@ -29,11 +29,12 @@ clear minimum at offset 0 under every metric. Three numbers summarise it per mod
 stricter fraction of final distances under 1 m.
 
 Routes: scripted ``mbnav.nav.ROUTES`` names, planned ``mbnav.nav.planner.WAYPOINT_ROUTES`` names
-(default second route: ``living_u``), or waypoints ``"x,y;x,y;..."`` planned on each world.
+(default second route: ``living_bedroom``), or waypoints ``"x,y;x,y;..."`` planned on each world.
 
-Command (quick look: ``--trials 3 --world-seeds 0 1``; about 1.5 s of CPU per trial-minute)::
+Command (quick look: ``--trials 3 --world-seeds 0 1``; a 30 s trial takes ~3 s per worker)::
 
-    python -m mbnav.fitness --world-seeds 0 1 2 3 4 --routes paper living_u --trials 10 --out DIR
+    python -m mbnav.fitness --world-seeds 0 1 2 3 4 --routes paper living_bedroom \
+        --trials 10 --out DIR
 
 prints the grid (successes and median final distance per seed × route × controller) and the
 per-controller table, and writes into DIR ``cells.csv`` (one row per seed × route × controller),
@@ -424,7 +425,8 @@ def save_figures(results: list[dict], out: Path) -> list[Path]:
 
 
 # ------------------------------------------------------------------ the check
-def fitness(world_seeds=(0, 1, 2, 3, 4), routes=("paper", "living_u"), trials: int = 10, *,
+def fitness(world_seeds=(0, 1, 2, 3, 4), routes=("paper", "living_bedroom"), trials: int = 10,
+            *,
             world: str = "apartment", v_train: float | None = None, v_test: float | None = None,
             alpha: float = 1.0, duration: float | None = None, success_radius: float = 2.0,
             noise: dict | None = None, n_kc: int = 16000, kappa: float = 0.5,
@@ -494,7 +496,7 @@ def _write(out: Path, results, cells, summary) -> None:
 def main(argv=None) -> pd.DataFrame:
     ap = argparse.ArgumentParser(prog="python -m mbnav.fitness", description=__doc__.split("\n")[0])
     ap.add_argument("--world-seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
-    ap.add_argument("--routes", nargs="+", default=["paper", "living_u"],
+    ap.add_argument("--routes", nargs="+", default=["paper", "living_bedroom"],
                     help="route names from mbnav.nav.ROUTES or waypoints 'x,y;x,y;...'")
     ap.add_argument("--trials", type=int, default=10)
     ap.add_argument("--world", default="apartment")

@@ -169,9 +169,9 @@ def test_planned_route_is_collision_free_in_physics():
     from mbnav.nav import V_TRAIN, Vision, train
     from mbnav.sim import Simulation
 
-    wp = P.WAYPOINT_ROUTES["living_u"]
+    wp = P.WAYPOINT_ROUTES["living_bedroom"]
     with Simulation(0) as sim:
-        route = P.plan_route(sim.world, wp, speed=V_TRAIN, name="living_u")
+        route = P.plan_route(sim.world, wp, speed=V_TRAIN, name="living_bedroom")
         training = train(sim, route, Vision())
         assert P.clearance_along(sim.world, training.path[:, 1:3]).min() > RADIUS
     assert math.hypot(training.end[0] - wp[-1][0], training.end[1] - wp[-1][1]) < 0.15

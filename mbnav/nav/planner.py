@@ -43,16 +43,19 @@ CANDIDATES = ((0.75, 1.8), (0.5, 1.8), (1.0, 1.8), (0.35, 1.8),
               (0.35, 4.0), (0.25, 4.0), (0.15, 4.0))
 OMEGA_STEP = 0.01  # rad/s: ω is rounded to this grid so that straight stretches merge
 
-# Named waypoint routes for the apartment, planned per world by ``plan_route`` (at the paper's
-# v_train = 0.473 m/s; lengths measured on world seed 0):
-# * living_u: a U through the living room: east along the sofa's north side, north past the dining
-#   table's west end, west to the floor lamp; 3.6 m, 7.6 s. A blind robot keeps heading east and
-#   ends ~2.9 m from the end (outside the 2 m success radius).
-# * bedroom_out: north out of the bedroom, east through its doorway (x = -2.08, y 0.45-1.45), then
-#   south-east across the living room; 5.0 m, 10.6 s. Blind: heads north, ends > 3 m away.
+# Named waypoint routes for the apartment, planned per world by ``plan_route`` (numbers at the
+# paper's v_train = 0.414 m/s on world seed 0). Each ends > 3 m from its start and from where a
+# blind robot (ω = 0) stops, so that neither staying put nor driving blind passes a 2 m radius.
+# * living_bedroom: the paper's direction of travel, from the living room's south-east (0.3, -1.3)
+#   north past the dining table, west under the counter, through the bedroom doorway (x = -2.08,
+#   y 0.45-1.45), then south into the bedroom; 5.8 m, 29 views. Blind: north into the kitchen
+#   gap, ~4.5 m from the end.
+# * bedroom_out: north out of the bedroom, east through its doorway, then south-east across the
+#   living room to (0.4, -1.3); 5.4 m, 27 views. Blind: stops at the bedroom's north wall, ~4 m
+#   from the end. (Its first 2 m follow the scripted paper route's.)
 WAYPOINT_ROUTES = {
-    "living_u": [(-0.6, -1.45), (0.3, -1.4), (0.3, 0.0), (-1.2, 0.2)],
-    "bedroom_out": [(-3.0, -0.3), (-2.9, 0.95), (-1.3, 0.9), (-0.5, -1.3)],
+    "living_bedroom": [(0.3, -1.3), (0.3, 0.5), (-2.5, 0.95), (-2.9, -0.5)],
+    "bedroom_out": [(-3.0, -0.3), (-2.9, 0.95), (-1.3, 0.9), (0.4, -1.3)],
 }
 
 _NEIGHBOURS = [(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)]
