@@ -124,3 +124,14 @@ def test_flyhash_codes_of_random_images_are_not_independent():
     measured, se = np.mean(familiar), np.std(familiar, ddof=1) / math.sqrt(len(familiar))
     assert measured > theory.p_err(m, n_kc, kappa) + 10 * se
     assert measured > 10 * theory.p_err(m, n_kc, kappa)
+
+
+@pytest.mark.parametrize("module", ["mbnav.models.encoders", "mbnav.models.kwta",
+                                    "mbnav.models.memory", "mbnav.models.mbon",
+                                    "mbnav.models.mushroom_body", "mbnav.theory"])
+def test_docstring_examples_run(module):
+    import doctest
+    import importlib
+
+    result = doctest.testmod(importlib.import_module(module))
+    assert result.attempted > 0 and result.failed == 0
