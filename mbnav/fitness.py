@@ -25,6 +25,9 @@ clear minimum at offset 0 under every metric. Three numbers summarise it per mod
 * ``rf_restoring`` — fraction of (pose, 0 < |offset| ≤ 45°) where the steering signal
   (d_L − d_R)/(d_L + d_R) turns the robot back toward the route heading (1 ideal, 0.5 chance).
 
+Per cell and controller the tables also give the median ``coverage`` (fraction of the route
+followed while within 0.5 m of it) and the fraction of trials that ``collided`` with anything.
+
 ``success_rate`` uses ``success_radius`` (default 2 m, the experiment's); ``within_1m`` is the
 stricter fraction of final distances under 1 m.
 
@@ -61,7 +64,7 @@ CONTROLLERS = ("pm_euclidean", "pm_l1", "pm_cosine", "blind", "flyhash")
 TARGETS = {"pm_euclidean": (">=", 0.95), "pm_cosine": (">=", 0.90), "blind": ("<=", 0.10),
            "flyhash": (">=", 0.80)}
 CELL_COLUMNS = ["world_seed", "route", "controller", "trials", "successes", "success_rate",
-                "median_final_distance", "median_mean_deviation", "collisions",
+                "median_final_distance", "median_mean_deviation", "median_coverage", "collisions",
                 "within_1m", "rf_error_deg", "rf_depth", "rf_restoring", "route_length",
                 "seconds"]
 OFFSETS_DEG = tuple(range(-90, 91, 5))
@@ -270,6 +273,7 @@ def cell_table(results: list[dict]) -> pd.DataFrame:
                 "success_rate": float(d.success.mean()),
                 "median_final_distance": float(d.final_distance.median()),
                 "median_mean_deviation": float(d.mean_deviation.median()),
+                "median_coverage": float(d.coverage.median()),
                 "collisions": int((d.n_collisions > 0).sum()),
                 "within_1m": float((d.final_distance < 1.0).mean()),
                 "rf_error_deg": err, "rf_depth": depth, "rf_restoring": restoring,
@@ -292,6 +296,8 @@ def summary_table(cells: pd.DataFrame) -> pd.DataFrame:
         rows.append({"controller": ctrl, "trials": n, "successes": k, "success_rate": rate,
                      "ci_low": lo, "ci_high": hi,
                      "median_final_distance": float(d.median_final_distance.median()),
+                     "median_coverage": float(d.median_coverage.median()),
+                     "collided": float(d.collisions.sum() / n) if n else math.nan,
                      "cells_all_success": int((d.success_rate == 1).sum()), "cells": len(d),
                      "rf_error_deg": float(d.rf_error_deg.median()),
                      "rf_depth": float(d.rf_depth.median()),
@@ -304,13 +310,14 @@ def summary_table(cells: pd.DataFrame) -> pd.DataFrame:
 
 def format_summary(summary: pd.DataFrame) -> str:
     """Markdown table of ``summary_table``."""
-    head = ("| controller | success | 95% CI | < 1 m | median final dist (m) | cells 100% | "
-            "rf error (deg) | rf depth | rf restoring | target | pass |")
-    lines = [head, "|" + "---|" * 11]
+    head = ("| controller | success | 95% CI | < 1 m | median final dist (m) | coverage | "
+            "collided | cells 100% | rf error (deg) | rf depth | rf restoring | target | pass |")
+    lines = [head, "|" + "---|" * 13]
     for r in summary.itertuples():
         lines.append(f"| {r.controller} | {r.successes}/{r.trials} = {r.success_rate:.0%} | "
                      f"{r.ci_low:.0%}–{r.ci_high:.0%} | {r.within_1m:.0%} | "
-                     f"{r.median_final_distance:.2f} | {r.cells_all_success}/{r.cells} | "
+                     f"{r.median_final_distance:.2f} | {r.median_coverage:.2f} | "
+                     f"{r.collided:.0%} | {r.cells_all_success}/{r.cells} | "
                      f"{r.rf_error_deg:.0f} | {r.rf_depth:.2f} | {r.rf_restoring:.2f} | "
                      f"{r.target} | {r.meets_target} |")
     return "\n".join(lines)

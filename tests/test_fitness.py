@@ -56,6 +56,7 @@ def test_summary_applies_targets():
     cells = pd.DataFrame(columns=F.CELL_COLUMNS, data=[
         {"world_seed": 0, "route": "r", "controller": c, "trials": 10, "successes": k,
          "success_rate": k / 10, "median_final_distance": 0.5, "median_mean_deviation": 0.1,
+         "median_coverage": 0.9,
          "collisions": 0, "within_1m": k / 10, "rf_error_deg": 0.0, "rf_depth": 0.5,
          "rf_restoring": 1.0, "route_length": 4.0, "seconds": 1.0}
         for c, k in zip(F.CONTROLLERS, (10, 9, 8, 2, 8), strict=True)])
