@@ -144,10 +144,12 @@ def _trial_rows(job, sim, training, vision, pms, v_test: float) -> tuple[list, d
     Returns the summary rows and, per controller, the (T, 2) paths of its trials."""
     from mbnav.nav.trial import Noise, run_trial
 
-    rows, paths = [], {c: [] for c in CONTROLLERS}
+    ctrls = job["controllers"]
+    rows, paths = [], {c: [] for c in ctrls}
     for t in range(job["trials"]):
-        fh = flyhash(training.views, job["n_kc"], job["kappa"], seed=t)
-        for ctrl in CONTROLLERS:
+        fh = (flyhash(training.views, job["n_kc"], job["kappa"], seed=t)
+              if "flyhash" in ctrls else None)
+        for ctrl in ctrls:
             model = fh if ctrl == "flyhash" else pms["pm_euclidean" if ctrl == "blind" else ctrl]
             rng = np.random.default_rng([job["seed"], job["world_seed"], t])
             res = run_trial(sim, model, training, vision=vision, v_test=v_test,
@@ -240,7 +242,9 @@ def run_cell(job: dict) -> dict:
         pms = {f"pm_{m}": perfect_memory(training.views, m) for m in METRICS}
         v_test = job["v_test"] or 0.4 * max(abs(c[0]) for c in route.commands)
         rows, paths = _trial_rows(job, sim, training, vision, pms, v_test)
-        models = {**pms, "flyhash": flyhash(training.views, job["n_kc"], job["kappa"], seed=0)}
+        models = dict(pms)
+        if "flyhash" in job["controllers"]:
+            models["flyhash"] = flyhash(training.views, job["n_kc"], job["kappa"], seed=0)
         fam = _familiarity(job, sim, training, vision, models)
         idx = _pose_indices(len(training.snapshot_poses), job["n_views"])
         poses = np.asarray(training.snapshot_poses)[idx]
@@ -260,7 +264,7 @@ def cell_table(results: list[dict]) -> pd.DataFrame:
     for res in results:
         df = pd.DataFrame(res["trials"])
         fam = res["familiarity"]
-        for ctrl in CONTROLLERS:
+        for ctrl in res["job"]["controllers"]:
             d = df[df.controller == ctrl]
             key = "pm_euclidean" if ctrl == "blind" else ctrl
             curve, sig = fam["curves"].get(key), fam["signals"].get(key)
@@ -286,7 +290,7 @@ def summary_table(cells: pd.DataFrame) -> pd.DataFrame:
     from mbnav.analysis import wilson_interval
 
     rows = []
-    for ctrl in CONTROLLERS:
+    for ctrl in cells.controller.unique():
         d = cells[cells.controller == ctrl]
         n, k = int(d.trials.sum()), int(d.successes.sum())
         lo, hi = wilson_interval(k, n) if n else (math.nan, math.nan)
@@ -325,12 +329,12 @@ def format_summary(summary: pd.DataFrame) -> str:
 
 def format_cells(cells: pd.DataFrame) -> str:
     """Markdown grid: success rate (median final distance) per world seed × route × controller."""
-    lines = ["| seed | route | " + " | ".join(CONTROLLERS) + " |",
-             "|" + "---|" * (2 + len(CONTROLLERS))]
+    ctrls = list(cells.controller.unique())
+    lines = ["| seed | route | " + " | ".join(ctrls) + " |", "|" + "---|" * (2 + len(ctrls))]
     for (seed, route), d in cells.groupby(["world_seed", "route"], sort=False):
         by = d.set_index("controller")
         vals = [f"{by.successes[c]}/{by.trials[c]} ({by.median_final_distance[c]:.2f} m)"
-                for c in CONTROLLERS]
+                for c in ctrls]
         lines.append(f"| {seed} | {route} | " + " | ".join(vals) + " |")
     return "\n".join(lines)
 
@@ -367,11 +371,12 @@ def plot_trajectories(res: dict):
 
     job = res["job"]
     df = pd.DataFrame(res["trials"])
-    fig = Figure(figsize=(3.0 * len(CONTROLLERS), 3.8))
-    axes = fig.subplots(1, len(CONTROLLERS), squeeze=False)[0]
+    ctrls = job["controllers"]
+    fig = Figure(figsize=(3.0 * len(ctrls), 3.8))
+    axes = fig.subplots(1, len(ctrls), squeeze=False)[0]
     world = {**res["world"], "start": res["path"][0, 1:3].tolist(),
              "end": res["path"][-1, 1:3].tolist()}
-    for ax, ctrl in zip(axes, CONTROLLERS, strict=True):
+    for ax, ctrl in zip(axes, ctrls, strict=True):
         draw_world(ax, world, success_radius=job["success_radius"])
         ax.plot(res["path"][:, 1], res["path"][:, 2], color="k", lw=1.5)
         ok = df[df.controller == ctrl].success.tolist()
@@ -439,6 +444,7 @@ def fitness(world_seeds=(0, 1, 2, 3, 4), routes=("paper", "living_bedroom"), tri
             noise: dict | None = None, n_kc: int = 16000, kappa: float = 0.5,
             familiarity_poses: int = 3, offsets_deg=OFFSETS_DEG, n_views: int = 8,
             workers: int = 2, seed: int = 0, out: str | Path | None = None,
+            controllers=CONTROLLERS,
             verbose: bool = True) -> pd.DataFrame:
     """Run the fitness check; returns ``cell_table`` (one row per seed × route × controller).
 
@@ -452,6 +458,7 @@ def fitness(world_seeds=(0, 1, 2, 3, 4), routes=("paper", "living_bedroom"), tri
         success_radius: final distance (m) counted as success.  noise: ``Noise(**noise)``.
         n_kc, kappa: FlyHash size and sparsity.  workers: processes (1 runs inline; at most 2).
         out: folder for cells.csv, trials.csv, summary.csv/.md and figures (None: nothing written).
+        controllers: a subset of CONTROLLERS to run (quick looks, e.g. pm_euclidean and blind).
     """
     if not (isinstance(trials, int) and trials >= 1):
         raise ValueError(f"trials={trials!r} is invalid: must be an integer >= 1")
@@ -460,6 +467,10 @@ def fitness(world_seeds=(0, 1, 2, 3, 4), routes=("paper", "living_bedroom"), tri
     if not list(world_seeds) or not list(routes):
         raise ValueError(f"world_seeds={world_seeds!r}, routes={routes!r} are invalid: "
                          "must both be non-empty")
+    bad = [c for c in controllers if c not in CONTROLLERS]
+    if bad or not list(controllers):
+        raise ValueError(f"controllers={list(controllers)!r} is invalid: must be a non-empty "
+                         f"subset of {list(CONTROLLERS)}")
     kw = dict(locals())
     jobs = [_job(ws, r, kw) for ws in world_seeds for r in routes]
     t0 = time.perf_counter()
@@ -472,7 +483,7 @@ def fitness(world_seeds=(0, 1, 2, 3, 4), routes=("paper", "living_bedroom"), tri
     summary = summary_table(cells)
     if verbose:
         print(format_cells(cells), "\n", format_summary(summary), sep="\n")
-        print(f"\n{len(jobs)} cells × {len(CONTROLLERS)} controllers × {trials} trials in "
+        print(f"\n{len(jobs)} cells × {len(controllers)} controllers × {trials} trials in "
               f"{time.perf_counter() - t0:.0f} s ({workers} workers)")
     if out is not None:
         _write(Path(out), results, cells, summary)
@@ -484,7 +495,7 @@ def _job(world_seed, route, kw: dict) -> dict:
     job = {k: kw[k] for k in ("world", "trials", "v_train", "alpha", "duration", "success_radius",
                               "n_kc", "kappa", "familiarity_poses", "n_views", "seed")}
     job.update(world_seed=int(world_seed), route=route, label=route_label(route),
-               offsets_deg=tuple(kw["offsets_deg"]),
+               offsets_deg=tuple(kw["offsets_deg"]), controllers=tuple(kw["controllers"]),
                noise=dict(DEFAULT_NOISE if kw["noise"] is None else kw["noise"]),
                v_test=kw["v_test"])
     return job
@@ -516,13 +527,14 @@ def main(argv=None) -> pd.DataFrame:
     ap.add_argument("--n-kc", type=int, default=16000)
     ap.add_argument("--kappa", type=float, default=0.5)
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--controllers", nargs="+", default=list(CONTROLLERS), choices=CONTROLLERS)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", default=None, help="folder for tables and figures")
     a = ap.parse_args(argv)
     return fitness(a.world_seeds, a.routes, a.trials, world=a.world, alpha=a.alpha,
                    v_test=a.v_test, success_radius=a.success_radius, n_kc=a.n_kc,
                    kappa=a.kappa, workers=a.workers, seed=a.seed, out=a.out,
-                   familiarity_poses=a.familiarity_poses,
+                   familiarity_poses=a.familiarity_poses, controllers=a.controllers,
                    noise={"start_pose": a.start_noise[0],
                           "start_heading": math.radians(a.start_noise[1])})
 

@@ -71,7 +71,8 @@ def test_summary_applies_targets():
 
 
 @pytest.mark.parametrize("kw, name", [({"trials": 0}, "trials"), ({"workers": 3}, "workers"),
-                                      ({"world_seeds": []}, "world_seeds")])
+                                      ({"world_seeds": []}, "world_seeds"),
+                                      ({"controllers": ["pm_foo"]}, "controllers")])
 def test_fitness_bad_arguments(kw, name):
     args = {"world_seeds": [0], "routes": ["paper"], "trials": 1, **kw}
     with pytest.raises(ValueError, match=rf"^{name}=.* invalid"):
@@ -96,3 +97,12 @@ def test_fitness_small_grid_runs_and_returns_expected_columns(tmp_path):
     # trials differ through the start-pose noise: trial 0 and 1 of a controller start apart
     blind = trials[trials.controller == "blind"]
     assert not math.isclose(*blind.final_distance.tolist(), abs_tol=1e-9)
+
+
+def test_fitness_controller_subset(tmp_path):
+    cells = F.fitness([1], ["paper"], trials=1, duration=2.0, familiarity_poses=1,
+                      offsets_deg=(-30, 0, 30), n_views=1, workers=1, verbose=False,
+                      controllers=("pm_cosine", "blind"), out=tmp_path)
+    assert list(cells.controller) == ["pm_cosine", "blind"]
+    assert cells.rf_restoring.between(0, 1).all()
+    assert (tmp_path / "trajectories_s1_paper.png").exists()
