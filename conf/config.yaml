@@ -16,7 +16,7 @@ defaults:
   - override hydra/sweeper: grids
 
 seed: 0          # trial i: encoder seed = seed + i, noise from np.random.default_rng([seed, i])
-trials: 10       # trials 0 .. trials-1; a rerun into the same folder skips those already done
+trials: 20       # trials 0 .. trials-1; a rerun into the same folder skips those already done
 threads: 1       # torch intra-op threads per job (1: jobs run side by side)
 figures: true    # write trajectories.png and final_positions.png (mbnav.analysis)
 cache_dir: outputs/.cache   # training views (keyed by world, route, camera); relative = to the

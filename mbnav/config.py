@@ -139,7 +139,7 @@ class Config:
     trial: TrialConfig = field(default_factory=TrialConfig)
     noise: NoiseConfig = field(default_factory=NoiseConfig)
     seed: int = 0
-    trials: int = 10
+    trials: int = 20
     threads: int = 1
     figures: bool = True
     cache_dir: str | None = None
