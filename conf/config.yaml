@@ -65,3 +65,15 @@ hydra:
   sweep:
     dir: outputs/multirun/${mbnav.dirname:${hydra.runtime.choices.experiment},sweep}
     subdir: ${mbnav.dirname:${hydra.job.override_dirname}}
+  help:
+    app_name: mbnav.run
+    header: |
+      mbnav.run: a mushroom body learns a route's views, then steers the robot in closed-loop trials.
+        python -m mbnav.run encoder=flyhash                        # ~1 min: table + outputs/runs/...
+        python -m mbnav.run encoder=lsh encoder.n_kc=4000 trials=100
+        python -m mbnav.run readout=mbon | encoder=perfect | steering.alpha=0 (blind)
+        python -m mbnav.run -m experiment=paper_fig3 [hydra/launcher=submitit_slurm]
+      Rerunning a command resumes its folder; HYDRA_FULL_ERROR=1 shows tracebacks.
+    footer: |
+      Keys: encoder.n_kc encoder.kappa encoder.fan_in readout.learning_rate steering.alpha
+      trial.v_train trial.v_test trial.success_radius trials seed world.seed (see conf/).

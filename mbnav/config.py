@@ -2,7 +2,7 @@
 
 Each dataclass is registered in Hydra's ConfigStore and named in the defaults list of the YAML
 file it types (``conf/config.yaml`` starts with ``- schema``, ``conf/encoder/flyhash.yaml`` with
-``- /schema/encoder/flyhash@_here_``, ...). Hydra then rejects a value of the wrong type while
+``- /schema_encoder_flyhash@_here_``, ...). Hydra then rejects a value of the wrong type while
 composing, e.g. ``encoder.n_kc=abc``. Model parts keep ``_target_`` plus exactly their
 constructor's arguments; ``???`` (MISSING) marks sizes known only at run time (``n_pn``,
 ``seed``, the MBON's ``n_kc``), which :func:`mbnav.run.build_model` fills in before
@@ -157,8 +157,8 @@ def register() -> None:
         ("readout", "mbon", MBONConfig),
         ("world", "world", WorldConfig),
         ("route", "route", RouteConfig),
-    ):  # under schema/<group>/ so that they are no command-line choices of <group>
-        cs.store(group=f"schema/{group}", name=name, node=node)
+    ):  # top-level names, so that they are neither choices of <group> nor groups in --help
+        cs.store(name=f"schema_{group}_{name}", node=node)
 
 
 register()

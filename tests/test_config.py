@@ -154,3 +154,15 @@ def test_memory_vs_mbon_and_smoke_grids():
     for job in smoke:
         cfg = make(job)
         assert cfg.trials <= 2 and cfg.encoder.n_kc <= 1000
+
+
+@pytest.mark.parametrize("launcher,target", [
+    (None, "JoblibLauncher"),
+    ("submitit_local", "LocalLauncher"),
+    ("submitit_slurm", "SlurmLauncher"),
+])
+def test_launchers_compose(launcher, target):
+    cfg = make([] if launcher is None else [f"hydra/launcher={launcher}"], hydra=True)
+    assert cfg.hydra.launcher._target_.endswith(target)
+    assert cfg.hydra.sweeper._target_.endswith("GridsSweeper")
+    assert cfg.hydra.job.chdir is False

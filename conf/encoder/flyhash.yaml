@@ -2,7 +2,7 @@
 # then k-winners-take-all with k = kappa * n_kc. Keys = mbnav.models.FlyHash's arguments.
 # n_pn (726 PNs of one eye field) and seed (run seed + trial index) are set at run time.
 defaults:
-  - /schema/encoder/flyhash@_here_
+  - /schema_encoder_flyhash@_here_
   - _self_
 
 _target_: mbnav.models.FlyHash

@@ -1,7 +1,7 @@
 # Conventional (sign) LSH: dense Gaussian PN->KC projection, then Heaviside (kappa ~ 0.5).
 # Keys = mbnav.models.LSH's arguments; n_pn and seed are set at run time.
 defaults:
-  - /schema/encoder/lsh@_here_
+  - /schema_encoder_lsh@_here_
   - _self_
 
 _target_: mbnav.models.LSH

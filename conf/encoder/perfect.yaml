@@ -1,7 +1,7 @@
 # Perfect memory: the encoder is the identity, the pixels themselves are stored.
 # Keys = mbnav.models.PerfectMemory's arguments; n_pn is set at run time.
 defaults:
-  - /schema/encoder/perfect@_here_
+  - /schema_encoder_perfect@_here_
   - _self_
 
 _target_: mbnav.models.PerfectMemory

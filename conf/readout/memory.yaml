@@ -1,7 +1,7 @@
 # Stored memory: every training view's code is kept; novelty = distance to the nearest one
 # (metric auto: Hamming for binary hashes, Euclidean for pixels). Keys = StoredMemory's arguments.
 defaults:
-  - /schema/readout/memory@_here_
+  - /schema_readout_memory@_here_
   - _self_
 
 _target_: mbnav.models.StoredMemory

@@ -1,7 +1,7 @@
 # A short second route in the living room (mbnav.nav.ROUTES["living"]): 1.2 m south, a 90° left
 # turn of radius 0.5 m, 1.2 m east; about 3.2 m. Quick runs, and the "other route" control.
 defaults:
-  - /schema/route/route@_here_
+  - /schema_route_route@_here_
   - _self_
 
 name: living
