@@ -174,6 +174,10 @@ def test_plot_final_positions_scatters_last_pose_of_every_trial(df):
     np.testing.assert_allclose(np.sort(offsets[:, 0]), np.sort(expected))
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
     assert "model = LSH" in labels and "training" in labels
+    circle = next(p for p in ax.patches if p.get_gid() == "success_radius")
+    assert circle.get_radius() == pytest.approx(df["trial.success_radius"].iloc[0])
+    start, end = an.worldmap.route_endpoints(an.load_world(df["run_dir"].iloc[0]))
+    assert circle.center == pytest.approx(end[:2])
 
 
 def test_save_run_figures_writes_pngs(tiny_results):

@@ -67,3 +67,19 @@ def test_cli_runs_and_reports_errors(tiny_results, tmp_path):
                          capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2
     assert bad.stderr.strip().startswith("error: path=") and bad.stderr.count("\n") == 1
+
+
+@pytest.mark.slow
+def test_report_on_a_hydra_multirun_from_the_command_line(tmp_path):
+    """End to end through the real CLI: ``mbnav.run -m experiment=smoke`` then the report."""
+    sweep = tmp_path / "smoke"
+    run = subprocess.run([sys.executable, "-m", "mbnav.run", "-m", "experiment=smoke", "trials=1",
+                          f"hydra.sweep.dir={sweep}", f"cache_dir={tmp_path / 'cache'}",
+                          "hydra.launcher.n_jobs=1"],
+                         capture_output=True, text=True, timeout=600, cwd=tmp_path)
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert (sweep / "multirun.yaml").is_file()
+    paths = report.write_report(sweep, capacity=False)
+    assert {"fig4a_success_vs_nkc.png", "summary.md"} <= {p.name for p in paths}
+    md = (sweep / "report" / "summary.md").read_text()
+    assert "| LSH |" in md and "| FlyHash κ=0.1 |" in md

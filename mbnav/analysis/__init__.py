@@ -9,6 +9,7 @@ calls (docs/architecture.md); the rest are the plots and tables the notebooks an
 ``python -m mbnav.report`` use.
 """
 
+from . import worldmap
 from .capacity import (
     capacity_table,
     false_familiar_rates,
@@ -50,6 +51,7 @@ from .trajectories import final_xy, plot_final_positions, plot_trajectories, sav
 from .worldmap import draw_world
 
 __all__ = [
+    "worldmap",
     "model_size_table",
     "operation_table",
     "operations_with_times",

@@ -54,12 +54,14 @@ def _groups(df: pd.DataFrame, by: str | None) -> list[tuple[str, pd.DataFrame]]:
 
 
 def plot_trajectories(df: pd.DataFrame, by: str | None = None, n_per_group: int = 10,
-                      ncols: int = 4, success_radius: float | None = 2.0) -> Figure:
+                      ncols: int = 4, success_radius: float | None = None) -> Figure:
     """Fig. 3A: up to ``n_per_group`` trajectories per value of column ``by``, one panel each.
 
     Each panel: world map, training path (black line, ``gid="training"``), trial paths
     (``gid="trial"``, green if successful, orange otherwise). Panel titles name the group.
+    ``success_radius`` (m; default: the one recorded with the trials) draws the success circle.
     """
+    success_radius = success_radius_of(df) if success_radius is None else success_radius
     if n_per_group < 1:
         raise ValueError(f"n_per_group={n_per_group} is invalid: must be >= 1")
     groups = _groups(df, by)
@@ -86,12 +88,13 @@ def plot_trajectories(df: pd.DataFrame, by: str | None = None, n_per_group: int 
 
 
 def plot_final_positions(df: pd.DataFrame, by: str | None = None,
-                         success_radius: float | None = 2.0) -> Figure:
+                         success_radius: float | None = None) -> Figure:
     """Fig. 3B: final (x, y) of every trial over the map, one colour per value of ``by``.
 
     Final positions come from the last sample of each trial's arrays (or the ``final_x`` /
     ``final_y`` columns when present). One scatter collection per group, labelled by group.
     """
+    success_radius = success_radius_of(df) if success_radius is None else success_radius
     fig = Figure(figsize=(5.5, 6.0))
     ax = fig.subplots()
     first = df[RUN_COLUMN].iloc[0]
