@@ -60,18 +60,24 @@ def build_model(cfg: DictConfig, n_pn: int, seed: int):
     return MushroomBody(encoder, readout)
 
 
-def build_sim(cfg: DictConfig):
-    from mbnav.sim import Simulation
-
+def _keyed(cfg: DictConfig, sections: tuple[str, ...], make, *args, **kwargs):
+    """``make(*args, **kwargs)``; a ValueError naming ``control_dt`` becomes ``physics.control_dt``
+    (the key as the user types it), if one of ``sections`` holds that key."""
     try:
-        return Simulation(cfg.world.seed, world=cfg.world.name, **cfg.robot, **cfg.camera,
-                          **cfg.physics)
-    except ValueError as err:  # name the key as the user types it: control_dt → physics.control_dt
+        return make(*args, **kwargs)
+    except ValueError as err:
         key = str(err).split("=", 1)[0]
-        section = next((s for s in ("robot", "camera", "physics") if key in cfg[s]), None)
+        section = next((s for s in sections if key in cfg[s]), None)
         if section is None:
             raise
         raise ValueError(f"{section}.{err}") from None
+
+
+def build_sim(cfg: DictConfig):
+    from mbnav.sim import Simulation
+
+    return _keyed(cfg, ("robot", "camera", "physics"), Simulation, cfg.world.seed,
+                  world=cfg.world.name, **cfg.robot, **cfg.camera, **cfg.physics)
 
 
 def _cache_dir(cfg: DictConfig) -> str | None:
@@ -136,7 +142,7 @@ def run(cfg: DictConfig, run_dir: str | Path | None = None) -> dict:
 
     run_dir = _writable(Path(run_dir) if run_dir is not None else _output_dir())
     torch.set_num_threads(cfg.threads)
-    vision = Vision(**cfg.vision)
+    vision = _keyed(cfg, ("vision",), Vision, **cfg.vision)
     n_pn = int(cfg.vision.size * cfg.vision.field_width)
     probe = build_model(cfg, n_pn, cfg.seed)             # bad model settings fail before training
     v_test = float(cfg.trial.v_test if cfg.trial.v_test is not None else 0.4 * cfg.trial.v_train)
