@@ -65,6 +65,9 @@ hydra:
   sweep:
     dir: outputs/multirun/${mbnav.dirname:${hydra.runtime.choices.experiment},sweep}
     subdir: ${mbnav.dirname:${hydra.job.override_dirname}}
+  callbacks:
+    sweep_table:           # after -m: one success table over the sweep folder
+      _target_: mbnav.run.SweepTable
   help:
     app_name: mbnav.run
     header: |

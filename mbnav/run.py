@@ -23,6 +23,7 @@ from typing import Any
 import hydra
 import numpy as np
 from hydra.core.hydra_config import HydraConfig
+from hydra.experimental.callback import Callback
 from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
@@ -199,6 +200,24 @@ def _title(run_dir: Path) -> str:
     except ValueError:
         name = "mbnav run"
     return f"{name}  →  {run_dir}"
+
+
+class SweepTable(Callback):
+    """Hydra callback (``hydra.callbacks`` in conf/config.yaml): after a multirun, print one
+    success table over every run folder in ``hydra.sweep.dir`` (mbnav.analysis)."""
+
+    def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
+        from mbnav.analysis import load_results, success_table
+
+        sweep = Path(config.hydra.sweep.dir)
+        try:
+            df = load_results(sweep)
+        except ValueError:       # nothing finished
+            return
+        by = [c for c in ("model", "encoder.n_kc") if c in df.columns]
+        table = success_table(df, by=by)
+        print(f"\n{len(table)} configurations, {len(df)} trials in {sweep}:\n"
+              + table.to_string(index=False, float_format=lambda x: f"{x:.3g}"), flush=True)
 
 
 @hydra.main(config_path=CONF_DIR, config_name="config", version_base="1.3")

@@ -29,7 +29,8 @@ def test_joblib_two_jobs(tmp_path):
         assert len(pd.read_csv(sweep / run / "trials.csv")) == 2
     df = load_results(sweep)                         # the multirun folder as one table
     assert len(df) == 4 and set(df["encoder"]) == {"FlyHash", "LSH"}
-    assert p.stdout.count("success rate") == 2
+    assert p.stdout.count("success rate") == 2                 # each job's table
+    assert "2 configurations, 4 trials in" in p.stdout          # the sweep's table (callback)
 
 
 def test_submitit_local_one_job(tmp_path):
