@@ -27,7 +27,7 @@ from pathlib import Path
 from mbnav import analysis as an
 from mbnav.analysis.summary import config_table, to_markdown
 
-CAPACITY_KCS = [25, 50, 100, 200, 400, 800]
+CAPACITY_KCS = [25, 50, 100, 200, 400]
 
 
 def _slug(name: str) -> str:
@@ -85,7 +85,7 @@ def capacity_figure(results: Path) -> tuple[dict[str, tuple], object]:
         views = an.route_views(results)
     except ValueError:
         return {}, None
-    table = an.capacity_table(views, CAPACITY_KCS, kappas=[0.05, 0.1], n_seeds=5, n_random=200)
+    table = an.capacity_table(views, CAPACITY_KCS, kappas=[0.05, 0.1], n_seeds=4, n_random=100)
     caption = (f"MBON false-familiar rate: formula vs measured on {len(views)} route views "
                "(even stored, odd queried), random images and random k-subsets")
     return {"capacity_false_familiar.png": (an.plot_false_familiar(table), caption)}, table

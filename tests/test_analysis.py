@@ -19,8 +19,8 @@ import pytest
 from mbnav import analysis as an
 from mbnav.analysis import wilson_interval
 
-# Grid of the tiny multirun: (overrides, trials). Short trials keep the session fast; the
-# perfect-memory run is long enough to reach the route's end, so success rates differ.
+# Grid of the tiny multirun: (overrides, trials). Trials are cut to 10 s (about a third of the
+# route) to keep the session fast; the analysis does not care whether they succeed.
 TINY_GRID = [
     (["encoder=perfect"], 3),
     (["encoder=flyhash", "encoder.n_kc=300", "encoder.kappa=0.1"], 3),
@@ -28,7 +28,7 @@ TINY_GRID = [
     (["encoder=flyhash", "encoder.n_kc=300", "encoder.kappa=0.1", "readout=mbon"], 3),
     (["encoder=lsh", "encoder.n_kc=300"], 3),
 ]
-TINY_COMMON = ["seed=0"]
+TINY_COMMON = ["seed=0", "trial.duration=10.0"]
 
 
 def build_tiny_results(base: Path) -> Path:
