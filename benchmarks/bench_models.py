@@ -34,18 +34,20 @@ def main(argv=None) -> list[dict]:
     print(f"torch {torch.__version__}, {torch.get_num_threads()} thread")
     print(format_table(rows))
     if 32000 in args.n_kc:
-        fh = _pick(rows, "encode", "flyhash", 32000)["us_per_call"]
-        lsh = _pick(rows, "encode", "lsh", 32000)["us_per_call"]
-        nov = _pick(rows, "novelty", "flyhash k=0.05", 32000)
-        per_query = nov["us_per_call"] / nov["batch"]
         print()
-        print(f"FlyHash vs LSH encode, batch 2, N_KC=32000: {fh:.0f} us vs {lsh:.0f} us "
-              f"-> FlyHash {lsh / fh:.1f}x faster (target >= 10x: "
-              f"{'met' if lsh / fh >= 10 else 'MISSED'})")
-        print(f"Hamming novelty over 25 stored 32000-bit items: {per_query:.1f} us per query "
-              f"(target <= 100 us: {'met' if per_query <= 100 else 'MISSED'})")
-        step = _pick(rows, "step", "flyhash k=0.05", 32000)["us_per_call"]
-        print(f"FlyHash + stored memory, whole novelty(left, right) step: {step:.0f} us")
+        for clock, key in (("wall", "us_per_call"), ("cpu", "cpu_us_per_call")):
+            fh = _pick(rows, "encode", "flyhash", 32000)[key]
+            lsh = _pick(rows, "encode", "lsh", 32000)[key]
+            nov = _pick(rows, "novelty", "flyhash k=0.05", 32000)
+            per_query = nov[key] / nov["batch"]
+            step = _pick(rows, "step", "flyhash k=0.05", 32000)[key]
+            print(f"[{clock}] FlyHash vs LSH encode, batch 2, N_KC=32000: {fh:.0f} us vs "
+                  f"{lsh:.0f} us -> FlyHash {lsh / fh:.1f}x faster (target >= 10x: "
+                  f"{'met' if lsh / fh >= 10 else 'MISSED'})")
+            print(f"[{clock}] Hamming novelty over 25 stored 32000-bit items: {per_query:.1f} us "
+                  f"per query (target <= 100 us: {'met' if per_query <= 100 else 'MISSED'})")
+            print(f"[{clock}] FlyHash + stored memory, novelty of a (left, right) pair from "
+                  f"pixels: {step:.0f} us")
     return rows
 
 

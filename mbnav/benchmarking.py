@@ -9,9 +9,10 @@
 
 Each row: operation ("encode": encoder on a batch; "novelty": readout on precomputed codes;
 "step": MushroomBody.novelty on raw pixels, i.e. encode + novelty as in a control step), model,
-n_kc, batch, n_items (stored views), us_per_call (the best over ``repeats`` of the mean of
-``number`` calls: on a shared machine the minimum is the least disturbed estimate), us_per_image
-(us_per_call / batch).
+n_kc, batch, n_items (stored views), us_per_call (wall time: the best over ``repeats`` of the
+mean of ``number`` calls; on a shared machine the minimum is the least disturbed estimate),
+us_per_image (us_per_call / batch), and cpu_us_per_call / cpu_us_per_image (the same in this
+thread's CPU time, which leaves out waiting for a core).
 """
 
 from __future__ import annotations
@@ -25,23 +26,29 @@ import torch
 
 def time_call(fn: Callable[[], object], repeats: int = 7, number: int = 20) -> float:
     """Best (minimum) over ``repeats`` of the mean wall time (µs) of ``number`` calls of ``fn``."""
-    return time_calls({"fn": fn}, repeats, number)["fn"]
+    return time_calls({"fn": fn}, repeats, number)["fn"][0]
 
 
-def time_calls(fns: dict[str, Callable[[], object]], repeats: int = 7, number: int = 20
-               ) -> dict[str, float]:
-    """Like :func:`time_call` for several functions, interleaved: each repeat times every function
-    in turn, so a change in machine load affects all of them alike and ratios stay fair."""
+def time_calls(fns: dict, repeats: int = 7, number: int = 20) -> dict:
+    """{name: (wall µs, cpu µs)} per call for several functions, timed interleaved.
+
+    Each repeat times every function in turn (so a change in machine load affects all alike and
+    ratios stay fair); each value is the best over ``repeats`` of the mean of ``number`` calls.
+    cpu is this thread's CPU time (``time.thread_time``): on a shared machine it leaves out the
+    time the process waited for a core, which wall time includes.
+    """
     for fn in fns.values():
         fn()  # warm up (allocations, lazy caches)
-    best = {name: float("inf") for name in fns}
+    best = {name: [float("inf"), float("inf")] for name in fns}
     for _ in range(repeats):
         for name, fn in fns.items():
-            t0 = time.perf_counter()
+            w0, c0 = time.perf_counter(), time.thread_time()
             for _ in range(number):
                 fn()
-            best[name] = min(best[name], (time.perf_counter() - t0) / number * 1e6)
-    return best
+            w1, c1 = time.perf_counter(), time.thread_time()
+            best[name][0] = min(best[name][0], (w1 - w0) / number * 1e6)
+            best[name][1] = min(best[name][1], (c1 - c0) / number * 1e6)
+    return {name: tuple(v) for name, v in best.items()}
 
 
 def _models(n_pn: int, n_kc: int, kappa: float, seed: int):
@@ -87,8 +94,9 @@ def measure(n_kc: int, *, n_pn: int = 726, kappa: float = 0.05, batch: int = 2,
             jobs[("step", name)] = lambda m=mb: m.novelty(query)
         times = time_calls(jobs, repeats, number)
         rows = [{"operation": op, "model": name, "n_kc": n_kc, "batch": batch,
-                 "n_items": n_items, "us_per_call": us, "us_per_image": us / batch}
-                for (op, name), us in times.items()]
+                 "n_items": n_items, "us_per_call": wall, "us_per_image": wall / batch,
+                 "cpu_us_per_call": cpu, "cpu_us_per_image": cpu / batch}
+                for (op, name), (wall, cpu) in times.items()]
         rows.sort(key=lambda r: (["encode", "novelty", "step"].index(r["operation"]), r["model"]))
         return rows
     finally:
@@ -98,9 +106,10 @@ def measure(n_kc: int, *, n_pn: int = 726, kappa: float = 0.05, batch: int = 2,
 def format_table(rows: list[dict]) -> str:
     """A plain-text table of ``measure`` rows."""
     head = f"{'operation':<9} {'model':<28} {'n_kc':>6} {'batch':>5} {'items':>5} " \
-           f"{'us/call':>10} {'us/image':>10}"
+           f"{'wall us/call':>12} {'us/image':>9} {'cpu us/call':>12} {'us/image':>9}"
     lines = [head, "-" * len(head)]
     for r in rows:
         lines.append(f"{r['operation']:<9} {r['model']:<28} {r['n_kc']:>6} {r['batch']:>5} "
-                     f"{r['n_items']:>5} {r['us_per_call']:>10.1f} {r['us_per_image']:>10.1f}")
+                     f"{r['n_items']:>5} {r['us_per_call']:>12.1f} {r['us_per_image']:>9.1f} "
+                     f"{r['cpu_us_per_call']:>12.1f} {r['cpu_us_per_image']:>9.1f}")
     return "\n".join(lines)
