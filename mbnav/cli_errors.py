@@ -69,6 +69,33 @@ def _os_error(err: OSError, argv: Sequence[str]) -> str:
     return f"{key}={folder} is invalid: must be a folder that can be written ({err.strerror})"
 
 
+_INVALID = re.compile(r"^\S+=.* is invalid: ")
+
+
+def is_bad_input(err: BaseException) -> bool:
+    """True for errors that bad input causes; False for bugs, which keep their traceback.
+
+    Composition errors (Hydra, OmegaConf) are bad input; a ValueError only when it has the
+    project's ``<key>=<value> is invalid: ...`` form; an OSError only when raised outside the
+    task (Hydra creating or writing the output folder), not from inside :func:`mbnav.run.run`.
+    """
+    from hydra.errors import HydraException
+    from omegaconf.errors import OmegaConfBaseException
+
+    if isinstance(err, (HydraException, OmegaConfBaseException)):
+        return True
+    if isinstance(err, ValueError):
+        return bool(_INVALID.match(_first_line(err)))
+    if isinstance(err, OSError):
+        tb, frames = err.__traceback__, []
+        while tb is not None:
+            frames.append(tb.tb_frame.f_code)
+            tb = tb.tb_next
+        return not any(c.co_name == "run" and c.co_filename.endswith("mbnav/run.py")
+                       for c in frames)
+    return False
+
+
 def one_line(err: BaseException, argv: Sequence[str] = ()) -> str:
     """A one-line description of ``err`` naming key, value and what is allowed."""
     if isinstance(err, MissingConfigException):

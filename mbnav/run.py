@@ -31,7 +31,7 @@ from tqdm import tqdm
 from mbnav import config as _config
 from mbnav import results as res
 from mbnav import sweeper as _sweeper  # noqa: F401  (registers hydra/sweeper=grids)
-from mbnav.cli_errors import one_line
+from mbnav.cli_errors import is_bad_input, one_line
 
 CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
 log = logging.getLogger(__name__)
@@ -47,7 +47,7 @@ def _sized(group: DictConfig, name: str, sizes: dict[str, Any]) -> Any:
         cause = err.__cause__ if isinstance(err.__cause__, ValueError) else err
         msg = str(cause).splitlines()[0] if str(cause) else repr(cause)
         key = msg.split("=", 1)[0]
-        if isinstance(cause, ValueError) and key in group:
+        if isinstance(cause, ValueError) and key in group.keys():
             raise ValueError(f"{name}.{msg}") from None
         raise
 
@@ -157,6 +157,8 @@ def run(cfg: DictConfig, run_dir: str | Path | None = None) -> dict:
                          cache_dir=_cache_dir(cfg))
         _write_world_and_training(run_dir, sim, route, training)
         todo = [i for i in range(cfg.trials) if i not in rows]
+        if rows:
+            log.info("resuming %s: %d of %d trials already done", run_dir, len(rows), cfg.trials)
         noise = Noise(**cfg.noise)
         for i in tqdm(todo, desc="trials", unit="trial", total=cfg.trials,
                       initial=len(rows), dynamic_ncols=True):
@@ -226,35 +228,32 @@ def main(cfg: DictConfig) -> dict:
     try:
         out = run(cfg)
     except ValueError as err:
-        if HydraConfig.get().mode != RunMode.RUN:   # multirun: the sweep reports it
-            raise
+        if _FULL_ERROR or not is_bad_input(err) or HydraConfig.get().mode != RunMode.RUN:
+            raise                                   # a bug, or multirun: the sweep reports it
         print(f"mbnav.run: error: {one_line(err)}", file=sys.stderr)   # one line, no traceback
         raise SystemExit(2) from None
     print(res.format_summary(out["summary"], _title(out["run_dir"])), flush=True)
     return out["summary"]
 
 
+_FULL_ERROR = False   # set by cli() when the user asked for tracebacks (HYDRA_FULL_ERROR=1)
+
+
 def cli(argv: list[str] | None = None) -> int:
     """``python -m mbnav.run`` with bad input reported as one line (HYDRA_FULL_ERROR=1: raw)."""
-    raw = os.environ.get("HYDRA_FULL_ERROR") == "1"
+    global _FULL_ERROR
+    _FULL_ERROR = os.environ.get("HYDRA_FULL_ERROR") == "1"
     os.environ["HYDRA_FULL_ERROR"] = "1"       # Hydra re-raises; we print the short form
     if argv is not None:
         sys.argv = [sys.argv[0], *argv]
     try:
         main()
     except Exception as err:
-        if raw or not _is_user_error(err):
+        if _FULL_ERROR or not is_bad_input(err):
             raise
         print(f"mbnav.run: error: {one_line(err, sys.argv[1:])}", file=sys.stderr)
         return 2
     return 0
-
-
-def _is_user_error(err: Exception) -> bool:
-    from hydra.errors import HydraException
-    from omegaconf.errors import OmegaConfBaseException
-
-    return isinstance(err, (ValueError, OSError, HydraException, OmegaConfBaseException))
 
 
 if __name__ == "__main__":

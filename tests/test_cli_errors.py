@@ -63,3 +63,14 @@ def test_full_error_still_available(tmp_path):
     p = subprocess.run([sys.executable, "-m", "mbnav.run", "encoder=foo"], cwd=tmp_path,
                        env=env, capture_output=True, text=True, timeout=120)
     assert p.returncode != 0 and "Traceback" in p.stderr
+
+
+def test_only_bad_input_loses_its_traceback():
+    from hydra.errors import ConfigCompositionException
+
+    from mbnav.cli_errors import is_bad_input
+
+    assert is_bad_input(ValueError("encoder.kappa=2.0 is invalid: must be in (0, 1)"))
+    assert is_bad_input(ConfigCompositionException("Error merging override trials=x"))
+    assert not is_bad_input(ValueError("operands could not be broadcast together"))
+    assert not is_bad_input(KeyError("x")) and not is_bad_input(ZeroDivisionError())
