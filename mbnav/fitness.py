@@ -17,13 +17,15 @@ FlyHash trials also differ in the random PN→KC matrix W (seed = trial). The ro
 diagnostic rotates the camera in place at a few poses of the training path half-way between two
 stored views (so the minimum is not trivially a stored view) and records the novelty of the
 *middle* field and the steering signal for each model. A world is fit when the novelty has one
-clear minimum at offset 0 under every metric. Three numbers summarise it per model:
+clear minimum at offset 0 under every metric. Four numbers summarise it per model:
 
 * ``rf_error_deg`` — median over poses of |argmin_offset novelty(offset)| (0 is ideal);
 * ``rf_depth`` — median over poses of (mean novelty over |offset| ≥ 45° − novelty(0)) / mean
   novelty over |offset| ≥ 45° (1 = a deep, sharp minimum; ≤ 0 = no minimum at the route heading).
 * ``rf_restoring`` — fraction of (pose, 0 < |offset| ≤ 45°) where the steering signal
   (d_L − d_R)/(d_L + d_R) turns the robot back toward the route heading (1 ideal, 0.5 chance).
+* ``rf_slope`` — median slope (per rad) of that signal for |offset| ≤ 20°: how hard the law
+  steers back (see ``signal_slope``; a small slope makes the robot overshoot turns).
 
 Per cell and controller the tables also give the median ``coverage`` (fraction of the route
 followed while within 0.5 m of it) and the fraction of trials that ``collided`` with anything.
@@ -65,8 +67,8 @@ TARGETS = {"pm_euclidean": (">=", 0.95), "pm_cosine": (">=", 0.90), "blind": ("<
            "flyhash": (">=", 0.80)}
 CELL_COLUMNS = ["world_seed", "route", "controller", "trials", "successes", "success_rate",
                 "median_final_distance", "median_mean_deviation", "median_coverage", "collisions",
-                "within_1m", "rf_error_deg", "rf_depth", "rf_restoring", "route_length",
-                "seconds"]
+                "within_1m", "rf_error_deg", "rf_depth", "rf_restoring", "rf_slope",
+                "route_length", "seconds"]
 OFFSETS_DEG = tuple(range(-90, 91, 5))
 SNAPSHOT_INTERVAL = 0.5  # s between stored views (the paper's)
 # start-pose noise of the trials (mbnav.nav.Noise fields), as conf/config.yaml: 5 cm and 2°
@@ -190,6 +192,22 @@ def signal_score(offsets_deg, signal, max_offset: float = 45.0) -> float:
     return float((np.sign(sig[:, m]) == np.sign(off[m])).mean())
 
 
+def signal_slope(offsets_deg, signal, max_offset: float = 20.0) -> float:
+    """Median over poses of the least-squares slope (per radian) of the steering signal
+    s(δ) = (d_L − d_R)/(d_L + d_R) for |δ| ≤ max_offset, through the origin.
+
+    With ω = −α·s ≈ −α·slope·δ the heading error decays at rate α·slope, and on a turn of radius R
+    at speed v the robot lags the route heading by about δ ≈ v / (R·α·slope) rad: a slope ≥ 1
+    keeps that lag under ~17° for the paper's v_test ≈ 0.17 m/s and R = 0.55 m at α = 1."""
+    off = np.radians(np.asarray(offsets_deg, float))
+    sig = np.atleast_2d(np.asarray(signal, float))
+    m = np.abs(off) <= np.radians(max_offset) + 1e-9
+    if (off[m] != 0).sum() == 0:
+        return math.nan
+    x = off[m]
+    return float(np.median(sig[:, m] @ x / (x @ x)))
+
+
 def _pose_indices(n_snapshots: int, n: int) -> np.ndarray:
     """``n`` snapshot indices spread over the route's interior (not its first/last view)."""
     return np.unique(np.linspace(0, n_snapshots - 1, n + 2).round().astype(int)[1:-1])
@@ -271,6 +289,7 @@ def cell_table(results: list[dict]) -> pd.DataFrame:
             err, depth = ((math.nan, math.nan) if curve is None
                           else familiarity_scores(fam["offsets_deg"], curve))
             restoring = math.nan if sig is None else signal_score(fam["offsets_deg"], sig)
+            slope = math.nan if sig is None else signal_slope(fam["offsets_deg"], sig)
             rows.append({
                 "world_seed": res["job"]["world_seed"], "route": res["job"]["label"],
                 "controller": ctrl, "trials": len(d), "successes": int(d.success.sum()),
@@ -281,6 +300,7 @@ def cell_table(results: list[dict]) -> pd.DataFrame:
                 "collisions": int((d.n_collisions > 0).sum()),
                 "within_1m": float((d.final_distance < 1.0).mean()),
                 "rf_error_deg": err, "rf_depth": depth, "rf_restoring": restoring,
+                "rf_slope": slope,
                 "route_length": res["route_length"], "seconds": res["seconds"]})
     return pd.DataFrame(rows, columns=CELL_COLUMNS)
 
@@ -306,6 +326,7 @@ def summary_table(cells: pd.DataFrame) -> pd.DataFrame:
                      "rf_error_deg": float(d.rf_error_deg.median()),
                      "rf_depth": float(d.rf_depth.median()),
                      "rf_restoring": float(d.rf_restoring.median()),
+                     "rf_slope": float(d.rf_slope.median()),
                      "within_1m": float((d.within_1m * d.trials).sum() / n) if n else math.nan,
                      "target": "" if op is None else f"{op} {thr:.0%}",
                      "meets_target": "" if ok is None else ("yes" if ok else "NO")})
@@ -315,14 +336,16 @@ def summary_table(cells: pd.DataFrame) -> pd.DataFrame:
 def format_summary(summary: pd.DataFrame) -> str:
     """Markdown table of ``summary_table``."""
     head = ("| controller | success | 95% CI | < 1 m | median final dist (m) | coverage | "
-            "collided | cells 100% | rf error (deg) | rf depth | rf restoring | target | pass |")
-    lines = [head, "|" + "---|" * 13]
+            "collided | cells 100% | rf error (deg) | rf depth | rf restoring | rf slope | "
+            "target | pass |")
+    lines = [head, "|" + "---|" * 14]
     for r in summary.itertuples():
         lines.append(f"| {r.controller} | {r.successes}/{r.trials} = {r.success_rate:.0%} | "
                      f"{r.ci_low:.0%}–{r.ci_high:.0%} | {r.within_1m:.0%} | "
                      f"{r.median_final_distance:.2f} | {r.median_coverage:.2f} | "
                      f"{r.collided:.0%} | {r.cells_all_success}/{r.cells} | "
                      f"{r.rf_error_deg:.0f} | {r.rf_depth:.2f} | {r.rf_restoring:.2f} | "
+                     f"{r.rf_slope:.2f} | "
                      f"{r.target} | {r.meets_target} |")
     return "\n".join(lines)
 

@@ -35,6 +35,14 @@ def test_signal_score_counts_restoring_turns():
     assert F.signal_score(off, np.array([[0.1, -0.1, 0.0, 0.2, -0.3]])) == 0.5
 
 
+def test_signal_slope_is_least_squares_through_origin():
+    off = np.arange(-30, 31, 5)
+    sig = 0.8 * np.radians(off)[None, :]  # exactly linear, slope 0.8 / rad
+    assert F.signal_slope(off, sig) == pytest.approx(0.8)
+    sig_far = sig + np.where(np.abs(off) > 20, 5.0, 0.0)  # beyond ±20° is ignored
+    assert F.signal_slope(off, sig_far) == pytest.approx(0.8)
+
+
 def test_pose_indices_avoid_route_ends():
     idx = F._pose_indices(24, 3)
     assert len(idx) == 3 and idx.min() > 0 and idx.max() < 23
@@ -58,7 +66,7 @@ def test_summary_applies_targets():
          "success_rate": k / 10, "median_final_distance": 0.5, "median_mean_deviation": 0.1,
          "median_coverage": 0.9,
          "collisions": 0, "within_1m": k / 10, "rf_error_deg": 0.0, "rf_depth": 0.5,
-         "rf_restoring": 1.0, "route_length": 4.0, "seconds": 1.0}
+         "rf_restoring": 1.0, "rf_slope": 1.0, "route_length": 4.0, "seconds": 1.0}
         for c, k in zip(F.CONTROLLERS, (10, 9, 8, 2, 8), strict=True)])
     s = F.summary_table(cells).set_index("controller")
     assert s.loc["pm_euclidean", "meets_target"] == "yes"  # 100 % >= 95 %
