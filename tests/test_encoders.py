@@ -43,7 +43,9 @@ def test_kwta_tie_break_matches_reference():
     a = rng.integers(0, 6, (40, 300)).astype(np.float32)  # heavy ties at the k-th value
     prio = rng.permutation(300)
     for k in (1, 15, 150, 299, 300):
-        np.testing.assert_array_equal(kwta(a, k, prio), naive_kwta(a, k, prio))
+        ref = naive_kwta(a, k, prio)
+        np.testing.assert_array_equal(kwta(a, k, prio), ref)
+        np.testing.assert_array_equal(kwta(a, k, prio, integer=True), ref)  # int-key fast path
 
 
 def test_flyhash_tie_break_uses_the_priority():

@@ -135,3 +135,12 @@ def test_docstring_examples_run(module):
 
     result = doctest.testmod(importlib.import_module(module))
     assert result.attempted > 0 and result.failed == 0
+
+
+def test_benchmark_measure_runs():
+    from mbnav.benchmarking import format_table, measure
+
+    rows = measure(300, repeats=1, number=1)
+    assert {r["operation"] for r in rows} == {"encode", "novelty", "step"}
+    assert all(r["us_per_call"] > 0 and r["cpu_us_per_call"] >= 0 for r in rows)
+    assert "flyhash k=0.05" in format_table(rows)

@@ -73,9 +73,9 @@ class FlyHash(nn.Module):
 
     def forward(self, x) -> torch.Tensor:
         arr, was_1d = as_pixels(x, self.n_pn)
-        a = self.projection(_float_tensor(arr), integer_valued=arr.dtype == np.uint8)  # (B, N_KC)
-        a = a.numpy()
-        y = torch.from_numpy(kwta(a, self.k, self.priority.numpy()))
+        integer = arr.dtype == np.uint8
+        a = self.projection(_float_tensor(arr), integer_valued=integer).numpy()  # (B, N_KC)
+        y = torch.from_numpy(kwta(a, self.k, self.priority.numpy(), integer=integer))
         return y[0] if was_1d else y
 
     def to_dense(self) -> torch.Tensor:

@@ -26,15 +26,22 @@ def tie_priority(n: int, rng: np.random.Generator) -> np.ndarray:
     return rng.permutation(n).astype(np.int32)
 
 
-def kwta(a: np.ndarray, k: int, priority: np.ndarray) -> np.ndarray:
+def kwta(a: np.ndarray, k: int, priority: np.ndarray, integer: bool = False) -> np.ndarray:
     """Binary (B, n) code with exactly k ones per row of the activations ``a`` (B, n).
 
     The k-th largest value t of each row is found with ``np.partition`` (O(n)). Every KC with
     a > t wins; the remaining k − #(a > t) places go to the KCs with a == t of highest priority.
+
+    ``integer=True`` (the caller vouches that ``a`` holds non-negative integers, as uint8 pixels
+    through a binary W give) uses one partition of the unique keys a·n + priority instead, when
+    they fit in int32; the result is the same.
     """
     b, n = a.shape
     if not 1 <= k <= n:
         raise ValueError(f"k={k} is invalid: must be an integer in [1, {n}]")
+    if integer and b and (float(a.max()) + 1.0) * n < 2**31:
+        key = a.astype(np.int32) * np.int32(n) + priority  # (B, n) distinct within a row
+        return key >= np.partition(key, n - k, axis=1)[:, n - k : n - k + 1]
     kth = np.partition(a, n - k, axis=1)[:, n - k : n - k + 1]  # (B, 1) the k-th largest value
     out = a > kth  # (B, n) sure winners
     tied = a == kth  # (B, n) candidates for the remaining places
