@@ -218,6 +218,8 @@ class SweepTable(Callback):
             return
         by = [c for c in ("model", "encoder.n_kc") if c in df.columns]
         table = success_table(df, by=by)
+        if "encoder.n_kc" in table:       # NaN for perfect memory made it float
+            table["encoder.n_kc"] = table["encoder.n_kc"].astype("Int64")
         print(f"\n{len(table)} configurations, {len(df)} trials in {sweep}:\n"
               + table.to_string(index=False, float_format=lambda x: f"{x:.3g}"), flush=True)
 

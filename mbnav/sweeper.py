@@ -9,8 +9,9 @@ concatenates the jobs::
       - {encoder: flyhash, encoder.kappa: "0.05,0.1", encoder.n_kc: "250,500"}   # 4 jobs
       - {encoder: perfect}                                                     # 1 job
 
-Overrides from the command line (and ``hydra.sweeper.params``) join every grid; where a grid
-has the same key, the command line wins (``encoder.n_kc=1000`` narrows every hash grid).
+Overrides from the command line (and ``hydra.sweeper.params``) of a key that some grid names
+replace it in those grids only (``encoder.n_kc=1000`` narrows the FlyHash and LSH grids and
+leaves perfect memory alone); overrides of other keys (``trials=20``) join every grid.
 With ``grids`` empty it expands like the basic sweeper. Before launching, every job's config
 is composed and range-checked (:func:`mbnav.config.validate`), so a bad value in one job stops
 the sweep before any job runs.
@@ -45,12 +46,13 @@ class GridsSweeper(BasicSweeper):
             return BasicSweeper.split_arguments(overrides, max_batch_size)
         parser = OverridesParser.create()
         given = {o.get_key_element(): o for o in overrides}
+        named = {str(k) for grid in self.grids for k in grid}
         jobs: list[list[str]] = []
         seen: set[tuple[str, ...]] = set()
         for grid in self.grids:
             own = parser.parse_overrides([f"{k}={_sweep_string(v)}" for k, v in grid.items()])
             merged = {o.get_key_element(): o for o in own}
-            merged.update(given)
+            merged.update({k: o for k, o in given.items() if k in merged or k not in named})
             for batch in BasicSweeper.split_arguments(list(merged.values()), None):
                 for job in batch:
                     if tuple(job) not in seen:

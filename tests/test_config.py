@@ -142,6 +142,8 @@ def test_command_line_narrows_every_grid():
     assert all("trials=5" in j for j in jobs)
     hashes = [j for j in jobs if "encoder=perfect" not in j]
     assert all("encoder.n_kc=1000" in j for j in hashes)
+    perfect = [j for j in jobs if "encoder=perfect" in j]       # it has no n_kc: left alone
+    assert perfect == [["encoder=perfect", "experiment=paper_fig3", "trials=5"]]
 
 
 def test_memory_vs_mbon_and_smoke_grids():

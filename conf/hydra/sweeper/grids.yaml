@@ -1,6 +1,7 @@
 # Hydra's basic (cartesian) sweeper, plus `grids`: a list of grids whose jobs are concatenated,
 # so that one sweep may hold models with different keys (LSH has no kappa, perfect memory no
-# n_kc). Command-line sweeps apply to every grid and win over a grid's own value for that key.
+# n_kc). A command-line override of a key that grids name replaces it in those grids only;
+# other command-line overrides (trials=20) join every grid.
 # See mbnav/sweeper.py.
 _target_: hydra_plugins.mbnav_sweeper.GridsSweeper   # = mbnav.sweeper (Hydra plugins must live there)
 max_batch_size: null
