@@ -494,6 +494,7 @@ def fitness(world_seeds=(0, 1, 2, 3, 4), routes=("paper", "living_bedroom"), tri
     if bad or not list(controllers):
         raise ValueError(f"controllers={list(controllers)!r} is invalid: must be a non-empty "
                          f"subset of {list(CONTROLLERS)}")
+    check_routes(routes, world, world_seeds, v_train)
     kw = dict(locals())
     jobs = [_job(ws, r, kw) for ws in world_seeds for r in routes]
     t0 = time.perf_counter()
@@ -511,6 +512,17 @@ def fitness(world_seeds=(0, 1, 2, 3, 4), routes=("paper", "living_bedroom"), tri
     if out is not None:
         _write(Path(out), results, cells, summary)
     return cells
+
+
+def check_routes(routes, world: str, world_seeds, v_train: float | None = None) -> None:
+    """Resolve every route on every world seed's geometry (no PyBullet) so that a bad name or
+    waypoint fails at once with its ValueError, before any worker starts."""
+    from mbnav.sim import make_world
+
+    for ws in world_seeds:
+        w = make_world(world, int(ws))
+        for r in routes:
+            resolve_route(r, w, v_train)
 
 
 def _job(world_seed, route, kw: dict) -> dict:
@@ -538,7 +550,8 @@ def main(argv=None) -> pd.DataFrame:
     ap = argparse.ArgumentParser(prog="python -m mbnav.fitness", description=__doc__.split("\n")[0])
     ap.add_argument("--world-seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
     ap.add_argument("--routes", nargs="+", default=["paper", "living_bedroom"],
-                    help="route names from mbnav.nav.ROUTES or waypoints 'x,y;x,y;...'")
+                    help="scripted (mbnav.nav.ROUTES) or planned (mbnav.nav.planner."
+                    "WAYPOINT_ROUTES) route names, or waypoints 'x,y;x,y;...'")
     ap.add_argument("--trials", type=int, default=10)
     ap.add_argument("--world", default="apartment")
     ap.add_argument("--alpha", type=float, default=1.0)
@@ -554,6 +567,12 @@ def main(argv=None) -> pd.DataFrame:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", default=None, help="folder for tables and figures")
     a = ap.parse_args(argv)
+    try:  # bad input gets one line; errors in the run itself keep their traceback
+        if not 1 <= a.workers <= 2:
+            raise ValueError(f"--workers={a.workers} is invalid: must be 1 or 2")
+        check_routes(a.routes, a.world, a.world_seeds)
+    except ValueError as e:
+        ap.error(str(e))
     return fitness(a.world_seeds, a.routes, a.trials, world=a.world, alpha=a.alpha,
                    v_test=a.v_test, success_radius=a.success_radius, n_kc=a.n_kc,
                    kappa=a.kappa, workers=a.workers, seed=a.seed, out=a.out,

@@ -1,6 +1,7 @@
 """World fitness check: diagnostic scores, tables, and a real small run (1 seed, 1 route)."""
 
 import math
+import re
 
 import numpy as np
 import pandas as pd
@@ -114,3 +115,13 @@ def test_fitness_controller_subset(tmp_path):
     assert list(cells.controller) == ["pm_cosine", "blind"]
     assert cells.rf_restoring.between(0, 1).all()
     assert (tmp_path / "trajectories_s1_paper.png").exists()
+
+
+@pytest.mark.parametrize("route, words", [("nowhere", "route='nowhere' is invalid"),
+                                          ("0,0;9,9", r"waypoints\[1\]=\(9, 9\) is invalid")])
+def test_cli_bad_route_is_one_line_error(route, words, capsys):
+    with pytest.raises(SystemExit) as e:
+        F.main(["--world-seeds", "0", "--routes", route, "--trials", "1"])
+    assert e.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert re.search(words, err) and "Traceback" not in err
