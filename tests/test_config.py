@@ -129,10 +129,11 @@ def test_paper_fig3_grid_is_valid_and_complete():
     assert len(lsh) == 8 and not any("kappa" in o for j in lsh for o in j)
     perfect = [j for j in jobs if "encoder=perfect" in j]
     assert perfect == [["encoder=perfect", "experiment=paper_fig3"]]
-    for job in (jobs[0], lsh[-1], perfect[0]):          # representative jobs compose and build
-        cfg = make(job)
-        assert cfg.trials == 100
-        mbconfig.validate(cfg)
+    with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
+        for job in (jobs[0], jobs[23], lsh[0], lsh[-1], perfect[0]):   # ends of each grid
+            cfg = compose("config", overrides=job)
+            assert cfg.trials == 100
+            mbconfig.validate(cfg)
     assert make(jobs[0]).encoder.kappa == 0.05 and make(lsh[-1]).encoder.n_kc == 32000
 
 
@@ -151,6 +152,8 @@ def test_memory_vs_mbon_and_smoke_grids():
     assert len(jobs) == 2 * 2 * 4
     assert {o for j in jobs for o in j if o.startswith("readout=")} == {"readout=memory",
                                                                         "readout=mbon"}
+    mbon = make(next(j for j in jobs if "readout=mbon" in j))
+    assert build_model(mbon, 726, 0).readout.n_kc == mbon.encoder.n_kc
     smoke = _jobs(["experiment=smoke"])
     assert len(smoke) == 2
     for job in smoke:
