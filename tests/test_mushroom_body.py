@@ -144,3 +144,30 @@ def test_benchmark_measure_runs():
     assert {r["operation"] for r in rows} == {"encode", "novelty", "step"}
     assert all(r["us_per_call"] > 0 and r["cpu_us_per_call"] >= 0 for r in rows)
     assert "flyhash k=0.05" in format_table(rows)
+
+
+def test_models_copy_pickle_and_reload():
+    import copy
+    import io
+    import pickle
+
+    x = views(2)
+    for enc in (FlyHash(N_PN, 2000, seed=0), LSH(N_PN, 300, seed=0)):
+        mb = MushroomBody(enc, MBON(enc.n_out))
+        mb.learn(x)
+        codes = mb.encode(x)  # builds the encoder's lazy caches first
+        for clone in (copy.deepcopy(mb), pickle.loads(pickle.dumps(mb))):
+            assert torch.equal(clone.encode(x), codes)
+            assert (clone.novelty(x) == 0).all()
+    buf = io.BytesIO()
+    torch.save(FlyHash(N_PN, 2000, seed=0).state_dict(), buf)
+    buf.seek(0)
+    loaded = FlyHash(N_PN, 2000, seed=0)
+    loaded.load_state_dict(torch.load(buf))
+    assert torch.equal(loaded(x), FlyHash(N_PN, 2000, seed=0)(x))
+    # a cache built from old buffers must not survive an in-place change of them
+    enc = FlyHash(N_PN, 2000, seed=0)
+    enc(x)
+    enc.projection.indices.copy_((enc.projection.indices + 1) % N_PN)  # rows stay distinct
+    a = torch.from_numpy(x).float() @ enc.to_dense().T
+    assert torch.equal(enc.activations(x), a)

@@ -68,6 +68,11 @@ class SparseBinaryProjection(nn.Module):
         self.register_buffer("indices", torch.from_numpy(indices))
         self._csr_cache: tuple | None = None
 
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        state["_csr_cache"] = None  # a derived view; sparse tensors cannot be deep-copied
+        return state
+
     @property
     def fan_in(self) -> torch.Tensor:
         """(N_KC,) int number of PNs feeding each KC."""
@@ -76,7 +81,7 @@ class SparseBinaryProjection(nn.Module):
     def _csr(self) -> tuple[torch.Tensor | None, bool]:
         """(W as a sparse CSR tensor sharing the buffers, whether uint8 sums stay exact), built
         once per set of buffers."""
-        key = (self.indptr.data_ptr(), self.indices.data_ptr(), self.indices.numel())
+        key = tuple((t.data_ptr(), t.numel(), t._version) for t in (self.indptr, self.indices))
         if self._csr_cache is None or self._csr_cache[0] != key:
             w, exact = None, False
             if self.indices.numel() > 0:
