@@ -159,6 +159,7 @@ def plot_false_familiar(table: pd.DataFrame):
             ax.plot(t["n_kc"], t[col], color=f"C{i}", ls=ls, marker=marker, label=text)
         ax.set_xscale("log")
         ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.set_xticks(t["n_kc"].to_numpy(), [str(n) for n in t["n_kc"]])
         ax.set_yscale("symlog", linthresh=1e-3)
         ax.set_ylim(-1e-4, 1.3)
         ax.set_xlabel("$N_{KC}$")
