@@ -18,6 +18,7 @@ import math
 import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
+from matplotlib.ticker import NullFormatter
 
 from .stats import success_table
 
@@ -110,7 +111,13 @@ def plot_success_vs(df: pd.DataFrame, x: str = NKC, hue: str = "model", logx: bo
 def plot_success_vs_nkc(df: pd.DataFrame, hue: str = "model") -> Figure:
     """Fig. 4A: success rate against N_KC (log axis), one curve per encoder."""
     fig = plot_success_vs(df, x=NKC, hue=hue, xlabel="$N_{KC}$ (hash length)")
-    fig.axes[0].set_title("route following success vs $N_{KC}$")
+    ax = fig.axes[0]
+    ax.set_title("route following success vs $N_{KC}$")
+    values = sorted(df[NKC].dropna().unique()) if NKC in df.columns else []
+    if values:
+        ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.set_xticks([float(v) for v in values], [f"{int(v):,}" for v in values],
+                      fontsize=7)
     return fig
 
 
