@@ -61,7 +61,7 @@ hydra:
       override_dirname:
         exclude_keys: [experiment, trials, cache_dir, threads, figures]
   run:
-    dir: outputs/runs/${mbnav.dirname:${hydra.job.override_dirname}}
+    dir: outputs/runs/${mbnav.rundir:${hydra.runtime.choices.experiment},${hydra.job.override_dirname}}
   sweep:
     dir: outputs/multirun/${mbnav.dirname:${hydra.runtime.choices.experiment},sweep}
     subdir: ${mbnav.dirname:${hydra.job.override_dirname}}

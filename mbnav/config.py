@@ -218,5 +218,13 @@ def dirname(name: object, fallback: str = "default") -> str:
     return text.replace("/", "_") if text not in ("", "None") else fallback
 
 
-if not OmegaConf.has_resolver("mbnav.dirname"):
-    OmegaConf.register_new_resolver("mbnav.dirname", dirname)
+def rundir(experiment: object, overrides: object) -> str:
+    """Run folder name: ``experiment=<name>,`` (if one is chosen) + Hydra's ``override_dirname``
+    (which leaves ``experiment`` out, so that sweep subfolders do not repeat it)."""
+    parts = [f"experiment={experiment}" if dirname(experiment, "") else "", dirname(overrides, "")]
+    return dirname(",".join(p for p in parts if p))
+
+
+for _name, _fn in (("mbnav.dirname", dirname), ("mbnav.rundir", rundir)):
+    if not OmegaConf.has_resolver(_name):
+        OmegaConf.register_new_resolver(_name, _fn)
