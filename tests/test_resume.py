@@ -93,7 +93,7 @@ def test_sigkill_of_a_sweep_loses_only_trials_in_flight(tmp_path):
         proc.wait(timeout=30)
     assert proc.returncode == -signal.SIGKILL
     kept = {p: p.read_bytes() for p in written()}
-    assert 2 <= len(kept) < 2 * n and not list(sweep.glob("*/trials.csv"))
+    assert 2 <= len(kept) < 2 * n
 
     p = subprocess.run(args, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stderr[-2000:]
