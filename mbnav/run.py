@@ -116,6 +116,9 @@ def _write_world_and_training(run_dir: Path, sim, route, training) -> None:
 
 
 def _output_dir() -> Path:
+    if not HydraConfig.initialized():
+        raise ValueError("run_dir=None is invalid: must be a folder when run() is called "
+                         "outside a Hydra job")
     return Path(HydraConfig.get().runtime.output_dir)
 
 
