@@ -368,3 +368,18 @@ def test_step_time_table_from_runs(df):
     assert (t["median step (ms)"] > 0).all()
     with pytest.raises(ValueError, match="time_per_step_s"):
         an.step_time_table(df.drop(columns=["time_per_step_s"]))
+
+
+def test_route_views_with_a_relative_cache_dir(tiny_results, tmp_path, monkeypatch):
+    """mbnav.run records cache_dir relative to where it ran (outputs/.cache): found from a
+    notebook running elsewhere, through the run folder's parents."""
+    base = tmp_path / "repo"
+    shutil.copytree(tiny_results / "1", base / "outputs" / "multirun" / "x" / "1")
+    shutil.copytree(Path(an.load_run(tiny_results / "1")["cache_dir"].iloc[0]),
+                    base / "outputs" / ".cache")
+    csv = base / "outputs" / "multirun" / "x" / "1" / "trials.csv"
+    rows = pd.read_csv(csv).assign(cache_dir="outputs/.cache")
+    rows.to_csv(csv, index=False)
+    monkeypatch.chdir(tmp_path)
+    views = an.route_views(base / "outputs" / "multirun" / "x")
+    np.testing.assert_array_equal(views, an.route_views(tiny_results))

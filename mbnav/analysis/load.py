@@ -159,15 +159,13 @@ def select_model(df: pd.DataFrame, model: str, with_perfect: bool = False) -> pd
 def results_path(default: str, env: str = "MBNAV_RESULTS") -> Path:
     """The results folder a notebook reads: ``$MBNAV_RESULTS`` if set, else ``default``.
 
-    A relative ``default`` (e.g. ``outputs/multirun/paper_fig3``) is looked up in the current
-    folder and its parents, so a notebook finds it whether Jupyter runs in the repository
-    root or in ``notebooks/``.
+    A relative path (e.g. ``outputs/multirun/paper_fig3``) is looked up in the current folder
+    and its parents, so a notebook finds it whether Jupyter runs in the repository root or in
+    ``notebooks/``.
     """
     import os
 
-    if os.environ.get(env):
-        return Path(os.environ[env])
-    p = Path(default)
+    p = Path(os.environ.get(env) or default)
     if p.is_absolute():
         return p
     for base in (Path.cwd(), *Path.cwd().parents):
@@ -191,7 +189,11 @@ def _cached_views(run: Path, poses: np.ndarray) -> np.ndarray | None:
     df = load_run(run)
     if "cache_dir" not in df.columns or df["cache_dir"].isna().all():
         return None
-    for f in sorted(Path(str(df["cache_dir"].dropna().iloc[0])).glob("training_*.npz")):
+    cache = Path(str(df["cache_dir"].dropna().iloc[0]))
+    if not cache.is_absolute():     # relative to the folder mbnav.run ran in: a parent of run
+        cache = next((b / cache for b in (*run.resolve().parents, Path.cwd())
+                      if (b / cache).is_dir()), cache)
+    for f in sorted(cache.glob("training_*.npz")):
         with np.load(f) as z:
             if "views" in z.files and "snapshot_poses" in z.files \
                     and z["snapshot_poses"].shape == poses.shape \

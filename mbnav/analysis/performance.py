@@ -94,7 +94,8 @@ def plot_success_vs(df: pd.DataFrame, x: str = NKC, hue: str = "model", logx: bo
             _curve(ax, t[has_x], x, str(name), linestyle=linestyle)
         elif flat_missing_x:
             r = t.iloc[0]
-            line = ax.axhline(r["rate"], ls="--", color="k", lw=1, label=f"{name} (no {x})",
+            missing = "N_KC" if x == NKC else x
+            line = ax.axhline(r["rate"], ls="--", color="k", lw=1, label=f"{name} (no {missing})",
                               gid=str(name))
             ax.axhspan(r["low"], r["high"], color=line.get_color(), alpha=0.1, gid=str(name))
     if logx:
