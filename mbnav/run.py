@@ -30,7 +30,6 @@ from tqdm import tqdm
 
 from mbnav import config as _config
 from mbnav import results as res
-from mbnav import sweeper as _sweeper  # noqa: F401  (registers hydra/sweeper=grids)
 from mbnav.cli_errors import is_bad_input, one_line
 
 CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")

@@ -17,7 +17,6 @@ from mbnav import config as mbconfig
 from mbnav.models import LSH, MBON, FlyHash, MushroomBody, PerfectMemory, StoredMemory
 from mbnav.nav import ROUTES
 from mbnav.run import CONF_DIR, build_model, trial_params
-from mbnav.sweeper import GridsSweeper
 
 ENCODERS = {"flyhash": FlyHash, "lsh": LSH, "perfect": PerfectMemory}
 READOUTS = {"memory": StoredMemory, "mbon": MBON}
@@ -115,7 +114,9 @@ def test_validate_names_key_value_and_range(override, message):
 
 
 def _jobs(overrides, cmdline=()):
-    cfg = make(overrides, hydra=True)
+    cfg = make(overrides, hydra=True)  # composing runs Hydra's plugin scan first
+    from hydra_plugins.mbnav_sweeper import GridsSweeper
+
     sweeper = GridsSweeper(grids=OmegaConf.to_container(cfg.hydra.sweeper.grids))
     parsed = OverridesParser.create().parse_overrides([*overrides, *cmdline])
     return [job for batch in sweeper.split_arguments(parsed, None) for job in batch]

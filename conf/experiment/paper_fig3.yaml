@@ -4,7 +4,7 @@
 #   python -m mbnav.run -m experiment=paper_fig3                 # 33 jobs on joblib, all cores
 #   python -m mbnav.run -m experiment=paper_fig3 trials=20       # fewer trials per job
 #   python -m mbnav.run -m experiment=paper_fig3 hydra/launcher=submitit_slurm
-# The jobs are the union of three grids (hydra/sweeper=grids, mbnav/sweeper.py), so every job
+# The jobs are the union of three grids (hydra/sweeper=grids, hydra_plugins/mbnav_sweeper), so every job
 # is a valid config: 3 x 8 FlyHash + 8 LSH + 1 perfect memory = 33 jobs.
 # Results: outputs/multirun/paper_fig3/<overrides>/ ; mbnav.analysis.load_results() joins them.
 defaults:

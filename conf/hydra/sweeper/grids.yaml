@@ -2,8 +2,8 @@
 # so that one sweep may hold models with different keys (LSH has no kappa, perfect memory no
 # n_kc). A command-line override of a key that grids name replaces it in those grids only;
 # other command-line overrides (trials=20) join every grid.
-# See mbnav/sweeper.py.
-_target_: hydra_plugins.mbnav_sweeper.GridsSweeper   # = mbnav.sweeper (Hydra plugins must live there)
+# See hydra_plugins/mbnav_sweeper/__init__.py.
+_target_: hydra_plugins.mbnav_sweeper.GridsSweeper   # Hydra finds plugins in hydra_plugins/
 max_batch_size: null
 params: null
 grids: []

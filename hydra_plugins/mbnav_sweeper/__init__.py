@@ -15,23 +15,26 @@ leaves perfect memory alone); overrides of other keys (``trials=20``) join every
 With ``grids`` empty it expands like the basic sweeper. Before launching, every job's config
 is composed and range-checked (:func:`mbnav.config.validate`), so a bad value in one job stops
 the sweep before any job runs.
+
+Hydra's plugin scan re-executes the modules it finds, ``basic_sweeper`` included, so import this
+class only after ``hydra.core.plugins.Plugins.instance()`` has run (Hydra does so itself).
 """
 
 from __future__ import annotations
 
-import sys
 from collections.abc import Mapping, Sequence
 
-from hydra.core.plugins import Plugins
-
-Plugins.instance()  # Hydra's first plugin scan re-executes its plugin modules: let it run first
-from hydra._internal.core_plugins.basic_sweeper import BasicSweeper  # noqa: E402
-from hydra.core.override_parser.overrides_parser import OverridesParser  # noqa: E402
-from hydra.core.override_parser.types import Override  # noqa: E402
+from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+from hydra.core.override_parser.overrides_parser import OverridesParser
+from hydra.core.override_parser.types import Override
 
 
 class GridsSweeper(BasicSweeper):
-    """Basic sweeper over the concatenation of several cartesian grids."""
+    """Basic sweeper over the concatenation of several cartesian grids.
+
+    Hydra finds it by scanning its plugin namespace, ``hydra_plugins``, where this package lives
+    (the layout of Hydra's own launcher plugins).
+    """
 
     def __init__(self, max_batch_size: int | None = None,
                  params: Mapping[str, str] | None = None,
@@ -76,12 +79,3 @@ def _sweep_string(value: object) -> str:
     if isinstance(value, (list, tuple)) or type(value).__name__ == "ListConfig":
         return ",".join(str(v) for v in value)
     return str(value)
-
-
-# Hydra instantiates plugins only from the ``hydra_plugins`` namespace and only once registered
-# (``Plugins.register`` is its API for that). This module is aliased there, and
-# ``conf/hydra/sweeper/grids.yaml`` names ``hydra_plugins.mbnav_sweeper.GridsSweeper``.
-PLUGIN_MODULE = "hydra_plugins.mbnav_sweeper"
-GridsSweeper.__module__ = PLUGIN_MODULE
-sys.modules.setdefault(PLUGIN_MODULE, sys.modules[__name__])
-Plugins.instance().register(GridsSweeper)
