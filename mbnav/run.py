@@ -111,7 +111,7 @@ def _write_world_and_training(run_dir: Path, sim, route, training) -> None:
     path = np.asarray(training.path)
     res.atomic_save_npz(run_dir / "training.npz", {
         "path": path, "t": path[:, 0], "x": path[:, 1], "y": path[:, 2], "theta": path[:, 3],
-        "snapshot_poses": np.asarray(training.snapshot_poses)})
+        "snapshot_poses": np.asarray(training.snapshot_poses), "views": np.asarray(training.views)})
 
 
 def _output_dir() -> Path:

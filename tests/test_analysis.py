@@ -1,57 +1,21 @@
 """Tests of mbnav.analysis: intervals against known values; every plot against a real tiny run.
 
-The results folder is made once per session by ``mbnav.run.run`` (real PyBullet, real torch
-models, real Hydra composition): five configurations × 3 short trials, laid out like a
-multirun folder (``<root>/0 … <root>/4``). ``tiny_results`` is shared with test_report.py and
-test_notebooks.py through the file system (the first caller builds it, the others reuse it).
+The results folder (``tiny_results``, tests/conftest.py) is made once per session by
+``mbnav.run.run``: real PyBullet, real torch models, real Hydra composition.
 """
 
 from __future__ import annotations
 
 import json
 import shutil
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import TINY_GRID
 
 from mbnav import analysis as an
 from mbnav.analysis import wilson_interval
-
-# Grid of the tiny multirun: (overrides, trials). Trials are cut to 10 s (about a third of the
-# route) to keep the session fast; the analysis does not care whether they succeed.
-TINY_GRID = [
-    (["encoder=perfect"], 3),
-    (["encoder=flyhash", "encoder.n_kc=300", "encoder.kappa=0.1"], 3),
-    (["encoder=flyhash", "encoder.n_kc=1200", "encoder.kappa=0.1"], 3),
-    (["encoder=flyhash", "encoder.n_kc=300", "encoder.kappa=0.1", "readout=mbon"], 3),
-    (["encoder=lsh", "encoder.n_kc=300"], 3),
-]
-TINY_COMMON = ["seed=0", "trial.duration=10.0"]
-
-
-def build_tiny_results(base: Path) -> Path:
-    """Run TINY_GRID with mbnav.run.run into ``base/multi/<i>``; reuse it if already complete."""
-    root = base / "multi"
-    if (root / "COMPLETE").is_file():
-        return root
-    from hydra import compose, initialize_config_dir
-
-    from mbnav.run import CONF_DIR, run
-
-    with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
-        for i, (overrides, trials) in enumerate(TINY_GRID):
-            cfg = compose("config", overrides=[*overrides, *TINY_COMMON, f"trials={trials}",
-                                               f"cache_dir={base / 'cache'}"])
-            run(cfg, run_dir=root / str(i))
-    (root / "COMPLETE").write_text("done\n")
-    return root
-
-
-@pytest.fixture(scope="session")
-def tiny_results(tmp_path_factory) -> Path:
-    return build_tiny_results(tmp_path_factory.getbasetemp() / "mbnav_tiny")
 
 
 @pytest.fixture(scope="session")
@@ -370,16 +334,10 @@ def test_step_time_table_from_runs(df):
         an.step_time_table(df.drop(columns=["time_per_step_s"]))
 
 
-def test_route_views_with_a_relative_cache_dir(tiny_results, tmp_path, monkeypatch):
-    """mbnav.run records cache_dir relative to where it ran (outputs/.cache): found from a
-    notebook running elsewhere, through the run folder's parents."""
-    base = tmp_path / "repo"
-    shutil.copytree(tiny_results / "1", base / "outputs" / "multirun" / "x" / "1")
-    shutil.copytree(Path(an.load_run(tiny_results / "1")["cache_dir"].iloc[0]),
-                    base / "outputs" / ".cache")
-    csv = base / "outputs" / "multirun" / "x" / "1" / "trials.csv"
-    rows = pd.read_csv(csv).assign(cache_dir="outputs/.cache")
-    rows.to_csv(csv, index=False)
-    monkeypatch.chdir(tmp_path)
-    views = an.route_views(base / "outputs" / "multirun" / "x")
-    np.testing.assert_array_equal(views, an.route_views(tiny_results))
+def test_route_views_are_the_learned_views(tiny_results):
+    """route_views returns the run's stored training views: 25 middle fields of 726 uint8 PNs."""
+    views = an.route_views(tiny_results)
+    with np.load(tiny_results / "0" / "training.npz") as z:
+        np.testing.assert_array_equal(views, z["views"])
+        assert len(views) == len(z["snapshot_poses"])
+    assert views.dtype == np.uint8 and views.shape[1] == 726

@@ -7,15 +7,9 @@ from pathlib import Path
 
 import nbformat
 import pytest
-from test_analysis import build_tiny_results
 
 NOTEBOOKS = Path(__file__).resolve().parent.parent / "notebooks"
 NAMES = ["paper_figures.ipynb", "tables.ipynb", "memory_vs_mbon.ipynb"]
-
-
-@pytest.fixture(scope="session")
-def tiny_results(tmp_path_factory) -> Path:
-    return build_tiny_results(tmp_path_factory.getbasetemp() / "mbnav_tiny")
 
 
 @pytest.mark.parametrize("name", NAMES)

@@ -8,14 +8,9 @@ import sys
 from pathlib import Path
 
 import pytest
-from test_analysis import TINY_GRID, build_tiny_results
+from conftest import TINY_GRID
 
 from mbnav import report
-
-
-@pytest.fixture(scope="session")
-def tiny_results(tmp_path_factory) -> Path:
-    return build_tiny_results(tmp_path_factory.getbasetemp() / "mbnav_tiny")
 
 
 @pytest.fixture(scope="session")

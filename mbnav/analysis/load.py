@@ -184,41 +184,17 @@ def pick_model(df: pd.DataFrame, preferred: str = "FlyHash κ=0.1") -> str:
     return hashes[0] if hashes else sorted(models)[0]
 
 
-def _cached_views(run: Path, poses: np.ndarray) -> np.ndarray | None:
-    """Views from the training cache (``cache_dir/training_<key>.npz``) whose poses match."""
-    df = load_run(run)
-    if "cache_dir" not in df.columns or df["cache_dir"].isna().all():
-        return None
-    cache = Path(str(df["cache_dir"].dropna().iloc[0]))
-    if not cache.is_absolute():     # relative to the folder mbnav.run ran in: a parent of run
-        cache = next((b / cache for b in (*run.resolve().parents, Path.cwd())
-                      if (b / cache).is_dir()), cache)
-    for f in sorted(cache.glob("training_*.npz")):
-        with np.load(f) as z:
-            if "views" in z.files and "snapshot_poses" in z.files \
-                    and z["snapshot_poses"].shape == poses.shape \
-                    and np.allclose(z["snapshot_poses"], poses):
-                return z["views"]
-    return None
-
-
 def route_views(path: str | Path) -> np.ndarray:
     """The stored training views (N, 726) uint8 of the first run below ``path``.
 
-    Read from the run's ``training.npz`` (key ``views``) or, where ``mbnav.run`` did not store
-    them there, from the training cache (``cache_dir`` recorded with the trials), matched to the
-    run by its snapshot poses. ValueError if neither has them.
+    Read from the run's ``training.npz`` (key ``views``). ValueError if no run below ``path``
+    has them.
     """
     for run in find_run_dirs(path):
         f = run / "training.npz"
-        if not f.is_file():
-            continue
-        with np.load(f) as z:
-            if "views" in z.files:
-                return z["views"]
-            poses = z["snapshot_poses"] if "snapshot_poses" in z.files else None
-        views = _cached_views(run, poses) if poses is not None else None
-        if views is not None:
-            return views
-    raise ValueError(f"path={str(path)!r} is invalid: no training views in training.npz or the "
-                     "training cache below it")
+        if f.is_file():
+            with np.load(f) as z:
+                if "views" in z.files:
+                    return z["views"]
+    raise ValueError(f"path={str(path)!r} is invalid: no run below it has training views "
+                     "(training.npz key 'views')")
