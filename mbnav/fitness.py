@@ -28,7 +28,9 @@ clear minimum at offset 0 under every metric. Four numbers summarise it per mode
   steers back (see ``signal_slope``; a small slope makes the robot overshoot turns).
 
 Per cell and controller the tables also give the median ``coverage`` (fraction of the route
-followed while within 0.5 m of it) and the fraction of trials that ``collided`` with anything.
+followed while within 0.5 m of it), the fraction of trials that ``collided`` with anything
+(a trial runs for the route length, so a robot that reached the end may still bump into
+something there) and the bodies most often touched first (``first_contacts``).
 
 ``success_rate`` uses ``success_radius`` (default 2 m, the experiment's); ``within_1m`` is the
 stricter fraction of final distances under 1 m.
@@ -67,8 +69,8 @@ TARGETS = {"pm_euclidean": (">=", 0.95), "pm_cosine": (">=", 0.90), "blind": ("<
            "flyhash": (">=", 0.80)}
 CELL_COLUMNS = ["world_seed", "route", "controller", "trials", "successes", "success_rate",
                 "median_final_distance", "median_mean_deviation", "median_coverage", "collisions",
-                "within_1m", "rf_error_deg", "rf_depth", "rf_restoring", "rf_slope",
-                "route_length", "seconds"]
+                "within_1m", "first_contacts", "rf_error_deg", "rf_depth", "rf_restoring",
+                "rf_slope", "route_length", "seconds"]
 OFFSETS_DEG = tuple(range(-90, 91, 5))
 SNAPSHOT_INTERVAL = 0.5  # s between stored views (the paper's)
 # start-pose noise of the trials (mbnav.nav.Noise fields), as conf/config.yaml: 5 cm and 2°
@@ -158,8 +160,10 @@ def _trial_rows(job, sim, training, vision, pms, v_test: float) -> tuple[list, d
                             alpha=0.0 if ctrl == "blind" else job["alpha"],
                             duration=job["duration"], success_radius=job["success_radius"],
                             noise=Noise(**job["noise"]), rng=rng)
+            hit = res.collisions[0] if res.collisions else (math.nan, "")
             rows.append({"world_seed": job["world_seed"], "route": job["label"],
-                         "controller": ctrl, "trial": t, **res.summary()})
+                         "controller": ctrl, "trial": t, **res.summary(),
+                         "first_contact": hit[1], "first_contact_t": hit[0]})
             paths[ctrl].append(np.stack([res.x, res.y], axis=1).astype(np.float32))
     return rows, paths
 
@@ -298,11 +302,30 @@ def cell_table(results: list[dict]) -> pd.DataFrame:
                 "median_mean_deviation": float(d.mean_deviation.median()),
                 "median_coverage": float(d.coverage.median()),
                 "collisions": int((d.n_collisions > 0).sum()),
+                "first_contacts": _count_names(d.first_contact),
                 "within_1m": float((d.final_distance < 1.0).mean()),
                 "rf_error_deg": err, "rf_depth": depth, "rf_restoring": restoring,
                 "rf_slope": slope,
                 "route_length": res["route_length"], "seconds": res["seconds"]})
     return pd.DataFrame(rows, columns=CELL_COLUMNS)
+
+
+def _count_names(names, top: int = 3) -> str:
+    """'a×5, b×2' for the ``top`` most frequent non-empty names (ties by name)."""
+    vc = pd.Series([n for n in names if isinstance(n, str) and n]).value_counts()
+    items = sorted(vc.items(), key=lambda kv: (-kv[1], kv[0]))[:top]
+    return ", ".join(f"{k}×{v}" for k, v in items)
+
+
+def _merge_counts(strings, top: int = 3) -> str:
+    """Merge several ``_count_names`` strings into one."""
+    total: dict[str, int] = {}
+    for s in strings:
+        for item in filter(None, str(s).split(", ")) if isinstance(s, str) else []:
+            name, n = item.rsplit("×", 1)
+            total[name] = total.get(name, 0) + int(n)
+    items = sorted(total.items(), key=lambda kv: (-kv[1], kv[0]))[:top]
+    return ", ".join(f"{k}×{v}" for k, v in items)
 
 
 def summary_table(cells: pd.DataFrame) -> pd.DataFrame:
@@ -322,6 +345,7 @@ def summary_table(cells: pd.DataFrame) -> pd.DataFrame:
                      "median_final_distance": float(d.median_final_distance.median()),
                      "median_coverage": float(d.median_coverage.median()),
                      "collided": float(d.collisions.sum() / n) if n else math.nan,
+                     "first_contacts": _merge_counts(d.first_contacts),
                      "cells_all_success": int((d.success_rate == 1).sum()), "cells": len(d),
                      "rf_error_deg": float(d.rf_error_deg.median()),
                      "rf_depth": float(d.rf_depth.median()),
@@ -337,8 +361,8 @@ def format_summary(summary: pd.DataFrame) -> str:
     """Markdown table of ``summary_table``."""
     head = ("| controller | success | 95% CI | < 1 m | median final dist (m) | coverage | "
             "collided | cells 100% | rf error (deg) | rf depth | rf restoring | rf slope | "
-            "target | pass |")
-    lines = [head, "|" + "---|" * 14]
+            "target | pass | first contacts |")
+    lines = [head, "|" + "---|" * 15]
     for r in summary.itertuples():
         lines.append(f"| {r.controller} | {r.successes}/{r.trials} = {r.success_rate:.0%} | "
                      f"{r.ci_low:.0%}–{r.ci_high:.0%} | {r.within_1m:.0%} | "
@@ -346,7 +370,7 @@ def format_summary(summary: pd.DataFrame) -> str:
                      f"{r.collided:.0%} | {r.cells_all_success}/{r.cells} | "
                      f"{r.rf_error_deg:.0f} | {r.rf_depth:.2f} | {r.rf_restoring:.2f} | "
                      f"{r.rf_slope:.2f} | "
-                     f"{r.target} | {r.meets_target} |")
+                     f"{r.target} | {r.meets_target} | {r.first_contacts} |")
     return "\n".join(lines)
 
 

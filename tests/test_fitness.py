@@ -66,7 +66,8 @@ def test_summary_applies_targets():
         {"world_seed": 0, "route": "r", "controller": c, "trials": 10, "successes": k,
          "success_rate": k / 10, "median_final_distance": 0.5, "median_mean_deviation": 0.1,
          "median_coverage": 0.9,
-         "collisions": 0, "within_1m": k / 10, "rf_error_deg": 0.0, "rf_depth": 0.5,
+         "collisions": 0, "within_1m": k / 10,
+         "first_contacts": "sofa×2, bed×1" if k < 10 else "", "rf_error_deg": 0.0, "rf_depth": 0.5,
          "rf_restoring": 1.0, "rf_slope": 1.0, "route_length": 4.0, "seconds": 1.0}
         for c, k in zip(F.CONTROLLERS, (10, 9, 8, 2, 8), strict=True)])
     s = F.summary_table(cells).set_index("controller")
@@ -77,6 +78,8 @@ def test_summary_applies_targets():
     assert s.loc["pm_l1", "meets_target"] == ""  # no target
     assert s.loc["pm_cosine", "ci_low"] < 0.8 < s.loc["pm_cosine", "ci_high"]
     assert "| pm_cosine | 8/10 = 80% |" in F.format_summary(s.reset_index())
+    assert s.loc["pm_l1", "first_contacts"] == "sofa×2, bed×1"
+    assert F._merge_counts(["sofa×2, bed×1", "bed×3", ""]) == "bed×4, sofa×2"
 
 
 @pytest.mark.parametrize("kw, name", [({"trials": 0}, "trials"), ({"workers": 3}, "workers"),
