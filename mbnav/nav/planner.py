@@ -2,8 +2,10 @@
 
 Pipeline, for waypoints p_0 … p_n (world frame, metres):
 
-1. **Grid.** ``world.occupancy(resolution, inflate=robot_radius + clearance)`` marks every cell
-   the robot's *centre* must avoid (configuration space).
+1. **Grid.** ``world.occupancy(resolution, inflate=robot_radius + c)`` marks every cell the
+   robot's *centre* must avoid (configuration space). The plan is tried first with a wide margin
+   c = PREFERRED_CLEARANCE (paths centred in doorways) unless that disconnects the waypoints,
+   lengthens the path by more than DETOUR_LIMIT or fails the check (5.); then c = ``clearance``.
 2. **A\\*** per leg p_{i-1} → p_i, 8-connected, step cost 1 or √2, octile heuristic
    h = max(|Δi|, |Δj|) + (√2 − 1)·min(|Δi|, |Δj|) (admissible, so paths are shortest on the grid).
    Diagonal moves may not cut an occupied corner.
@@ -41,6 +43,11 @@ MAX_CURVATURE = 1.8  # 1/m: turning radius >= 0.55 m, as the paper route's turns
 CANDIDATES = ((0.75, 1.8), (0.5, 1.8), (1.0, 1.8), (0.35, 1.8),
               (0.75, 2.5), (0.5, 2.5), (1.0, 2.5), (0.35, 2.5), (0.25, 2.5),
               (0.35, 4.0), (0.25, 4.0), (0.15, 4.0))
+# The grid path first keeps robot_radius + PREFERRED_CLEARANCE from obstacles (0.46 m: centred in
+# a 1.0 m doorway, ±0.22 m of lateral slack for the robot); where that disconnects a leg or fails
+# the check, it falls back to robot_radius + clearance.
+PREFERRED_CLEARANCE = 0.18
+DETOUR_LIMIT = 1.2  # ... unless the wide-margin path is more than 20 % longer
 OMEGA_STEP = 0.01  # rad/s: ω is rounded to this grid so that straight stretches merge
 
 # Named waypoint routes for the apartment, planned per world by ``plan_route`` (numbers at the
@@ -337,6 +344,10 @@ def _grid_polyline(world, pts, inflate, resolution):
     return np.asarray(out, float)
 
 
+def _poly_length(poly: np.ndarray) -> float:
+    return float(np.hypot(*np.diff(poly, axis=0).T).sum())
+
+
 def clearance_along(world, poses: np.ndarray) -> np.ndarray:
     """Distance (m) from each pose's centre to the nearest obstacle footprint or outer wall."""
     xmin, xmax, ymin, ymax = world.bounds
@@ -399,12 +410,27 @@ def plan_route(world, waypoints, *, speed: float, name: str = "planned", heading
     if heading is not None and not (isinstance(heading, int | float) and math.isfinite(heading)):
         raise ValueError(f"heading={heading!r} is invalid: must be None or a finite angle (rad)")
     pts = _check_waypoints(world, waypoints, robot_radius)
-    poly = _grid_polyline(world, pts, robot_radius + clearance, resolution)
-    if heading is None:
-        d = poly[1] - poly[0]
-        heading = math.atan2(d[1], d[0])
-    start = (pts[0][0], pts[0][1], float(heading))
-    cmds = _follow(world, poly, start, float(speed), float(control_dt), robot_radius, clearance)
+    polys = [_grid_polyline(world, pts, robot_radius + clearance, resolution)]  # raises if bad
+    if PREFERRED_CLEARANCE > clearance:
+        try:
+            wide = _grid_polyline(world, pts, robot_radius + PREFERRED_CLEARANCE, resolution)
+            if _poly_length(wide) <= DETOUR_LIMIT * _poly_length(polys[0]):
+                polys.insert(0, wide)
+        except ValueError:
+            pass
+    for k, poly in enumerate(polys):  # the wide-margin path first, if it is no long detour
+        th = heading
+        if th is None:
+            d = poly[1] - poly[0]
+            th = math.atan2(d[1], d[0])
+        start = (pts[0][0], pts[0][1], float(th))
+        try:
+            cmds = _follow(world, poly, start, float(speed), float(control_dt), robot_radius,
+                           clearance)
+            break
+        except RuntimeError:
+            if k == len(polys) - 1:
+                raise
     from mbnav.nav.route import Route  # nav's route module
 
     return Route(name, start=start, commands=cmds)
