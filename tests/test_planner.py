@@ -175,3 +175,18 @@ def test_planned_route_is_collision_free_in_physics():
         training = train(sim, route, Vision())
         assert P.clearance_along(sim.world, training.path[:, 1:3]).min() > RADIUS
     assert math.hypot(training.end[0] - wp[-1][0], training.end[1] - wp[-1][1]) < 0.15
+
+
+def test_doorway_is_passed_near_its_centre():
+    """With the preferred 0.18 m extra margin the path threads a 1.0 m doorway within ±6 cm of its
+    centre; a 0.85 m doorway is too narrow for that margin and is passed with `clearance` only."""
+    for lo, hi in ((1.5, 2.5), (1.55, 2.4)):
+        world = World("door", 0, (0.0, 4.0, 0.0, 4.0), 2.4, obstacles=[
+            Box("wall_s", 1.9, 2.1, 0.0, lo, 2.4), Box("wall_n", 1.9, 2.1, hi, 4.0, 2.4)])
+        route = P.plan_route(world, [(0.8, 0.8), (3.2, 3.3)], speed=0.3)
+        poses = P.replay(route.start, route.commands, step=0.01)
+        at_door = poses[np.argmin(np.abs(poses[:, 0] - 2.0))]
+        assert lo < at_door[1] < hi
+        if hi - lo >= 2 * (RADIUS + P.PREFERRED_CLEARANCE):
+            assert abs(at_door[1] - (lo + hi) / 2) < 0.06
+        assert P.clearance_along(world, poses).min() > RADIUS
