@@ -5,7 +5,11 @@ turn):
   perfect memory (20 noisy trials), blind ω = 0 (20), memory of a different route (20: trained on
   ROUTES["living"], tested from the paper route's start), FlyHash κ = 0.1 and 0.5 and LSH at
   N_KC ∈ {250, 1000, 4000, 16000} (10 trials each, W drawn from the trial's seed).
-Noise in every trial: ω σ = 0.05 rad/s, pixels σ = 3 grey levels, start σ = 5 cm and 0.05 rad.
+Noise in every trial (conf/config.yaml's defaults): start σ = 5 cm per axis and 0.035 rad (2°),
+ω σ = 0.02 rad/s per control period, no pixel noise.
+Also runs the rotational-familiarity diagnostic (world seed 0, every second snapshot pose, heading
+offsets −30°..30°) for perfect memory, FlyHash κ = 0.1 / 0.5 and LSH at N_KC = 16000, saving
+<out>/familiarity_<model>.png and printing the mean steering signal at ±15°.
 
     python scripts/issue3_experiment.py [--trials-hash 10] [--workers 2] [--out outputs/issue3]
 
@@ -25,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-NOISE = dict(motor=0.05, image=3.0, start_pose=0.05, start_heading=0.05)
+NOISE = dict(motor=0.02, image=0.0, start_pose=0.05, start_heading=0.035)
 N_KCS = (250, 1000, 4000, 16000)
 _CACHE: dict = {}
 
@@ -108,6 +112,30 @@ def table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
+def diagnostic(out: Path) -> str:
+    """Rotational familiarity per encoder; returns a markdown table of the signal at ±15°."""
+    import torch
+
+    from mbnav.nav.familiarity import plot_rotational_familiarity, rotational_familiarity
+
+    torch.set_num_threads(1)
+    sim, vision, paper, _ = _setup(0, str(out / "cache"))
+    offs = np.arange(-30, 31, 5)
+    poses = paper.snapshot_poses[::2]
+    lines = ["| model | signal at −15° | signal at +15° | poses with the right sign at ±15° |",
+             "|---|---|---|---|"]
+    for name, (enc, n_kc, kappa) in {"perfect": ("perfect", 0, 0.0),
+                                     "flyhash_k0.1_16000": ("flyhash", 16000, 0.1),
+                                     "flyhash_k0.5_16000": ("flyhash", 16000, 0.5),
+                                     "lsh_16000": ("lsh", 16000, 0.0)}.items():
+        r = rotational_familiarity(_model(enc, n_kc, kappa, 0), sim, paper, poses, offs, vision)
+        plot_rotational_familiarity(r, out / f"familiarity_{name}.png", name)
+        lo, hi = r["signal"][:, list(offs).index(-15)], r["signal"][:, list(offs).index(15)]
+        ok = np.mean(np.concatenate([lo < 0, hi > 0]))
+        lines.append(f"| {name} | {lo.mean():+.2f} | {hi.mean():+.2f} | {ok:.0%} |")
+    return "\n".join(lines)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--trials-control", type=int, default=20)
@@ -130,6 +158,8 @@ def main() -> None:
     tmp.write_text(json.dumps(rows, indent=1))
     os.replace(tmp, out / "trials.json")
     print(table(rows))
+    print()
+    print(diagnostic(out))
     print(f"\n{len(rows)} trials in {time.perf_counter() - t0:.0f} s with {a.workers} workers")
 
 

@@ -7,12 +7,19 @@ routes here keep the paper's timing (25 snapshots, t = 0, 0.5, ..., 12.0 s) and 
 route has the paper's geometry; the test speed keeps the paper's ratio v_test / v_train = 0.4.
 
 ``ROUTES["paper"]``: the paper's living-room -> bedroom route ((−0.20, 1.00) -> (−3.07, −0.72)
-in the paper): start (−0.20, 0.90) heading west, 2.05 m west along y = 0.90 past the kitchen
-counter, a 90° left turn of radius 0.65 m through the bedroom doorway, 1.90 m south to the end
-(−2.90, −1.65). Length 4.97 m, v_train = 0.414 m/s (ω = 0.64 rad/s in the turn), 12.0 s. Start and
-end are 3.68 m apart and the bedroom wall rules out the straight line. The south leg is longer than
-the paper's so that a blind robot (ω = 0), which drives straight west into the wardrobe, stays
-~2.6 m from the end, outside the 2 m success radius.
+in the paper): start (−0.20, 0.90) heading west, 1.75 m west along y = 0.90 past the kitchen
+counter, then one gentle 90° left turn of radius 0.90 m that begins 0.13 m before the bedroom wall,
+passes the doorway (y in [0.45, 1.45]) and ends heading south at (−2.85, 0.00), then 1.60 m south to
+the end (−2.85, −1.60). Length 4.76 m, v_train = 0.397 m/s (ω = 0.44 rad/s in the turn, 12.6° of
+turn between snapshots), 12.0 s, 25 views. Start and end are 3.56 m apart and the bedroom wall rules
+out the straight line. A blind robot (ω = 0) drives straight west into the wardrobe and stays
+2.4-2.5 m from the end, outside the 2 m success radius.
+
+Why this shape (measured with noisy perfect-memory trials, scripts/issue3_experiment.py and
+docs/issue3_experiment.md): with a tight turn (radius 0.55-0.65 m) that starts inside the doorway,
+the lateralised steering lags in the turn and cuts the corner into the door jamb, and perfect
+memory succeeds in only ~45% of noisy trials; the gentle turn that starts before the door gives
+~100%.
 
 ``ROUTES["living"]``: a second route in the living room (start (−1.10, 0.30) heading south, 1.2 m
 south, 90° left turn of radius 0.5 m, 1.2 m east), used as the "memory of a different route"
@@ -101,9 +108,9 @@ def from_legs(name: str, start, legs, v: float) -> Route:
     return Route(name, start, cmds)
 
 
-_PAPER_LEGS = [("straight", 2.05), ("turn", 90, 0.65), ("straight", 1.90)]
-_PAPER_LENGTH = 2.05 + 1.90 + (math.pi / 2) * 0.65
-V_TRAIN = _PAPER_LENGTH / 12.0  # 0.414 m/s: 12.0 s of driving, 25 snapshots every 0.5 s
+_PAPER_LEGS = [("straight", 1.75), ("turn", 90, 0.90), ("straight", 1.60)]
+_PAPER_LENGTH = 1.75 + 1.60 + (math.pi / 2) * 0.90
+V_TRAIN = _PAPER_LENGTH / 12.0  # 0.397 m/s: 12.0 s of driving, 25 snapshots every 0.5 s
 V_TEST = 0.4 * V_TRAIN
 
 ROUTES: dict[str, Route] = {
