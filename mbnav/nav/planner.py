@@ -36,11 +36,14 @@ import numpy as np
 
 ROBOT_RADIUS = 0.28  # m, Simulation(base_radius=0.28)
 GRID_RESOLUTION = 0.05  # m per occupancy cell
-MAX_CURVATURE = 1.8  # 1/m: turning radius >= 0.55 m, as the paper route's turns
+MAX_CURVATURE = 1.1  # 1/m: preferred turning radius >= 0.9 m (the scripted paper route's turn)
 # (look-ahead m, max curvature 1/m) tried in this order; the first whose path keeps
 # robot_radius + clearance/2 from every obstacle wins, else the one with the largest clearance.
-# Gentle settings first (round corners are easier to follow by familiarity), tight ones last.
-CANDIDATES = ((0.75, 1.8), (0.5, 1.8), (1.0, 1.8), (0.35, 1.8),
+# Gentle settings first: a familiarity-steered robot lags the route heading on a turn by about
+# v_test / (R·α·slope) (see mbnav.fitness.signal_slope), so wide turns are easier to follow;
+# tighter ones (R = 0.55, 0.4, 0.25 m) only where the gentle ones would touch something.
+CANDIDATES = ((1.0, 1.1), (0.75, 1.1), (1.0, 1.4), (0.75, 1.4),
+              (0.75, 1.8), (0.5, 1.8), (1.0, 1.8), (0.35, 1.8),
               (0.75, 2.5), (0.5, 2.5), (1.0, 2.5), (0.35, 2.5), (0.25, 2.5),
               (0.35, 4.0), (0.25, 4.0), (0.15, 4.0))
 # The grid path first keeps robot_radius + PREFERRED_CLEARANCE from obstacles (0.46 m: centred in
@@ -48,18 +51,19 @@ CANDIDATES = ((0.75, 1.8), (0.5, 1.8), (1.0, 1.8), (0.35, 1.8),
 # the check, it falls back to robot_radius + clearance.
 PREFERRED_CLEARANCE = 0.18
 DETOUR_LIMIT = 1.2  # ... unless the wide-margin path is more than 20 % longer
+GOAL_TOLERANCE = 0.08  # m: a route ends only when it passes this close to the last waypoint
 OMEGA_STEP = 0.01  # rad/s: ω is rounded to this grid so that straight stretches merge
 
-# Named waypoint routes for the apartment, planned per world by ``plan_route`` (numbers at the
-# paper's v_train = 0.414 m/s on world seed 0). Each ends > 3 m from its start and from where a
-# blind robot (ω = 0) stops, so that neither staying put nor driving blind passes a 2 m radius.
+# Named waypoint routes for the apartment, planned per world by ``plan_route`` (numbers for the
+# nav layer's v_train = 0.397 m/s on world seed 0). Each ends > 3 m from its start and from where
+# a blind robot (ω = 0) stops, so that neither staying put nor driving blind passes a 2 m radius.
 # * living_bedroom: the paper's direction of travel, from the living room's south-east (0.3, -1.3)
 #   north past the dining table, west under the counter, through the bedroom doorway (x = -2.08,
-#   y 0.45-1.45), then south into the bedroom; 5.8 m, 29 views. Blind: north into the kitchen
-#   gap, ~4.5 m from the end.
+#   y 0.45-1.45), then south into the bedroom; 5.8 m, 14.5 s, 30 views, turns of r >= 0.9 m.
+#   Blind: north into the kitchen gap, ~4 m from the end.
 # * bedroom_out: north out of the bedroom, east through its doorway, then south-east across the
-#   living room to (0.4, -1.3); 5.4 m, 27 views. Blind: stops at the bedroom's north wall, ~4 m
-#   from the end. (Its first 2 m follow the scripted paper route's.)
+#   living room to (0.4, -1.3); 5.4 m, 13.6 s. Blind: stops at the bedroom's north wall, ~4 m
+#   from the end. (Its first 2 m follow the scripted paper route's, reversed direction aside.)
 WAYPOINT_ROUTES = {
     "living_bedroom": [(0.3, -1.3), (0.3, 0.5), (-2.5, 0.95), (-2.9, -0.5)],
     "bedroom_out": [(-3.0, -0.3), (-2.9, 0.95), (-1.3, 0.9), (0.4, -1.3)],
@@ -223,9 +227,9 @@ def pursue(polyline: np.ndarray, start, speed: float, control_dt: float, lookahe
            max_curvature: float = MAX_CURVATURE) -> list:
     """Pure-pursuit commands [(v, ω, control_dt), ...] along ``polyline`` (K, 2) from ``start``.
 
-    Stops at the period that leaves the robot closest to the polyline's last point (once the
-    robot's projection is within one look-ahead of the end). Raises RuntimeError if the end is
-    not reached within 3× the nominal time plus 60 s.
+    Stops at the period that leaves the robot closest to the polyline's last point, once that is
+    within max(v·dt, GOAL_TOLERANCE) of it (a wider pass keeps pursuing, i.e. circles back).
+    Raises RuntimeError if the end is not reached within 3× the nominal time plus 60 s.
     """
     path = _Polyline(np.asarray(polyline, float))
     goal = path.pts[-1]
@@ -246,8 +250,9 @@ def pursue(polyline: np.ndarray, start, speed: float, control_dt: float, lookahe
             kappa = float(np.clip(2.0 * math.sin(beta) / ld, -max_curvature, max_curvature))
         omega = round(round(speed * kappa / OMEGA_STEP) * OMEGA_STEP, 6) + 0.0
         nx_, ny_, nth = integrate(x, y, th, speed, omega, control_dt)
-        if path.length - s <= lookahead and math.hypot(goal[0] - nx_, goal[1] - ny_) >= dist_goal:
-            return cmds  # the next period would move away from the goal: stop here
+        if (dist_goal <= max(step, GOAL_TOLERANCE) and path.length - s <= lookahead
+                and math.hypot(goal[0] - nx_, goal[1] - ny_) >= dist_goal):
+            return cmds  # near the goal and the next period would move away from it: stop
         cmds.append((speed, omega, control_dt))
         x, y, th = nx_, ny_, nth
     raise RuntimeError(f"pure pursuit did not reach the goal {tuple(goal)} in {max_steps} periods")
