@@ -55,7 +55,9 @@ class Simulation:
         try:
             self.camera = Camera(self.client, render_size, fov_deg, camera_height)
             p.setGravity(0, 0, -9.81, physicsClientId=self.client)
-            p.setPhysicsEngineParameter(fixedTimeStep=physics_dt, numSubSteps=0,
+            # one stepSimulation call = one control period of n_substeps physics steps of
+            # physics_dt (bit-identical to n_substeps calls, minus the Python call overhead)
+            p.setPhysicsEngineParameter(fixedTimeStep=control_dt, numSubSteps=self.n_substeps,
                                         numSolverIterations=SOLVER_ITERATIONS,
                                         physicsClientId=self.client)
             self.floor_id, self.names = build(self.client, self.world)
@@ -94,8 +96,7 @@ class Simulation:
     def step(self, v: float, omega: float) -> list[str]:
         """One control period at (v m/s, ω rad/s CCW+); returns names of bodies newly touched."""
         self.robot.command(v, omega)
-        for _ in range(self.n_substeps):
-            p.stepSimulation(physicsClientId=self.client)
+        p.stepSimulation(physicsClientId=self.client)
         self.time += self.control_dt
         now = self.contacts()
         new = sorted(now - self._contacts)
