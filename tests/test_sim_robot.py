@@ -35,3 +35,13 @@ def test_wheel_speeds_formula(sim):
     ul, ur = sim.robot.wheel_speeds(0.3, 0.5)
     assert ul == pytest.approx((0.3 - 0.5 * 0.372 / 2) / 0.0613)
     assert ur == pytest.approx((0.3 + 0.5 * 0.372 / 2) / 0.0613)
+
+
+def test_packaged_urdf_matches_the_generator():
+    from pathlib import Path
+
+    import mbnav
+    from mbnav.sim.robot import urdf_text
+
+    packaged = Path(mbnav.__file__).parent / "assets" / "freight.urdf"
+    assert packaged.read_text() == urdf_text(visual=True)  # regenerate with urdf_text() if not

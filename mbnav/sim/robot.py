@@ -17,8 +17,10 @@ command is tracked:
   centre of mass sits 2 cm ahead of the axle, so the wheels carry the weight and the base leans
   on its front caster.
 
-Measured on a flat floor, (v, ω) is tracked within ~5% (tests/test_sim_robot.py). The pose is the
-axle centre (PyBullet reports the centre of mass; :meth:`Robot.pose` corrects for the offset).
+``mbnav/assets/freight.urdf`` is :func:`urdf_text` at the default sizes with visuals (for use
+outside this package); the simulation writes its own copy for the sizes it is given. Measured on a
+flat floor, (v, ω) is tracked within ~5% (tests/test_sim_robot.py). The pose is the axle centre
+(PyBullet reports the centre of mass; :meth:`Robot.pose` corrects for the offset).
 """
 
 from __future__ import annotations
