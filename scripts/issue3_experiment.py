@@ -4,7 +4,7 @@ Conditions (α = 1, v_test = 0.4·v_train, success = final distance < 2 m, world
 turn):
   perfect memory (20 noisy trials), blind ω = 0 (20), memory of a different route (20: trained on
   ROUTES["living"], tested from the paper route's start), FlyHash κ = 0.1 and 0.5 and LSH at
-  N_KC ∈ {250, 1000, 4000, 16000} (10 trials each, W drawn from the trial's seed).
+  N_KC ∈ {250, 1000, 4000, 16000, 32000} (--trials-hash each, W drawn from the trial's seed).
 Noise in every trial (conf/config.yaml's defaults): start σ = 5 cm per axis and 0.035 rad (2°),
 ω σ = 0.02 rad/s per control period, no pixel noise.
 Also runs the rotational-familiarity diagnostic (world seed 0, every second snapshot pose, heading
@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 NOISE = dict(motor=0.02, image=0.0, start_pose=0.05, start_heading=0.035)
-N_KCS = (250, 1000, 4000, 16000)
+N_KCS = (250, 1000, 4000, 16000, 32000)
 _CACHE: dict = {}
 
 

@@ -16,6 +16,8 @@ leaks): :meth:`reset` teleports the robot.
 
 from __future__ import annotations
 
+import math
+
 import pybullet as p
 
 from mbnav.sim.apartment import make_world
@@ -113,8 +115,6 @@ class Simulation:
 
     def velocity(self) -> tuple[float, float]:
         """(forward speed m/s, yaw rate rad/s) of the base now."""
-        import math
-
         lin, ang = p.getBaseVelocity(self.robot.id, physicsClientId=self.client)
         th = self.pose()[2]
         return lin[0] * math.cos(th) + lin[1] * math.sin(th), ang[2]
