@@ -27,6 +27,13 @@ clear minimum at offset 0 under every metric. Four numbers summarise it per mode
 * ``rf_slope`` — median slope (per rad) of that signal for |offset| ≤ 20°: how hard the law
   steers back (see ``signal_slope``; a small slope makes the robot overshoot turns).
 
+``turn_gain`` evaluates the law along the whole training path (heading exact, half-way between
+views): the least-squares ratio of the ω it commands there to the ω that retraces the route at
+the test speed, over the turning parts (``route_steering``, ``turn_gain``). Near 1 the law turns
+where the route turns; well below 1 the robot must lag behind the route heading to turn at all,
+which in a doorway means touching a jamb. The figure ``steering_s<seed>_<route>.png`` plots
+both along the route.
+
 Per cell and controller the tables also give the median ``coverage`` (fraction of the route
 followed while within 0.5 m of it), the fraction of trials that ``collided`` with anything
 (a trial runs for the route length, so a robot that reached the end may still bump into
@@ -48,7 +55,8 @@ per-controller table, and writes into DIR ``cells.csv`` (one row per seed × rou
 ``trials.csv``, ``summary.csv``, ``summary.md`` and, per seed × route, the figures
 ``views_s<seed>_<route>.png`` (renders and 33×33 views along the route),
 ``familiarity_s<seed>_<route>.png`` (novelty and steering signal vs heading, per metric) and
-``trajectories_s<seed>_<route>.png`` (every trial on the map, per controller).
+``trajectories_s<seed>_<route>.png`` (every trial on the map, per controller) and
+``steering_s<seed>_<route>.png`` (on-route ω commanded vs needed, per model).
 """
 
 from __future__ import annotations
@@ -70,7 +78,7 @@ TARGETS = {"pm_euclidean": (">=", 0.95), "pm_cosine": (">=", 0.90), "blind": ("<
 CELL_COLUMNS = ["world_seed", "route", "controller", "trials", "successes", "success_rate",
                 "median_final_distance", "median_mean_deviation", "median_coverage", "collisions",
                 "within_1m", "first_contacts", "rf_error_deg", "rf_depth", "rf_restoring",
-                "rf_slope", "route_length", "seconds"]
+                "rf_slope", "turn_gain", "route_length", "seconds"]
 OFFSETS_DEG = tuple(range(-90, 91, 5))
 SNAPSHOT_INTERVAL = 0.5  # s between stored views (the paper's)
 # start-pose noise of the trials (mbnav.nav.Noise fields), as conf/config.yaml: 5 cm and 2°
@@ -226,21 +234,52 @@ def between_snapshots(training, n: int, control_dt: float) -> np.ndarray:
     return path[np.clip(idx, 0, len(path) - 1), 1:4]
 
 
+def route_steering(model, sim, training, vision, alpha: float, v_ratio: float) -> dict:
+    """The steering law evaluated *on* the training path, heading exact, half-way between views.
+
+    Returns arrays t, ``predicted`` = ω the law would command there (−α·s at offset 0, s the
+    signal), and ``needed`` = the training yaw rate × v_test / v_train (the ω that retraces the
+    route's geometry at the test speed). Where the two differ the robot drifts off the route.
+    """
+    from mbnav.nav.familiarity import rotational_familiarity
+
+    path = np.asarray(training.path)
+    every = int(round(SNAPSHOT_INTERVAL / sim.control_dt))
+    idx = np.arange(len(training.snapshot_poses) - 1) * every + every // 2
+    idx = idx[(idx >= 1) & (idx < len(path) - 1)]
+    th = np.unwrap(path[:, 3])
+    needed = (th[idx + 1] - th[idx - 1]) / (path[idx + 1, 0] - path[idx - 1, 0]) * v_ratio
+    out = rotational_familiarity(model, sim, training, path[idx, 1:4], [0.0], vision)
+    return {"t": path[idx, 0], "predicted": -alpha * np.asarray(out["signal"])[:, 0],
+            "needed": needed}
+
+
+def turn_gain(needed, predicted, min_rate: float = 0.05) -> float:
+    """Least-squares ratio Σ p·n / Σ n² over the turning parts (|n| ≥ min_rate rad/s): 1 = the
+    law alone turns as the route does; < 1 under-turns (the robot must lag to turn); nan if the
+    route has no turn."""
+    n, p = np.asarray(needed, float), np.asarray(predicted, float)
+    m = np.abs(n) >= min_rate
+    return float(p[m] @ n[m] / (n[m] @ n[m])) if m.any() else math.nan
+
+
 def _familiarity(job, sim, training, vision, models) -> dict:
     """Rotational-familiarity curves (P, O) of every model at a few snapshot poses."""
     if job["familiarity_poses"] == 0:
         return {"poses": np.zeros((0, 3)), "offsets_deg": np.asarray(job["offsets_deg"], float),
-                "curves": {}, "signals": {}}
+                "curves": {}, "signals": {}, "steering": {}}
     from mbnav.nav.familiarity import rotational_familiarity
 
     poses = between_snapshots(training, job["familiarity_poses"], sim.control_dt)
-    curves, signals = {}, {}
+    curves, signals, steering = {}, {}, {}
     for name, model in models.items():
         out = rotational_familiarity(model, sim, training, poses, job["offsets_deg"], vision)
         curves[name] = np.asarray(out["novelty"], float)
         signals[name] = np.asarray(out["signal"], float)
+        steering[name] = route_steering(model, sim, training, vision, job["alpha"],
+                                        job["v_ratio"])
     return {"poses": poses, "offsets_deg": np.asarray(job["offsets_deg"], float),
-            "curves": curves, "signals": signals}
+            "curves": curves, "signals": signals, "steering": steering}
 
 
 def run_cell(job: dict) -> dict:
@@ -262,7 +301,9 @@ def run_cell(job: dict) -> dict:
         vision = Vision()
         training = train(sim, route, vision, snapshot_interval=SNAPSHOT_INTERVAL)
         pms = {f"pm_{m}": perfect_memory(training.views, m) for m in METRICS}
-        v_test = job["v_test"] or 0.4 * max(abs(c[0]) for c in route.commands)
+        v_train = max(abs(c[0]) for c in route.commands)
+        v_test = job["v_test"] or 0.4 * v_train
+        job = {**job, "v_ratio": v_test / v_train}
         rows, paths = _trial_rows(job, sim, training, vision, pms, v_test)
         models = dict(pms)
         if "flyhash" in job["controllers"]:
@@ -294,6 +335,8 @@ def cell_table(results: list[dict]) -> pd.DataFrame:
                           else familiarity_scores(fam["offsets_deg"], curve))
             restoring = math.nan if sig is None else signal_score(fam["offsets_deg"], sig)
             slope = math.nan if sig is None else signal_slope(fam["offsets_deg"], sig)
+            st = fam["steering"].get(key)
+            gain = math.nan if st is None else turn_gain(st["needed"], st["predicted"])
             rows.append({
                 "world_seed": res["job"]["world_seed"], "route": res["job"]["label"],
                 "controller": ctrl, "trials": len(d), "successes": int(d.success.sum()),
@@ -305,7 +348,7 @@ def cell_table(results: list[dict]) -> pd.DataFrame:
                 "first_contacts": _count_names(d.first_contact),
                 "within_1m": float((d.final_distance < 1.0).mean()),
                 "rf_error_deg": err, "rf_depth": depth, "rf_restoring": restoring,
-                "rf_slope": slope,
+                "rf_slope": slope, "turn_gain": gain,
                 "route_length": res["route_length"], "seconds": res["seconds"]})
     return pd.DataFrame(rows, columns=CELL_COLUMNS)
 
@@ -351,6 +394,7 @@ def summary_table(cells: pd.DataFrame) -> pd.DataFrame:
                      "rf_depth": float(d.rf_depth.median()),
                      "rf_restoring": float(d.rf_restoring.median()),
                      "rf_slope": float(d.rf_slope.median()),
+                     "turn_gain": float(d.turn_gain.median()),
                      "within_1m": float((d.within_1m * d.trials).sum() / n) if n else math.nan,
                      "target": "" if op is None else f"{op} {thr:.0%}",
                      "meets_target": "" if ok is None else ("yes" if ok else "NO")})
@@ -361,15 +405,15 @@ def format_summary(summary: pd.DataFrame) -> str:
     """Markdown table of ``summary_table``."""
     head = ("| controller | success | 95% CI | < 1 m | median final dist (m) | coverage | "
             "collided | cells 100% | rf error (deg) | rf depth | rf restoring | rf slope | "
-            "target | pass | first contacts |")
-    lines = [head, "|" + "---|" * 15]
+            "turn gain | target | pass | first contacts |")
+    lines = [head, "|" + "---|" * 16]
     for r in summary.itertuples():
         lines.append(f"| {r.controller} | {r.successes}/{r.trials} = {r.success_rate:.0%} | "
                      f"{r.ci_low:.0%}–{r.ci_high:.0%} | {r.within_1m:.0%} | "
                      f"{r.median_final_distance:.2f} | {r.median_coverage:.2f} | "
                      f"{r.collided:.0%} | {r.cells_all_success}/{r.cells} | "
                      f"{r.rf_error_deg:.0f} | {r.rf_depth:.2f} | {r.rf_restoring:.2f} | "
-                     f"{r.rf_slope:.2f} | "
+                     f"{r.rf_slope:.2f} | {r.turn_gain:.2f} | "
                      f"{r.target} | {r.meets_target} | {r.first_contacts} |")
     return "\n".join(lines)
 
@@ -469,13 +513,34 @@ def plot_familiarity(res: dict):
     return fig
 
 
+def plot_steering(res: dict):
+    """On-route steering: ω the law commands on the training path vs the ω the route needs."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(7, 3.2))
+    ax = fig.subplots()
+    steer = res["familiarity"]["steering"]
+    for k, (name, st) in enumerate(steer.items()):
+        if k == 0:
+            ax.plot(st["t"], st["needed"], color="k", lw=2, label="needed (training ω × v ratio)")
+        ax.plot(st["t"], st["predicted"], lw=1, label=f"{name}: −α·s at offset 0")
+    ax.axhline(0, color="grey", lw=0.5)
+    ax.set(xlabel="training time (s)", ylabel="ω (rad/s)")
+    ax.legend(fontsize=6)
+    job = res["job"]
+    ax.set_title(f"on-route steering, route {job['label']}, world seed {job['world_seed']}",
+                 fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
 def save_figures(results: list[dict], out: Path) -> list[Path]:
     paths = []
     for res in results:
         tag = f"s{res['job']['world_seed']}_{res['job']['label']}"
         for kind, fn in (("views", plot_views), ("familiarity", plot_familiarity),
-                         ("trajectories", plot_trajectories)):
-            if kind == "familiarity" and not len(res["familiarity"]["poses"]):
+                         ("trajectories", plot_trajectories), ("steering", plot_steering)):
+            if kind in ("familiarity", "steering") and not len(res["familiarity"]["poses"]):
                 continue
             path = out / f"{kind}_{tag}.png"
             fn(res).savefig(path, dpi=110)

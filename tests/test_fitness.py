@@ -44,6 +44,12 @@ def test_signal_slope_is_least_squares_through_origin():
     assert F.signal_slope(off, sig_far) == pytest.approx(0.8)
 
 
+def test_turn_gain_ratio_on_turns_only():
+    needed = np.array([0.0, 0.0, 0.2, 0.2, -0.1, 0.0])
+    assert F.turn_gain(needed, 0.5 * needed + np.array([9, -9, 0, 0, 0, 9.0])) == pytest.approx(0.5)
+    assert math.isnan(F.turn_gain(np.zeros(4), np.ones(4)))
+
+
 def test_pose_indices_avoid_route_ends():
     idx = F._pose_indices(24, 3)
     assert len(idx) == 3 and idx.min() > 0 and idx.max() < 23
@@ -68,7 +74,8 @@ def test_summary_applies_targets():
          "median_coverage": 0.9,
          "collisions": 0, "within_1m": k / 10,
          "first_contacts": "sofa×2, bed×1" if k < 10 else "", "rf_error_deg": 0.0, "rf_depth": 0.5,
-         "rf_restoring": 1.0, "rf_slope": 1.0, "route_length": 4.0, "seconds": 1.0}
+         "rf_restoring": 1.0, "rf_slope": 1.0, "turn_gain": 1.0,
+         "route_length": 4.0, "seconds": 1.0}
         for c, k in zip(F.CONTROLLERS, (10, 9, 8, 2, 8), strict=True)])
     s = F.summary_table(cells).set_index("controller")
     assert s.loc["pm_euclidean", "meets_target"] == "yes"  # 100 % >= 95 %
@@ -103,7 +110,7 @@ def test_fitness_small_grid_runs_and_returns_expected_columns(tmp_path):
     assert cells.rf_error_deg.isin([0, 30, 60]).all()
     trials = pd.read_csv(tmp_path / "trials.csv")
     assert len(trials) == 2 * len(F.CONTROLLERS)
-    for kind in ("views", "familiarity", "trajectories"):
+    for kind in ("views", "familiarity", "trajectories", "steering"):
         assert (tmp_path / f"{kind}_s0_paper.png").stat().st_size > 1000
     assert "pm_euclidean" in (tmp_path / "summary.md").read_text()
     # trials differ through the start-pose noise: trial 0 and 1 of a controller start apart
