@@ -71,3 +71,17 @@ def test_collision_with_wall_is_reported():
             hits += sim.step(0.3, 0.0)
         assert hits == ["wall_east"]
         assert make_world("empty").is_free(0.0, 0.0, 0.28)
+
+
+def test_image_column_zero_is_the_robots_left():
+    import pybullet as p
+
+    with Simulation(0, world="empty") as sim:
+        vis = p.createVisualShape(p.GEOM_BOX, halfExtents=[0.3, 0.3, 1.0], rgbaColor=[0, 0, 0, 1],
+                                  physicsClientId=sim.client)
+        p.createMultiBody(0, -1, vis, [-1.0, 1.5, 1.0], physicsClientId=sim.client)
+        img = sim.render_at(0.0, 0.0, np.pi / 2).mean(axis=2)  # heading north: west is left
+        assert img[:, :20].mean() < img[:, -20:].mean() - 20
+        img = sim.render_at(0.0, 0.0, -np.pi / 2)  # heading south: the box is behind
+        assert img.mean(axis=2)[:, :20].mean() == pytest.approx(
+            img.mean(axis=2)[:, -20:].mean(), abs=5)
