@@ -43,7 +43,8 @@ vision:          # mbnav.nav.Vision arguments: 33x33 grey, 7x7 blur, three 22-co
 steering:
   alpha: 1.0     # omega = alpha (d_R - d_L) / (d_L + d_R); alpha=0 is the blind control
 trial:
-  v_train: 0.473         # m/s while learning: the paper route in 12 s, 25 views (mbnav.nav.route)
+  v_train: null          # m/s while learning; null = the route's own speed (paper: 0.397 m/s,
+                         # 4.76 m in 12 s, 25 views; see mbnav/nav/route.py); geometry is kept
   v_test: null           # m/s in the trials; null = 0.4 * v_train (the paper's slower test)
   duration: null         # s; null = route length / v_test
   success_radius: 2.0    # m; success = final distance to the route end below this (paper: 2 m)

@@ -108,7 +108,7 @@ class SteeringConfig:
 
 @dataclass
 class TrialConfig:
-    v_train: float = 0.473
+    v_train: float | None = None
     v_test: float | None = None
     duration: float | None = None
     success_radius: float = 2.0
@@ -187,7 +187,7 @@ _RULES = (
     ("encoder.fan_in", lambda v: v > 0, "> 0"),
     ("readout.learning_rate", lambda v: 0 < v <= 1, "in (0, 1]"),
     ("steering.alpha", lambda v: v >= 0, ">= 0 (0 is the blind control)"),
-    ("trial.v_train", lambda v: v > 0, "> 0 (m/s)"),
+    ("trial.v_train", lambda v: v > 0, "> 0 (m/s), or null for the route's own speed"),
     ("trial.v_test", lambda v: v > 0, "> 0 (m/s), or null for 0.4 * trial.v_train"),
     ("trial.duration", lambda v: v > 0, "> 0 (s), or null for the route's length at v_test"),
     ("trial.success_radius", lambda v: v > 0, "> 0 (m)"),

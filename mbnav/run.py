@@ -91,7 +91,8 @@ def _cache_dir(cfg: DictConfig) -> str | None:
     return str(start / Path(cfg.cache_dir).expanduser())
 
 
-def trial_params(cfg: DictConfig, trial: int, n_pn: int, n_out: int, v_test: float) -> dict:
+def trial_params(cfg: DictConfig, trial: int, n_pn: int, n_out: int, v_train: float,
+                 v_test: float) -> dict:
     """Every parameter of trial ``trial``, flattened, with the run-time ``???`` values filled."""
     p = res.flatten(OmegaConf.to_container(cfg, resolve=True))
     for part, sizes in (("encoder", {"n_pn": n_pn, "seed": cfg.seed + trial}),
@@ -99,6 +100,7 @@ def trial_params(cfg: DictConfig, trial: int, n_pn: int, n_out: int, v_test: flo
         for k, v in sizes.items():
             if f"{part}.{k}" in p and OmegaConf.is_missing(cfg[part], k):
                 p[f"{part}.{k}"] = v
+    p["trial.v_train"] = v_train
     p["trial.v_test"] = v_test
     return p
 
@@ -148,11 +150,14 @@ def run(cfg: DictConfig, run_dir: str | Path | None = None) -> dict:
     vision = _keyed(cfg, ("vision",), Vision, **cfg.vision)
     n_pn = int(cfg.vision.size * cfg.vision.field_width)
     probe = build_model(cfg, n_pn, cfg.seed)             # bad model settings fail before training
-    v_test = float(cfg.trial.v_test if cfg.trial.v_test is not None else 0.4 * cfg.trial.v_train)
-    params_of = lambda i: trial_params(cfg, i, n_pn, probe.encoder.n_out, v_test)  # noqa: E731
+    route = get_route(cfg.route.name)
+    v_train = float(cfg.trial.v_train) if cfg.trial.v_train is not None else route.speed()
+    route = route.scaled(v_train)
+    v_test = float(cfg.trial.v_test) if cfg.trial.v_test is not None else 0.4 * v_train
+    params_of = lambda i: trial_params(  # noqa: E731
+        cfg, i, n_pn, probe.encoder.n_out, v_train, v_test)
     store = res.TrialStore(run_dir)
     rows = store.done(params_of, cfg.trials)
-    route = get_route(cfg.route.name).scaled(cfg.trial.v_train)
     sim = build_sim(cfg)
     try:
         training = train(sim, route, vision, snapshot_interval=cfg.trial.snapshot_interval,

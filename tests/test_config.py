@@ -66,9 +66,9 @@ def test_trial_seed_gives_each_trial_its_own_projection():
     a, b = build_model(cfg, 726, seed=0), build_model(cfg, 726, seed=1)
     x = np.random.default_rng(0).integers(0, 255, (4, 726)).astype(np.uint8)
     assert not (a.encode(x) == b.encode(x)).all()
-    p = trial_params(cfg, 3, 726, 300, 0.2)
+    p = trial_params(cfg, 3, 726, 300, 0.5, 0.2)
     assert p["encoder.seed"] == cfg.seed + 3 and p["encoder.n_pn"] == 726
-    assert p["trial.v_test"] == 0.2
+    assert p["trial.v_train"] == 0.5 and p["trial.v_test"] == 0.2
 
 
 def test_user_keys_exist_with_documented_defaults():

@@ -43,7 +43,9 @@ def test_smoke_run_writes_every_result_file(tmp_path):
         assert col in df.columns, col
     assert list(df["encoder.seed"]) == [cfg.seed, cfg.seed + 1]   # its own W per trial
     assert (df["encoder.n_kc"] == 300).all() and (df["encoder.n_pn"] == 726).all()
-    assert np.allclose(df["trial.v_test"], 0.4 * cfg.trial.v_train)
+    from mbnav.nav import get_route  # v_train null: the route's own speed; v_test = 0.4 v_train
+    assert np.allclose(df["trial.v_train"], get_route(cfg.route.name).speed())
+    assert np.allclose(df["trial.v_test"], 0.4 * df["trial.v_train"])
 
     a0, a1 = (np.load(run_dir / f"trials/00000{i}.npz") for i in (0, 1))
     assert set(a0.files) >= {"t", "x", "y", "theta", "v", "omega", "d_left", "d_right"}
