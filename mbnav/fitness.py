@@ -14,7 +14,7 @@ controller                    model                                             
 ============================  ==========================================================  ======
 
 FlyHash trials also differ in the random PN→KC matrix W (seed = trial). The rotational-familiarity
-diagnostic rotates the camera in place at a few poses of the training path half-way between two
+diagnostic rotates the camera in place at a few poses of the training path between two
 stored views (so the minimum is not trivially a stored view) and records the novelty of the
 *middle* field and the steering signal for each model. A world is fit when the novelty has one
 clear minimum at offset 0 under every metric. Four numbers summarise it per model:
@@ -27,7 +27,7 @@ clear minimum at offset 0 under every metric. Four numbers summarise it per mode
 * ``rf_slope`` — median slope (per rad) of that signal for |offset| ≤ 20°: how hard the law
   steers back (see ``signal_slope``; a small slope makes the robot overshoot turns).
 
-``turn_gain`` evaluates the law along the whole training path (heading exact, half-way between
+``turn_gain`` evaluates the law along the whole training path (heading exact, between
 views): the least-squares ratio of the ω it commands there to the ω that retraces the route at
 the test speed, over the turning parts (``route_steering``, ``turn_gain``). Near 1 the law turns
 where the route turns; well below 1 the robot must lag behind the route heading to turn at all,
@@ -226,8 +226,8 @@ def _pose_indices(n_snapshots: int, n: int) -> np.ndarray:
 
 
 def between_snapshots(training, n: int, control_dt: float) -> np.ndarray:
-    """``n`` poses (n, 3) of the training path half-way between consecutive stored views, so
-    that the diagnostic tests generalisation (novelty at offset 0 is not trivially zero)."""
+    """``n`` poses (n, 3) of the training path between two stored views (0.2 s after one), so that
+    the diagnostic tests generalisation (novelty at offset 0 is not trivially zero)."""
     every = int(round(SNAPSHOT_INTERVAL / control_dt))
     idx = _pose_indices(len(training.snapshot_poses) - 1, n) * every + every // 2
     path = np.asarray(training.path)
@@ -235,7 +235,7 @@ def between_snapshots(training, n: int, control_dt: float) -> np.ndarray:
 
 
 def route_steering(model, sim, training, vision, alpha: float, v_ratio: float) -> dict:
-    """The steering law evaluated *on* the training path, heading exact, half-way between views.
+    """The steering law evaluated *on* the training path, heading exact, between views.
 
     Returns arrays t, ``predicted`` = ω the law would command there (−α·s at offset 0, s the
     signal), and ``needed`` = the training yaw rate × v_test / v_train (the ω that retraces the
