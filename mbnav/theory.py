@@ -16,37 +16,13 @@ The paper's checks (arXiv 2303.08109, §4.1 and Tables 1–2):
 from __future__ import annotations
 
 import math
-import numbers
+
+from mbnav.checks import check_int, check_real, fail
 
 # Kept free of torch (and of mbnav.models) so that analysis code can import it cheaply.
 
 ENCODERS = ("flyhash", "lsh", "perfect")
 READOUTS = ("memory", "mbon")
-
-
-def fail(name: str, value, allowed: str) -> ValueError:
-    """The project's one-line error: ``<name>=<value> is invalid: must be <allowed>``."""
-    return ValueError(f"{name}={value!r} is invalid: must be {allowed}")
-
-
-def check_int(name: str, value, low: int, high: int | None = None) -> int:
-    allowed = f"an integer >= {low}" if high is None else f"an integer in [{low}, {high}]"
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise fail(name, value, allowed)
-    if value < low or (high is not None and value > high):
-        raise fail(name, value, allowed)
-    return int(value)
-
-
-def check_real(name: str, value, low: float, high: float, *, low_open: bool = True,
-               high_open: bool = True) -> float:
-    allowed = f"a number in {'(' if low_open else '['}{low}, {high}{')' if high_open else ']'}"
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or math.isnan(value):
-        raise fail(name, value, allowed)
-    v = float(value)
-    if (v <= low if low_open else v < low) or (v >= high if high_open else v > high):
-        raise fail(name, value, allowed)
-    return v
 
 
 def _kappa(kappa) -> float:

@@ -22,7 +22,8 @@ import numpy as np
 import torch
 from torch import nn
 
-from mbnav.models._validate import as_codes, check_int, check_real, fail
+from mbnav.checks import check_int, check_real, fail
+from mbnav.models._validate import as_codes
 
 
 class MBON(nn.Module):

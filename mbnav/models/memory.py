@@ -19,7 +19,8 @@ import numpy as np
 import torch
 from torch import nn
 
-from mbnav.models._validate import as_codes, fail
+from mbnav.checks import fail
+from mbnav.models._validate import as_codes
 from mbnav.models.distances import (
     METRICS,
     dense_distance,

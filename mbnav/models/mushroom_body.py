@@ -19,7 +19,7 @@ import torch
 from torch import nn
 
 from mbnav import theory
-from mbnav.models._validate import fail
+from mbnav.checks import fail
 from mbnav.models.encoders import check_encoder
 from mbnav.models.mbon import MBON
 from mbnav.models.memory import StoredMemory
