@@ -150,7 +150,7 @@ def test_command_line_narrows_every_grid():
 
 def test_memory_vs_mbon_and_smoke_grids():
     jobs = _jobs(["experiment=memory_vs_mbon"])
-    assert len(jobs) == 2 * 2 * 4
+    assert len(jobs) == 2 * 2 * 5
     assert {o for j in jobs for o in j if o.startswith("readout=")} == {"readout=memory",
                                                                         "readout=mbon"}
     mbon = make(next(j for j in jobs if "readout=mbon" in j))
