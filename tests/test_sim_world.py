@@ -1,6 +1,7 @@
 """World geometry, simulation construction and bad-input errors (mbnav.sim)."""
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -85,3 +86,13 @@ def test_image_column_zero_is_the_robots_left():
         img = sim.render_at(0.0, 0.0, -np.pi / 2)  # heading south: the box is behind
         assert img.mean(axis=2)[:, :20].mean() == pytest.approx(
             img.mean(axis=2)[:, -20:].mean(), abs=5)
+
+
+def test_settings_follow_the_world_content():
+    """Cache keys (Simulation.settings) change when a world's layout changes under the same
+    name and seed, so stale training views are never reused."""
+    with Simulation(0) as a, Simulation(1) as b, Simulation(0) as c:
+        assert a.settings() == c.settings()
+        assert a.settings()["world_digest"] != b.settings()["world_digest"]
+        c.world.obstacles[0] = replace(c.world.obstacles[0], rgb=(0.0, 0.0, 0.0))
+        assert a.settings()["world_digest"] != c.settings()["world_digest"]

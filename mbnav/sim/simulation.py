@@ -16,6 +16,8 @@ leaks): :meth:`reset` teleports the robot.
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 
 import pybullet as p
@@ -72,9 +74,14 @@ class Simulation:
 
     # ---- configuration -------------------------------------------------------------------------
     def settings(self) -> dict:
-        """Everything that changes a rendered image or a trajectory (used in cache keys)."""
+        """Everything that changes a rendered image or a trajectory (used in cache keys).
+
+        ``world_digest`` hashes the world's geometry and colours, so editing the layout of a
+        world invalidates cached training views even under the same name and seed."""
         r = self.robot
+        digest = hashlib.sha256(json.dumps(self.world.to_dict(), sort_keys=True).encode())
         return {"world": self.world_name, "world_seed": self.world_seed,
+                "world_digest": digest.hexdigest()[:16],
                 "render_size": self.camera.size, "fov_deg": self.camera.fov_deg,
                 "camera_height": self.camera.height, "physics_dt": self.physics_dt,
                 "control_dt": self.control_dt, "wheel_radius": r.wheel_radius,
