@@ -70,7 +70,9 @@ FURNITURE = [
     ("shelf_west", -2.03, -1.68, -1.60, -0.60, 1.80, "dark", 0.0),
     ("shelf_east", 1.60, 1.94, -1.70, -1.05, 1.80, "dark", 0.0),
     ("shelf_south", 0.55, 1.20, -4.12, -3.80, 1.80, "dark", 0.0),
-    ("floor_lamp", -1.85, -1.60, -0.25, 0.00, 1.60, "light", 0.03),
+    # A dark standing piece left of the west leg of the paper route (the counter is on its right):
+    # it balances the near, dark counter so the lateral fields do not pull left on the straight.
+    ("floor_lamp", -1.95, -1.60, -0.40, 0.05, 1.60, "dark", 0.03),
     ("plant_entry", 1.55, 1.85, 1.00, 1.30, 1.00, "plant", 0.03),
     ("plant_corner", -1.95, -1.65, -3.95, -3.65, 1.00, "plant", 0.03),
     ("bed", -4.00, -3.40, -1.98, -0.10, 0.55, "light", 0.0),
