@@ -43,11 +43,12 @@ something there) and the bodies most often touched first (``first_contacts``).
 stricter fraction of final distances under 1 m.
 
 Routes: scripted ``mbnav.nav.ROUTES`` names, planned ``mbnav.nav.planner.WAYPOINT_ROUTES`` names
-(default second route: ``living_bedroom``), or waypoints ``"x,y;x,y;..."`` planned on each world.
+(default second route: the scripted ``dining_sofa``), or waypoints ``"x,y;x,y;..."`` planned
+on each world.
 
 Command (quick look: ``--trials 3 --world-seeds 0 1``; a 30 s trial takes ~3 s per worker)::
 
-    python -m mbnav.fitness --world-seeds 0 1 2 3 4 --routes paper living_bedroom \
+    python -m mbnav.fitness --world-seeds 0 1 2 3 4 --routes paper dining_sofa \
         --trials 10 --out DIR
 
 prints the grid (successes and median final distance per seed × route × controller) and the
@@ -549,7 +550,7 @@ def save_figures(results: list[dict], out: Path) -> list[Path]:
 
 
 # ------------------------------------------------------------------ the check
-def fitness(world_seeds=(0, 1, 2, 3, 4), routes=("paper", "living_bedroom"), trials: int = 10,
+def fitness(world_seeds=(0, 1, 2, 3, 4), routes=("paper", "dining_sofa"), trials: int = 10,
             *,
             world: str = "apartment", v_train: float | None = None, v_test: float | None = None,
             alpha: float = 1.0, duration: float | None = None, success_radius: float = 2.0,
@@ -638,7 +639,7 @@ def _write(out: Path, results, cells, summary) -> None:
 def main(argv=None) -> pd.DataFrame:
     ap = argparse.ArgumentParser(prog="python -m mbnav.fitness", description=__doc__.split("\n")[0])
     ap.add_argument("--world-seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
-    ap.add_argument("--routes", nargs="+", default=["paper", "living_bedroom"],
+    ap.add_argument("--routes", nargs="+", default=["paper", "dining_sofa"],
                     help="scripted (mbnav.nav.ROUTES) or planned (mbnav.nav.planner."
                     "WAYPOINT_ROUTES) route names, or waypoints 'x,y;x,y;...'")
     ap.add_argument("--trials", type=int, default=10)

@@ -24,6 +24,12 @@ memory succeeds in only ~45% of noisy trials; the gentle turn that starts before
 ``ROUTES["living"]``: a second route in the living room (start (−1.10, 0.30) heading south, 1.2 m
 south, 90° left turn of radius 0.5 m, 1.2 m east), used as the "memory of a different route"
 control.
+
+``ROUTES["dining_sofa"]``: the default second route of the fitness check (``mbnav.fitness``):
+start (0.60, 0.95) heading west between the dining chairs and the kitchen gap, 0.90 m west, a 90°
+left turn of radius 0.90 m (the paper route's), 1.55 m south past the floor lamp to (−1.20, −1.50),
+just north of the sofa. 3.86 m, 9.7 s, 20 views. Start and end are 3.04 m apart; a blind robot
+drives west through the bedroom doorway to the wardrobe and stops 3.0-3.1 m from the end.
 """
 
 from __future__ import annotations
@@ -117,6 +123,9 @@ ROUTES: dict[str, Route] = {
     "paper": from_legs("paper", (-0.20, 0.90, math.pi), _PAPER_LEGS, V_TRAIN),
     "living": from_legs("living", (-1.10, 0.30, -math.pi / 2),
                         [("straight", 1.20), ("turn", 90, 0.50), ("straight", 1.20)], V_TRAIN),
+    "dining_sofa": from_legs("dining_sofa", (0.60, 0.95, math.pi),
+                             [("straight", 0.90), ("turn", 90, 0.90), ("straight", 1.55)],
+                             V_TRAIN),
 }
 
 
