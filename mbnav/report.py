@@ -127,7 +127,7 @@ def write_report(results_dir: str | Path, out: str | Path | None = None,
         figs.update(cap)
     captions = {}
     for name, (fig, caption) in figs.items():
-        fig.savefig(out / name, dpi=130)
+        fig.savefig(out / name, dpi=130, bbox_inches="tight")
         captions[name] = caption
     cmd = "python -m mbnav.report " + shlex.quote(str(results))
     if out != results / "report":

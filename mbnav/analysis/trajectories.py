@@ -143,7 +143,7 @@ def save_run_figures(run_dir: str | Path) -> list[Path]:
                                                success_radius=radius)),
         ("final_positions.png", plot_final_positions(df, success_radius=radius)),
     ):
-        fig.savefig(run / name, dpi=120)
+        fig.savefig(run / name, dpi=120, bbox_inches="tight")
         out.append(run / name)
     return out
 
