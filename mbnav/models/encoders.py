@@ -67,16 +67,22 @@ class FlyHash(nn.Module):
         """Connection probability θ = fan_in / N_PN."""
         return self.fan_in / self.n_pn
 
+    def _activations(self, arr: np.ndarray) -> np.ndarray:
+        """(B, N_KC) activations of validated pixels: int32 for a few uint8 inputs (packed
+        mat-vecs), else float32 (embedding-bag); both exact for uint8."""
+        a = self.projection.integer_sums(arr)
+        return a if a is not None else self.projection(_float_tensor(arr)).numpy()
+
     def activations(self, x) -> torch.Tensor:
         """a = W·x, (B, N_KC) float32 (before k-WTA)."""
         arr, _ = as_pixels(x, self.n_pn)
-        return self.projection(_float_tensor(arr), integer_valued=arr.dtype == np.uint8)
+        return torch.from_numpy(self._activations(arr).astype(np.float32, copy=False))
 
     def forward(self, x) -> torch.Tensor:
         arr, was_1d = as_pixels(x, self.n_pn)
-        integer = arr.dtype == np.uint8
-        a = self.projection(_float_tensor(arr), integer_valued=integer).numpy()  # (B, N_KC)
-        y = torch.from_numpy(kwta(a, self.k, self.priority.numpy(), integer=integer))
+        a = self._activations(arr)  # (B, N_KC)
+        y = torch.from_numpy(kwta(a, self.k, self.priority.numpy(),
+                                  integer=arr.dtype == np.uint8))
         return y[0] if was_1d else y
 
     def to_dense(self) -> torch.Tensor:

@@ -40,7 +40,7 @@ def kwta(a: np.ndarray, k: int, priority: np.ndarray, integer: bool = False) -> 
     if not 1 <= k <= n:
         raise ValueError(f"k={k} is invalid: must be an integer in [1, {n}]")
     if integer and b and (float(a.max()) + 1.0) * n < 2**31:
-        key = a.astype(np.int32) * np.int32(n) + priority  # (B, n) distinct within a row
+        key = a.astype(np.int32, copy=False) * np.int32(n) + priority  # (B, n) distinct per row
         return key >= np.partition(key, n - k, axis=1)[:, n - k : n - k + 1]
     kth = np.partition(a, n - k, axis=1)[:, n - k : n - k + 1]  # (B, 1) the k-th largest value
     out = a > kth  # (B, n) sure winners

@@ -47,18 +47,21 @@ class SparseBinaryProjection(nn.Module):
     Buffers: ``indices`` (nnz,) int32 column (PN) indices, ``indptr`` (N_KC + 1,) int32 row
     offsets. Two exact kernels over the same CSR arrays:
 
-    - ``F.embedding_bag(mode='sum')``: each KC's bag sums the pixels of its fan-in, for the whole
-      batch in one pass over the indices (its cost hardly grows with the batch);
-    - for a few integer-valued inputs (the closed loop's left/right pair), one sparse
-      matrix-vector product per input (``torch.mv`` on a CSR view of the same buffers), about
-      4× cheaper per input than one embedding-bag pass.
+    - ``F.embedding_bag(mode='sum')`` (:meth:`forward`): each KC's bag sums the pixels of its
+      fan-in, for the whole batch in one pass over the indices (its cost hardly grows with B);
+    - for a few uint8 inputs (the closed loop's left/right pair), :meth:`integer_sums`: two
+      images share one float64 sparse mat-vec (``torch.mv`` on a CSR view of the same buffers)
+      of the packed vector x₀ + 2¹⁶·x₁. Every partial sum is an integer below 2³¹ when each
+      fan-in is at most 128 (255·128·(2¹⁶ + 1) < 2³¹), so the low and high 16 bits of the
+      result are the two activations, exactly. About 3× cheaper per image than embedding-bag.
 
-    With integer inputs and partial sums below 2^24 (uint8 pixels: fan-in < 65,000) both give
-    exact integer float32 sums, so a code never depends on the batch it came in. Non-integer
-    inputs always take the embedding-bag path.
+    Both give exact integer sums for uint8 pixels, so a code never depends on the batch it
+    came in. Non-integer inputs always take the embedding-bag path.
     """
 
-    SMALL_BATCH = 4  # at most this many integer inputs → one sparse mat-vec each
+    SMALL_BATCH = 4  # at most this many uint8 inputs → packed mat-vecs, two images each
+    PACK = 1 << 16   # x₀ + PACK·x₁
+    MAX_PACKED_FAN_IN = 128
 
     def __init__(self, n_pn: int, n_kc: int, theta: float, rng: np.random.Generator):
         super().__init__()
@@ -78,35 +81,43 @@ class SparseBinaryProjection(nn.Module):
         """(N_KC,) int number of PNs feeding each KC."""
         return self.indptr[1:] - self.indptr[:-1]
 
-    def _csr(self) -> tuple[torch.Tensor | None, bool]:
-        """(W as a sparse CSR tensor sharing the buffers, whether uint8 sums stay exact), built
-        once per set of buffers."""
+    def _packed_csr(self) -> torch.Tensor | None:
+        """W as a float64 sparse CSR tensor sharing the index buffers, built once per set of
+        buffers; None when the packing would not be exact (or W is empty)."""
         key = tuple((t.data_ptr(), t.numel(), t._version) for t in (self.indptr, self.indices))
         if self._csr_cache is None or self._csr_cache[0] != key:
-            w, exact = None, False
-            if self.indices.numel() > 0:
+            w = None
+            if self.indices.numel() > 0 and int(self.fan_in.max()) <= self.MAX_PACKED_FAN_IN:
                 with warnings.catch_warnings():
                     warnings.simplefilter("ignore", UserWarning)  # "sparse CSR support is beta"
                     w = torch.sparse_csr_tensor(self.indptr, self.indices,
-                                                torch.ones(self.indices.numel()),
+                                                torch.ones(self.indices.numel(),
+                                                           dtype=torch.float64),
                                                 size=(self.n_kc, self.n_pn),
                                                 check_invariants=False)
-                exact = 255 * int(self.fan_in.max()) < 2**24
-            self._csr_cache = (key, w, exact)
-        return self._csr_cache[1], self._csr_cache[2]
+            self._csr_cache = (key, w)
+        return self._csr_cache[1]
 
-    def forward(self, x: torch.Tensor, integer_valued: bool = False) -> torch.Tensor:
-        """x (B, N_PN) float32 → a (B, N_KC) float32. ``integer_valued``: the caller vouches
-        that every x is an integer in [0, 255] (uint8 input), which allows the mat-vec path."""
-        if integer_valued and x.shape[0] <= self.SMALL_BATCH:
-            w, exact = self._csr()
-        else:
-            w, exact = None, False
-        if exact:
-            out = torch.empty(x.shape[0], self.n_kc)
-            for b in range(x.shape[0]):
-                torch.mv(w, x[b], out=out[b])
-            return out
+    def integer_sums(self, x: np.ndarray) -> np.ndarray | None:
+        """Exact (B, N_KC) int32 activations of a few uint8 inputs ``x`` (B, N_PN), two images
+        per packed mat-vec; None when B > SMALL_BATCH or the packing is not exact for this W."""
+        if x.dtype != np.uint8 or x.shape[0] > self.SMALL_BATCH:
+            return None
+        w = self._packed_csr()
+        if w is None:
+            return None
+        out = np.empty((x.shape[0], self.n_kc), np.int32)
+        xd = x.astype(np.float64)
+        for b in range(0, x.shape[0], 2):
+            v = xd[b] if b + 1 == x.shape[0] else xd[b] + self.PACK * xd[b + 1]
+            s = torch.mv(w, torch.from_numpy(v)).numpy().astype(np.int32)  # (N_KC,)
+            out[b] = s & (self.PACK - 1)
+            if b + 1 < x.shape[0]:
+                out[b + 1] = s >> 16
+        return out
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        """x (B, N_PN) float32 → a (B, N_KC) float32, by embedding-bag sums."""
         table = x.t().contiguous()  # (N_PN, B): one "embedding" row per PN
         a = F.embedding_bag(self.indices, table, self.indptr, mode="sum",
                             include_last_offset=True)  # (N_KC, B)
