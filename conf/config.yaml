@@ -27,7 +27,7 @@ robot:           # Freight base (mbnav.sim.Simulation arguments)
   axle_track: 0.372
   base_radius: 0.28
 camera:          # mbnav.sim.Simulation arguments
-  render_size: 64
+  render_size: 48
   fov_deg: 90.0
   camera_height: 0.6
 physics:         # mbnav.sim.Simulation arguments

@@ -80,7 +80,7 @@ class RobotConfig:
 
 @dataclass
 class CameraConfig:
-    render_size: int = 64
+    render_size: int = 48  # TinyRenderer's cost grows with the pixel count
     fov_deg: float = 90.0
     camera_height: float = 0.6
 

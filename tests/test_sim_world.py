@@ -58,10 +58,43 @@ def test_reset_rejects_furniture_and_outside_and_renders():
             sim.reset(1.9, 0.0, 0.0)
         sim.reset(-0.2, 0.9, np.pi)
         img = sim.render()
-        assert img.shape == (64, 64, 3) and img.dtype == np.uint8
+        assert img.shape == (48, 48, 3) and img.dtype == np.uint8
         assert img.std() > 10  # a structured view, not a blank frame
         np.testing.assert_array_equal(img, sim.render_at(*sim.pose()))
         assert sim.settings()["fov_deg"] == 90.0
+
+
+@pytest.mark.parametrize("world_seed", [0, 3])
+def test_creation_order_changes_no_pixel(world_seed):
+    """Bodies are created small first only to save shading time (mbnav.sim.build): at poses all
+    over the apartment, the image is the same pixel for pixel as with the listed order."""
+    import pybullet as p
+
+    from mbnav.sim.build import build
+    from mbnav.sim.camera import Camera
+
+    world = make_world("apartment", world_seed)
+    xmin, xmax, ymin, ymax = world.bounds
+    rng = np.random.default_rng(world_seed)
+    poses = []
+    while len(poses) < 40:
+        x, y = rng.uniform(xmin, xmax), rng.uniform(ymin, ymax)
+        if world.is_free(x, y, 0.28):
+            poses.append((x, y, rng.uniform(-np.pi, np.pi)))
+    images, floors = {}, {}
+    for small_first in (True, False):
+        client = p.connect(p.DIRECT)
+        try:
+            floor_id, names = build(client, world, small_first=small_first)
+            floors[small_first] = (p.getBasePositionAndOrientation(floor_id, client)[0],
+                                   sorted(names.values()))
+            cam = Camera(client, 48)
+            images[small_first] = np.stack([cam.render(*q) for q in poses])
+        finally:
+            p.disconnect(client)
+    assert floors[True] == floors[False]
+    assert images[True].std() > 10
+    np.testing.assert_array_equal(images[True], images[False])
 
 
 def test_collision_with_wall_is_reported():

@@ -22,7 +22,7 @@ LIGHT = {"lightAmbientCoeff": 0.85, "lightDiffuseCoeff": 0.2, "lightSpecularCoef
 
 
 class Camera:
-    def __init__(self, client: int, size: int = 64, fov_deg: float = 90.0, height: float = 0.6):
+    def __init__(self, client: int, size: int = 48, fov_deg: float = 90.0, height: float = 0.6):
         if not 0.0 < fov_deg < 180.0:
             raise ValueError(f"fov_deg={fov_deg} is invalid: must be in (0, 180)")
         if int(size) != size or size < 33:

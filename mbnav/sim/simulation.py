@@ -11,7 +11,7 @@ leaks): :meth:`reset` teleports the robot.
 >>> with Simulation(0) as sim:            # doctest: +SKIP
 ...     sim.reset(-0.2, 0.9, 3.14159)
 ...     sim.step(0.3, 0.0)
-...     img = sim.render()                # (64, 64, 3) uint8
+...     img = sim.render()                # (48, 48, 3) uint8
 """
 
 from __future__ import annotations
@@ -31,6 +31,10 @@ from mbnav.sim.world import World
 # 10 constraint-solver iterations (PyBullet's default is 50) keep (v, ω) within ~5% of the command
 # on a flat floor (tests/test_sim_robot.py) at a third of the physics cost.
 SOLVER_ITERATIONS = 10
+# Two orthogonal friction directions per contact (Bullet's pyramid approximation) instead of the
+# friction cone: about 15% less physics time per step, and (v, ω) is still tracked within ~2%
+# (tests/test_sim_robot.py). Measured in benchmarks/bench_step.py.
+CONE_FRICTION = False
 
 
 def _positive(name: str, value: float) -> None:
@@ -39,7 +43,7 @@ def _positive(name: str, value: float) -> None:
 
 
 class Simulation:
-    def __init__(self, world_seed: int = 0, *, world: str = "apartment", render_size: int = 64,
+    def __init__(self, world_seed: int = 0, *, world: str = "apartment", render_size: int = 48,
                  fov_deg: float = 90.0, camera_height: float = 0.6, physics_dt: float = 1 / 240,
                  control_dt: float = 0.1, wheel_radius: float = 0.0613, axle_track: float = 0.372,
                  base_radius: float = 0.28, gui: bool = False):
@@ -63,6 +67,7 @@ class Simulation:
             # physics_dt (bit-identical to n_substeps calls, minus the Python call overhead)
             p.setPhysicsEngineParameter(fixedTimeStep=control_dt, numSubSteps=self.n_substeps,
                                         numSolverIterations=SOLVER_ITERATIONS,
+                                        enableConeFriction=int(CONE_FRICTION),
                                         physicsClientId=self.client)
             self.floor_id, self.names = build(self.client, self.world)
             self.robot = Robot(self.client, wheel_radius, axle_track, base_radius, visual=gui)
