@@ -1,9 +1,20 @@
-"""Closed-loop step timing per phase, and a perfect-memory test run of the paper route.
+"""Closed-loop step timing per phase, measured inside real test runs of the paper route.
 
-    python benchmarks/bench_step.py [--n-kc 32000] [--steps 200]
+    python benchmarks/bench_step.py [--n-kc 32000] [--render-sizes 48 64] [--repeats 2]
 
-One step = render (64² TinyRenderer) + physics (24 substeps of 1/240 s) + vision (33², blur, fields)
-+ encode L and R + novelty against the 25 stored codes. Runs on one thread (torch and OpenCV).
+One step = render (TinyRenderer at ``render_size``²) + physics (24 substeps of 1/240 s) + vision
+(33², blur, fields) + encode L and R + novelty against the 25 stored codes. Each row times the
+steps of ``repeats`` whole :func:`mbnav.nav.run_trial` runs of the paper route (the robot really
+follows the route, so the camera sees what a trial sees), through thin timing wrappers around
+the simulation, the vision pipeline and the model. ``step`` is the wall time from one physics
+step to the next (the phases plus the loop's own bookkeeping); p95 is over all timed steps.
+
+A second table times the render alone at the paper route's poses with the world's bodies
+created small first (the default, :func:`mbnav.sim.build.build`) and as listed, and checks that
+both give the same pixels.
+
+Runs on one thread (torch and OpenCV). Every render size gets its own simulation and training
+views, in the same run, so the rows compare like with like.
 """
 
 from __future__ import annotations
@@ -13,67 +24,180 @@ import time
 
 import cv2
 import numpy as np
+import pybullet as p
 import torch
 
 from mbnav.models import LSH, FlyHash, MushroomBody, PerfectMemory, StoredMemory
-from mbnav.nav import V_TEST, Vision, get_route, run_trial, train
-from mbnav.sim import Simulation
+from mbnav.nav import Vision, get_route, run_trial, train
+from mbnav.sim import Simulation, make_world
+from mbnav.sim.build import build
+from mbnav.sim.camera import Camera
+
+PHASES = ("render", "physics", "vision", "encode", "novelty")
 
 
-def _phases(sim, vision, model, steps: int) -> dict:
-    t = dict(render=0.0, physics=0.0, vision=0.0, encode=0.0, novelty=0.0)
-    sim.reset(*get_route("paper").start)
-    for _ in range(steps):
-        a = time.perf_counter()
-        rgb = sim.render()
-        b = time.perf_counter()
-        f = vision.fields(rgb)
-        c = time.perf_counter()
-        codes = model.encode(np.stack([f["left"], f["right"]]))
-        d = time.perf_counter()
-        nov = model.readout.novelty(codes).numpy()
-        e = time.perf_counter()
-        sim.step(0.1, 0.2 * float(nov[1] - nov[0]) / max(float(nov.sum()), 1e-9))
-        g = time.perf_counter()
-        t["render"] += b - a
-        t["vision"] += c - b
-        t["encode"] += d - c
-        t["novelty"] += e - d
-        t["physics"] += g - e
-    return {k: v / steps * 1e3 for k, v in t.items()}
+class _Clock:
+    """Seconds per phase, and the wall time of each whole step."""
+
+    def __init__(self):
+        self.total = dict.fromkeys(PHASES, 0.0)
+        self.steps: list[float] = []
+        self._last_step_end: float | None = None
+
+    def add(self, phase: str, t0: float) -> float:
+        now = time.perf_counter()
+        self.total[phase] += now - t0
+        return now
+
+    def end_step(self) -> None:
+        now = time.perf_counter()
+        if self._last_step_end is not None:
+            self.steps.append(now - self._last_step_end)
+        self._last_step_end = now
+
+    def new_trial(self) -> None:
+        self._last_step_end = None
+
+
+class _TimedSim:
+    def __init__(self, sim, clock: _Clock):
+        self._sim, self._clock = sim, clock
+
+    def __getattr__(self, name):
+        return getattr(self._sim, name)
+
+    def render(self):
+        t0 = time.perf_counter()
+        rgb = self._sim.render()
+        self._clock.add("render", t0)
+        return rgb
+
+    def step(self, v, omega):
+        t0 = time.perf_counter()
+        hits = self._sim.step(v, omega)
+        self._clock.add("physics", t0)
+        self._clock.end_step()
+        return hits
+
+
+class _TimedVision:
+    def __init__(self, vision: Vision, clock: _Clock):
+        self._vision, self._clock = vision, clock
+
+    def fields(self, rgb):
+        t0 = time.perf_counter()
+        f = self._vision.fields(rgb)
+        self._clock.add("vision", t0)
+        return f
+
+
+class _TimedModel:
+    """The model's novelty split into encode (encoder) and novelty (readout)."""
+
+    def __init__(self, model: MushroomBody, clock: _Clock):
+        self._model, self._clock = model, clock
+
+    def reset(self):
+        self._model.reset()
+
+    def learn(self, views):
+        self._model.learn(views)
+
+    def novelty(self, x):
+        t0 = time.perf_counter()
+        codes = self._model.encode(x)
+        t1 = self._clock.add("encode", t0)
+        d = self._model.readout.novelty(codes)
+        self._clock.add("novelty", t1)
+        return d
+
+
+def _models(n_kc: int) -> dict:
+    return {
+        "perfect memory": MushroomBody(PerfectMemory(726), StoredMemory()),
+        f"FlyHash κ=0.05 N={n_kc}": MushroomBody(FlyHash(726, n_kc, kappa=0.05), StoredMemory()),
+        f"FlyHash κ=0.1 N={n_kc}": MushroomBody(FlyHash(726, n_kc, kappa=0.1), StoredMemory()),
+        f"LSH N={n_kc}": MushroomBody(LSH(726, n_kc), StoredMemory()),
+    }
+
+
+def time_trials(sim, training, vision, model, repeats: int) -> dict:
+    """Mean ms per step for each phase, the whole step, its p95, and the last run's summary."""
+    route_kw = dict(v_test=0.4 * training.route.speed(), alpha=1.0)
+    run_trial(sim, model, training, vision=vision, **route_kw)  # warm-up (caches, CSR view)
+    clock = _Clock()
+    tsim, tvis, tmodel = _TimedSim(sim, clock), _TimedVision(vision, clock), _TimedModel(model,
+                                                                                        clock)
+    for _ in range(repeats):
+        clock.new_trial()
+        res = run_trial(tsim, tmodel, training, vision=tvis, **route_kw)
+    n = len(res.v) * repeats
+    row = {k: v / n * 1e3 for k, v in clock.total.items()}
+    steps = np.asarray(clock.steps) * 1e3
+    row["step"], row["p95"] = float(steps.mean()), float(np.percentile(steps, 95))
+    row["final_distance"] = res.summary()["final_distance"]
+    return row
+
+
+def render_order(size: int, poses, rounds: int = 5) -> dict:
+    """Median ms per render at ``poses`` for each creation order, and whether the images match."""
+    world, cams = make_world("apartment", 0), {}
+    for small_first in (True, False):
+        client = p.connect(p.DIRECT)
+        build(client, world, small_first=small_first)
+        cams[small_first] = (client, Camera(client, size))
+    times, images = {True: [], False: []}, {}
+    for _ in range(rounds):  # interleaved, so both orders see the same machine load
+        for key, (_, cam) in cams.items():
+            t0 = time.perf_counter()
+            images[key] = np.stack([cam.render(*q) for q in poses])
+            times[key].append((time.perf_counter() - t0) / len(poses) * 1e3)
+    for client, _ in cams.values():
+        p.disconnect(client)
+    return {"small_first": float(np.median(times[True])),
+            "as_listed": float(np.median(times[False])),
+            "identical": bool(np.array_equal(images[True], images[False]))}
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n-kc", type=int, default=32000)
-    ap.add_argument("--steps", type=int, default=200)
+    ap.add_argument("--render-sizes", type=int, nargs="+", default=[48, 64],
+                    help="TinyRenderer sizes to compare (the default camera renders 48²)")
+    ap.add_argument("--repeats", type=int, default=2, help="timed test runs per row")
     a = ap.parse_args()
     torch.set_num_threads(1)
     cv2.setNumThreads(1)
-    sim, vision = Simulation(0), Vision()
-    tr = train(sim, get_route("paper"), vision)
-    models = {
-        "perfect": MushroomBody(PerfectMemory(726), StoredMemory()),
-        f"flyhash k=0.05 N={a.n_kc}": MushroomBody(FlyHash(726, a.n_kc, kappa=0.05),
-                                                   StoredMemory()),
-        f"flyhash k=0.1 N={a.n_kc}": MushroomBody(FlyHash(726, a.n_kc, kappa=0.1), StoredMemory()),
-        f"lsh N={a.n_kc}": MushroomBody(LSH(726, a.n_kc), StoredMemory()),
-    }
-    print(f"per-step time in ms ({a.steps} steps, one thread)\n")
-    print("| model | render | physics | vision | encode L+R | novelty | total |")
-    print("|---|---|---|---|---|---|---|")
-    for name, m in models.items():
-        m.reset()
-        m.learn(tr.views)
-        _phases(sim, vision, m, 10)  # warm-up
-        p = _phases(sim, vision, m, a.steps)
-        print(f"| {name} | " + " | ".join(f"{p[k]:.3f}" for k in p) + f" | {sum(p.values()):.3f} |")
-    t0 = time.perf_counter()
-    res = run_trial(sim, models["perfect"], tr, vision=vision, v_test=V_TEST, alpha=1.0)
-    s = res.summary()
-    print(f"\nperfect-memory test run of the paper route: {time.perf_counter() - t0:.2f} s wall, "
-          f"{s['steps']} steps, final distance {s['final_distance']:.2f} m")
-    sim.close()
+    route, vision = get_route("paper"), Vision()
+    print(f"ms per closed-loop step, mean over {a.repeats} test runs of the paper route "
+          "(one thread)\n")
+    print("| render size | model | render | physics | vision | encode L+R | novelty | step "
+          "| p95 step | final distance (m) |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for size in a.render_sizes:
+        with Simulation(0, render_size=size) as sim:
+            training = train(sim, route, vision)
+            for name, model in _models(a.n_kc).items():
+                r = time_trials(sim, training, vision, model, a.repeats)
+                print(f"| {size} | {name} | " + " | ".join(f"{r[k]:.3f}" for k in PHASES)
+                      + f" | **{r['step']:.3f}** | {r['p95']:.3f} | {r['final_distance']:.2f} |")
+    print("\nrender alone at the paper route's poses, ms (median of 5 interleaved rounds)\n")
+    print("| render size | small first (default) | as listed | ratio | same pixels |")
+    print("|---|---|---|---|---|")
+    for size in a.render_sizes:
+        r = render_order(size, [tuple(q) for q in training.path[::3, 1:4]])
+        print(f"| {size} | {r['small_first']:.3f} | {r['as_listed']:.3f} | "
+              f"{r['as_listed'] / r['small_first']:.2f}x | {'yes' if r['identical'] else 'NO'} |")
+    with Simulation(0) as sim:
+        training = train(sim, route, vision)
+        model = _models(a.n_kc)["perfect memory"]
+        kw = dict(vision=vision, v_test=0.4 * route.speed(), alpha=1.0)
+        run_trial(sim, model, training, **kw)  # warm-up
+        t0 = time.perf_counter()
+        s = run_trial(sim, model, training, **kw).summary()
+    print(f"\nperfect-memory test run of the paper route (render {sim.camera.size}²): "
+          f"{time.perf_counter() - t0:.2f} s wall, {s['steps']} steps, "
+          f"final distance {s['final_distance']:.2f} m")
 
 
 if __name__ == "__main__":
