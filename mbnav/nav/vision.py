@@ -8,7 +8,7 @@ Column 0 is the leftmost column of the robot's view; row 0 is the top. The left 
 sees the robot's left, the right field (11-32) its right, the middle field (5-26) straight ahead.
 
 >>> v = Vision()
->>> f = v.fields(np.zeros((64, 64, 3), np.uint8))
+>>> f = v.fields(np.zeros((48, 48, 3), np.uint8))
 >>> sorted(f), f["middle"].shape, f["middle"].dtype
 (['left', 'middle', 'right'], (726,), dtype('uint8'))
 """
