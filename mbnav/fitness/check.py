@@ -1,0 +1,91 @@
+"""The fitness check itself: validate the arguments, describe one job per world seed × route, run
+them (inline or in a spawn process pool), and print and write the tables and figures."""
+
+from __future__ import annotations
+
+import time
+from concurrent.futures import ProcessPoolExecutor
+from multiprocessing import get_context
+from pathlib import Path
+
+import pandas as pd
+
+from mbnav.fitness.cells import CONTROLLERS, DEFAULT_NOISE, OFFSETS_DEG, run_cell
+from mbnav.fitness.figures import save_figures
+from mbnav.fitness.routes import check_routes, route_label
+from mbnav.fitness.tables import cell_table, format_cells, format_summary, summary_table
+
+
+def fitness(world_seeds=(0, 1, 2, 3, 4), routes=("paper", "dining_sofa"), trials: int = 10,
+            *,
+            world: str = "apartment", v_train: float | None = None, v_test: float | None = None,
+            alpha: float = 1.0, duration: float | None = None, success_radius: float = 2.0,
+            noise: dict | None = None, n_kc: int = 16000, kappa: float = 0.5,
+            familiarity_poses: int = 3, offsets_deg=OFFSETS_DEG, n_views: int = 8,
+            workers: int = 2, seed: int = 0, out: str | Path | None = None,
+            controllers=CONTROLLERS,
+            verbose: bool = True) -> pd.DataFrame:
+    """Run the fitness check; returns ``cell_table`` (one row per seed × route × controller).
+
+    Args:
+        world_seeds: world seeds to build.  routes: route names (``mbnav.nav.ROUTES``), Route
+            objects, or waypoint specs ``"x,y;x,y;..."`` planned on each world by ``plan_route``.
+        trials: trials per controller per cell (start-pose noise; FlyHash W seed = trial index).
+        v_train: speed for planned routes (default: the paper route's).  v_test: test speed
+            (default 0.4 × the route's training speed, as the paper's 0.2 / 0.5).
+        alpha: steering gain (blind control: 0).  duration: trial length (None: run_trial's).
+        success_radius: final distance (m) counted as success.  noise: ``Noise(**noise)``.
+        n_kc, kappa: FlyHash size and sparsity.  workers: processes (1 runs inline; at most 2).
+        out: folder for cells.csv, trials.csv, summary.csv/.md and figures (None: nothing written).
+        controllers: a subset of CONTROLLERS to run (quick looks, e.g. pm_euclidean and blind).
+    """
+    if not (isinstance(trials, int) and trials >= 1):
+        raise ValueError(f"trials={trials!r} is invalid: must be an integer >= 1")
+    if not (isinstance(workers, int) and 1 <= workers <= 2):
+        raise ValueError(f"workers={workers!r} is invalid: must be 1 or 2")
+    if not list(world_seeds) or not list(routes):
+        raise ValueError(f"world_seeds={world_seeds!r}, routes={routes!r} are invalid: "
+                         "must both be non-empty")
+    bad = [c for c in controllers if c not in CONTROLLERS]
+    if bad or not list(controllers):
+        raise ValueError(f"controllers={list(controllers)!r} is invalid: must be a non-empty "
+                         f"subset of {list(CONTROLLERS)}")
+    check_routes(routes, world, world_seeds, v_train)
+    kw = dict(locals())
+    jobs = [_job(ws, r, kw) for ws in world_seeds for r in routes]
+    t0 = time.perf_counter()
+    if workers == 1 or len(jobs) == 1:
+        results = [run_cell(j) for j in jobs]
+    else:
+        with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as ex:
+            results = list(ex.map(run_cell, jobs))
+    cells = cell_table(results)
+    summary = summary_table(cells)
+    if verbose:
+        print(format_cells(cells), "\n", format_summary(summary), sep="\n")
+        print(f"\n{len(jobs)} cells × {len(controllers)} controllers × {trials} trials in "
+              f"{time.perf_counter() - t0:.0f} s ({workers} workers)")
+    if out is not None:
+        _write(Path(out), results, cells, summary)
+    return cells
+
+
+def _job(world_seed, route, kw: dict) -> dict:
+    """The picklable description of one cell for ``run_cell``."""
+    job = {k: kw[k] for k in ("world", "trials", "v_train", "alpha", "duration", "success_radius",
+                              "n_kc", "kappa", "familiarity_poses", "n_views", "seed")}
+    job.update(world_seed=int(world_seed), route=route, label=route_label(route),
+               offsets_deg=tuple(kw["offsets_deg"]), controllers=tuple(kw["controllers"]),
+               noise=dict(DEFAULT_NOISE if kw["noise"] is None else kw["noise"]),
+               v_test=kw["v_test"])
+    return job
+
+
+def _write(out: Path, results, cells, summary) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    pd.DataFrame([r for res in results for r in res["trials"]]).to_csv(out / "trials.csv",
+                                                                      index=False)
+    cells.to_csv(out / "cells.csv", index=False)
+    summary.to_csv(out / "summary.csv", index=False)
+    (out / "summary.md").write_text(format_cells(cells) + "\n\n" + format_summary(summary) + "\n")
+    save_figures(results, out)
