@@ -1,13 +1,15 @@
 """Closed-loop step timing per phase, measured inside real test runs of the paper route.
 
-    python benchmarks/bench_step.py [--n-kc 32000] [--render-sizes 48 64] [--repeats 2]
+    python benchmarks/bench_step.py [--n-kc 32000] [--render-sizes 48 64] [--repeats 5]
 
 One step = render (TinyRenderer at ``render_size``²) + physics (24 substeps of 1/240 s) + vision
 (33², blur, fields) + encode L and R + novelty against the 25 stored codes. Each row times the
-steps of ``repeats`` whole :func:`mbnav.nav.run_trial` runs of the paper route (the robot really
-follows the route, so the camera sees what a trial sees), through thin timing wrappers around
-the simulation, the vision pipeline and the model. ``step`` is the wall time from one physics
-step to the next (the phases plus the loop's own bookkeeping); p95 is over all timed steps.
+steps of whole :func:`mbnav.nav.run_trial` runs of the paper route (the robot really follows the
+route, so the camera sees what a trial sees), through thin timing wrappers around the simulation,
+the vision pipeline and the model. ``step`` is the wall time from one physics step to the next
+(the phases plus the loop's own bookkeeping), p95 is over the steps of one run. The machine is
+shared and noisy, so every row is timed in ``repeats`` runs, interleaved with the other rows, and
+the table gives the median over runs of each column, with the range of ``step`` over runs.
 
 A second table times the render alone at the paper route's poses with the world's bodies
 created small first (the default, :func:`mbnav.sim.build.build`) and as listed, and checks that
@@ -121,22 +123,36 @@ def _models(n_kc: int) -> dict:
     }
 
 
-def time_trials(sim, training, vision, model, repeats: int) -> dict:
-    """Mean ms per step for each phase, the whole step, its p95, and the last run's summary."""
-    route_kw = dict(v_test=0.4 * training.route.speed(), alpha=1.0)
-    run_trial(sim, model, training, vision=vision, **route_kw)  # warm-up (caches, CSR view)
+def time_trial(sim, training, vision, model) -> dict:
+    """One timed test run: mean ms per step for each phase and the whole step, the step's p95,
+    and the run's final distance."""
     clock = _Clock()
     tsim, tvis, tmodel = _TimedSim(sim, clock), _TimedVision(vision, clock), _TimedModel(model,
                                                                                         clock)
-    for _ in range(repeats):
-        clock.new_trial()
-        res = run_trial(tsim, tmodel, training, vision=tvis, **route_kw)
-    n = len(res.v) * repeats
-    row = {k: v / n * 1e3 for k, v in clock.total.items()}
+    res = run_trial(tsim, tmodel, training, vision=tvis, v_test=0.4 * training.route.speed(),
+                    alpha=1.0)
+    row = {k: v / len(res.v) * 1e3 for k, v in clock.total.items()}
     steps = np.asarray(clock.steps) * 1e3
     row["step"], row["p95"] = float(steps.mean()), float(np.percentile(steps, 95))
     row["final_distance"] = res.summary()["final_distance"]
     return row
+
+
+def time_rows(sim, training, vision, models: dict, repeats: int) -> dict:
+    """{model name: median over ``repeats`` interleaved runs of each column, plus the step's
+    range over runs}."""
+    for model in models.values():  # warm-up: caches, the CSR view, allocator
+        run_trial(sim, model, training, vision=vision, v_test=0.4 * training.route.speed(),
+                  alpha=1.0)
+    runs = {name: [] for name in models}
+    for _ in range(repeats):
+        for name, model in models.items():
+            runs[name].append(time_trial(sim, training, vision, model))
+    out = {}
+    for name, rs in runs.items():
+        out[name] = {k: float(np.median([r[k] for r in rs])) for k in rs[0]}
+        out[name]["range"] = (min(r["step"] for r in rs), max(r["step"] for r in rs))
+    return out
 
 
 def render_order(size: int, poses, rounds: int = 5) -> dict:
@@ -164,23 +180,24 @@ def main() -> None:
     ap.add_argument("--n-kc", type=int, default=32000)
     ap.add_argument("--render-sizes", type=int, nargs="+", default=[48, 64],
                     help="TinyRenderer sizes to compare (the default camera renders 48²)")
-    ap.add_argument("--repeats", type=int, default=2, help="timed test runs per row")
+    ap.add_argument("--repeats", type=int, default=5, help="timed test runs per row")
     a = ap.parse_args()
     torch.set_num_threads(1)
     cv2.setNumThreads(1)
     route, vision = get_route("paper"), Vision()
-    print(f"ms per closed-loop step, mean over {a.repeats} test runs of the paper route "
-          "(one thread)\n")
+    print(f"ms per closed-loop step in test runs of the paper route, median of {a.repeats} "
+          "interleaved runs (one thread)\n")
     print("| render size | model | render | physics | vision | encode L+R | novelty | step "
-          "| p95 step | final distance (m) |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+          "| step range | p95 step | final distance (m) |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for size in a.render_sizes:
         with Simulation(0, render_size=size) as sim:
             training = train(sim, route, vision)
-            for name, model in _models(a.n_kc).items():
-                r = time_trials(sim, training, vision, model, a.repeats)
+            for name, r in time_rows(sim, training, vision, _models(a.n_kc), a.repeats).items():
+                lo, hi = r["range"]
                 print(f"| {size} | {name} | " + " | ".join(f"{r[k]:.3f}" for k in PHASES)
-                      + f" | **{r['step']:.3f}** | {r['p95']:.3f} | {r['final_distance']:.2f} |")
+                      + f" | **{r['step']:.3f}** | {lo:.2f}–{hi:.2f} | {r['p95']:.3f} "
+                      f"| {r['final_distance']:.2f} |")
     print("\nrender alone at the paper route's poses, ms (median of 5 interleaved rounds)\n")
     print("| render size | small first (default) | as listed | ratio | same pixels |")
     print("|---|---|---|---|---|")
