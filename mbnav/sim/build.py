@@ -11,7 +11,7 @@ wall drawn before the sofa in front of it is shaded twice where they overlap. Bo
 therefore created small first (by their largest face), then the ceiling, then the floor: the
 depth test then rejects most hidden pixels of the big room shell before they are shaded. The
 image does not depend on the order (benchmarks/bench_step.py and tests/test_sim_world.py
-check it pixel for pixel); at 48² the render takes about 16% less time.
+check it pixel for pixel); the render is about 1.2× faster.
 """
 
 from __future__ import annotations

@@ -81,6 +81,8 @@ class Simulation:
     def settings(self) -> dict:
         """Everything that changes a rendered image or a trajectory (used in cache keys).
 
+        ``version`` 2: pyramid friction became the default (training paths changed with it).
+
         ``world_digest`` hashes the world's geometry and colours, so editing the layout of a
         world invalidates cached training views even under the same name and seed."""
         r = self.robot
@@ -90,7 +92,9 @@ class Simulation:
                 "render_size": self.camera.size, "fov_deg": self.camera.fov_deg,
                 "camera_height": self.camera.height, "physics_dt": self.physics_dt,
                 "control_dt": self.control_dt, "wheel_radius": r.wheel_radius,
-                "axle_track": r.axle_track, "base_radius": r.base_radius, "version": 1}
+                "axle_track": r.axle_track, "base_radius": r.base_radius,
+                "solver_iterations": SOLVER_ITERATIONS, "cone_friction": CONE_FRICTION,
+                "version": 2}
 
     # ---- motion --------------------------------------------------------------------------------
     def reset(self, x: float, y: float, theta: float) -> None:
