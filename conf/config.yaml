@@ -19,6 +19,7 @@ seed: 0          # trial i: encoder seed = seed + i, noise from np.random.defaul
 trials: 20       # trials 0 .. trials-1; a rerun into the same folder skips those already done
 threads: 1       # torch intra-op threads per job (1: jobs run side by side)
 figures: true    # write trajectories.png and final_positions.png (mbnav.analysis)
+frame: world     # figures in the world frame (x, y), or "paper": (y, -x), as the paper's figures
 cache_dir: outputs/.cache   # training views (keyed by world, route, camera); relative = to the
                             # folder the command was started in; null = no cache
 
@@ -40,11 +41,13 @@ vision:          # mbnav.nav.Vision arguments: 33x33 grey, 7x7 blur, three 22-co
   left: 0
   middle: 5
   right: 11
+  interpolation: area    # cv2.resize to 33x33: area (block mean) or linear (the authors' bilinear)
 steering:
-  alpha: 1.0     # omega = alpha (d_R - d_L) / (d_L + d_R); alpha=0 is the blind control
+  alpha: 3.97    # rad/s; omega = alpha (d_R - d_L) / (d_L + d_R); alpha=0 is the blind control.
+                 # 3.97 rad/s is the paper's alpha = 1 (one angular action unit, mbnav/nav/route.py)
 trial:
-  v_train: null          # m/s while learning; null = the route's own speed (paper: 0.397 m/s,
-                         # 4.76 m in 12 s, 25 views; see mbnav/nav/route.py); geometry is kept
+  v_train: null          # m/s while learning; null = the route's own speed (paper: 0.348 m/s,
+                         # 4.35 m in 12.5 s, 25 views; see mbnav/nav/route.py); geometry is kept
   v_test: null           # m/s in the trials; null = 0.4 * v_train (the paper's slower test)
   duration: null         # s; null = route length / v_test
   success_radius: 2.0    # m; success = final distance to the route end below this (paper: 2 m)
@@ -60,7 +63,7 @@ hydra:
     chdir: false
     config:
       override_dirname:
-        exclude_keys: [experiment, trials, cache_dir, threads, figures]
+        exclude_keys: [experiment, trials, cache_dir, threads, figures, frame]
   run:
     dir: outputs/runs/${mbnav.rundir:${hydra.runtime.choices.experiment},${hydra.job.override_dirname}}
   sweep:

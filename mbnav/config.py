@@ -99,11 +99,12 @@ class VisionConfig:
     left: int = 0
     middle: int = 5
     right: int = 11
+    interpolation: str = "area"
 
 
 @dataclass
 class SteeringConfig:
-    alpha: float = 1.0
+    alpha: float = 3.97
 
 
 @dataclass
@@ -142,6 +143,7 @@ class Config:
     trials: int = 20
     threads: int = 1
     figures: bool = True
+    frame: str = "world"
     cache_dir: str | None = None
 
 
@@ -199,6 +201,7 @@ _RULES = (
     ("camera.render_size", lambda v: v >= 1, ">= 1"),
     ("physics.control_dt", lambda v: v > 0, "> 0 (s)"),
     ("physics.physics_dt", lambda v: v > 0, "> 0 (s)"),
+    ("frame", lambda v: v in ("world", "paper"), "'world' or 'paper' (the paper's (y, -x))"),
 )
 
 
@@ -206,6 +209,9 @@ def validate(cfg: DictConfig) -> None:
     """Raise ValueError naming key, value and allowed range for the first bad value in ``cfg``."""
     for key, ok, allowed in _RULES:
         _check(cfg, key, ok, allowed)
+    if cfg.camera.render_size < cfg.vision.size:
+        raise _bad("camera.render_size", cfg.camera.render_size,
+                   f">= vision.size={cfg.vision.size}")
     if cfg.physics.physics_dt > cfg.physics.control_dt:
         raise _bad("physics.physics_dt", cfg.physics.physics_dt,
                    f"<= physics.control_dt={cfg.physics.control_dt}")

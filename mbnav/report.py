@@ -41,18 +41,20 @@ def _hash_models(df) -> list[str]:
     return sorted(df.loc[df["encoder.n_kc"].notna(), "model"].unique())
 
 
-def paper_figures(df, n_per_group: int = 10) -> dict[str, tuple]:
-    """{file: (Figure, caption)} for Fig. 3A/3B per hash model and Fig. 4A/4B."""
+def paper_figures(df, n_per_group: int = 10, frame: str = "world") -> dict[str, tuple]:
+    """{file: (Figure, caption)} for Fig. 3A/3B per hash model (maps in ``frame``) and Fig.
+    4A/4B."""
     figs, hashes = {}, _hash_models(df)
     for model in hashes or sorted(df["model"].unique()):
         sub = an.select_model(df, model, with_perfect=True)
         by = "encoder.n_kc" if hashes else None
         figs[f"fig3a_trajectories_{_slug(model)}.png"] = (
-            an.plot_trajectories(sub, by=by, n_per_group=n_per_group),
+            an.plot_trajectories(sub, by=by, n_per_group=n_per_group, frame=frame),
             f"{model}: up to {n_per_group} sample trajectories per N_KC over the world map "
             "(perfect memory as N_KC: none), training route in black")
         figs[f"fig3b_final_positions_{_slug(model)}.png"] = (
-            an.plot_final_positions(sub, by=by), f"{model}: final positions of {len(sub)} trials")
+            an.plot_final_positions(sub, by=by, frame=frame),
+            f"{model}: final positions of {len(sub)} trials")
     if hashes:
         figs["fig4a_success_vs_nkc.png"] = (an.plot_success_vs_nkc(df),
                                             "success rate vs N_KC, 95% Wilson intervals")
@@ -114,13 +116,14 @@ def _markdown(results: Path, df, captions: dict[str, str], cmd: str, capacity) -
 
 
 def write_report(results_dir: str | Path, out: str | Path | None = None,
-                 n_per_group: int = 10, capacity: bool = True) -> list[Path]:
+                 n_per_group: int = 10, capacity: bool = True,
+                 frame: str = "world") -> list[Path]:
     """Write the figures and ``summary.md`` for ``results_dir``; return the paths written."""
     results = Path(results_dir)
     df = an.load_results(results)
     out = Path(out) if out is not None else results / "report"
     out.mkdir(parents=True, exist_ok=True)
-    figs = {**paper_figures(df, n_per_group), **memory_figures(df)}
+    figs = {**paper_figures(df, n_per_group, frame), **memory_figures(df)}
     table = None
     if capacity:
         cap, table = capacity_figure(results)
@@ -134,6 +137,8 @@ def write_report(results_dir: str | Path, out: str | Path | None = None,
         cmd += " --out " + shlex.quote(str(out))
     if not capacity:
         cmd += " --no-capacity"
+    if frame != "world":
+        cmd += f" --frame {frame}"
     (out / "summary.md").write_text(_markdown(results, df, captions, cmd, table))
     return [out / "summary.md", *(out / n for n in captions)]
 
@@ -146,12 +151,15 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--n-per-group", type=int, default=10, help="trajectories per N_KC panel")
     p.add_argument("--no-capacity", action="store_true",
                    help="skip the false-familiar measurement (the one part that builds models)")
+    p.add_argument("--frame", choices=["world", "paper"], default="world",
+                   help="map frame: world (x, y), or paper: (y, -x) as the paper's Fig. 3")
     a = p.parse_args(argv)
     if a.n_per_group < 1:
         print(f"error: --n-per-group={a.n_per_group} is invalid: must be >= 1", file=sys.stderr)
         return 2
     try:
-        paths = write_report(a.results_dir, a.out, a.n_per_group, capacity=not a.no_capacity)
+        paths = write_report(a.results_dir, a.out, a.n_per_group, capacity=not a.no_capacity,
+                             frame=a.frame)
     except ValueError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

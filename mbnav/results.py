@@ -28,7 +28,7 @@ import numpy as np
 import pandas as pd
 
 #: Parameters that do not change a trial's outcome; a rerun may change them and still resume.
-NEUTRAL_KEYS = ("trials", "threads", "figures", "cache_dir")
+NEUTRAL_KEYS = ("trials", "threads", "figures", "frame", "cache_dir")
 TRIAL = "trial"
 
 

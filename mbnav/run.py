@@ -180,7 +180,7 @@ def run(cfg: DictConfig, run_dir: str | Path | None = None) -> dict:
     summary["params"] = {k: v for k, v in params_of(0).items() if k != "encoder.seed"}
     res.atomic_write_json(run_dir / "summary.json", summary)
     if cfg.figures:
-        save_run_figures(run_dir)
+        save_run_figures(run_dir, frame=cfg.frame)
     return {"run_dir": run_dir, "rows": ordered, "summary": summary}
 
 

@@ -129,6 +129,27 @@ def test_plot_trajectories_draws_each_trial_over_the_map(df):
     np.testing.assert_allclose(_lines(ax, "training")[0].get_xdata(), tr["x"])
 
 
+def test_paper_frame_plots_y_and_minus_x(df):
+    """frame="paper": every trajectory, the map and the route ends drawn as (y, -x)."""
+    sub = an.select_model(df, "FlyHash κ=0.1", with_perfect=False).head(1)
+    ax = an.plot_trajectories(sub, n_per_group=1, frame="paper").axes[0]
+    row = sub.iloc[0]
+    arr = an.trial_arrays(row["run_dir"], row["trial"])
+    np.testing.assert_allclose(_lines(ax, "trial")[0].get_xdata(), arr["y"])
+    np.testing.assert_allclose(_lines(ax, "trial")[0].get_ydata(), -arr["x"])
+    assert ax.get_xlabel() == "world y (m)" and ax.get_ylabel() == "world −x (m)"
+    world = an.load_world(row["run_dir"])
+    xmin, xmax, ymin, ymax = an.worldmap.world_bounds(world)
+    walls = next(p for p in ax.patches if p.get_gid() == "walls")
+    assert walls.get_x() == pytest.approx(ymin) and walls.get_y() == pytest.approx(-xmax)
+    assert walls.get_width() == pytest.approx(ymax - ymin)
+    fp = an.plot_final_positions(sub, frame="paper").axes[0]
+    np.testing.assert_allclose(fp.collections[0].get_offsets()[0], [arr["y"][-1], -arr["x"][-1]])
+    assert an.worldmap.to_frame(-1.0, -0.2, "paper") == (-0.2, 1.0)
+    with pytest.raises(ValueError, match="frame='north' is invalid"):
+        an.worldmap.to_frame(0.0, 0.0, "north")
+
+
 def test_plot_final_positions_scatters_last_pose_of_every_trial(df):
     fig = an.plot_final_positions(df, by="model")
     ax = fig.axes[0]

@@ -102,6 +102,9 @@ def test_unknown_option_is_a_composition_error():
     ("readout=mbon", None),
     ("steering.alpha=0", None),
     ("trial.success_radius=-1", "trial.success_radius=-1.0 is invalid: must be > 0 (m)"),
+    ("camera.render_size=32", "camera.render_size=32 is invalid: must be >= vision.size=33"),
+    ("frame=north", "frame=north is invalid: must be 'world' or 'paper' (the paper's (y, -x))"),
+    ("frame=paper", None),
 ])
 def test_validate_names_key_value_and_range(override, message):
     cfg = make([override])

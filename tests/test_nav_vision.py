@@ -42,3 +42,20 @@ def test_steer_turns_toward_familiar_side():
     assert steer(3.0, 1.0, 2.0) == pytest.approx(-1.0)   # right more familiar: CW
     assert steer(0.0, 0.0, 1.0) == 0.0
     assert familiarity_signal(3.0, 1.0) == pytest.approx(0.5)
+
+
+def test_interpolation_choices_and_errors():
+    rgb = np.random.default_rng(0).integers(0, 256, (256, 256, 3), dtype=np.uint8)
+    area, lin = Vision().process(rgb), Vision(interpolation="linear").process(rgb)
+    assert area.shape == lin.shape == (33, 33)
+    assert not np.array_equal(area, lin)          # bilinear samples, area averages
+    # on pixel noise, bilinear from 256 px keeps more of the noise (it aliases): larger spread
+    assert Vision(blur=1, interpolation="linear").process(rgb).std() > \
+        Vision(blur=1).process(rgb).std()
+    assert "interpolation" not in Vision().settings()   # area keeps the old cache keys
+    assert Vision(interpolation="linear").settings()["interpolation"] == "linear"
+    with pytest.raises(ValueError, match=r"^interpolation='bicubic' is invalid: must be one of"):
+        Vision(interpolation="bicubic")
+    with pytest.raises(ValueError, match=r"camera.render_size=20 is invalid: must be >= "
+                                         r"vision.size=33"):
+        Vision().check_render_size(20)

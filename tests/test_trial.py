@@ -12,6 +12,7 @@ import torch
 from mbnav.models import FlyHash, MushroomBody, PerfectMemory, StoredMemory
 from mbnav.nav import V_TEST, Noise, Route, Vision, get_route, run_trial, train
 from mbnav.nav.familiarity import plot_rotational_familiarity, rotational_familiarity
+from mbnav.nav.route import PAPER_ALPHA
 from mbnav.sim import Simulation
 
 torch.set_num_threads(1)
@@ -34,10 +35,27 @@ def test_training_has_paper_shape(setup):
     sim, _, tr = setup
     assert tr.views.shape == (25, 726) and tr.views.dtype == np.uint8
     assert tr.snapshot_poses.shape == (25, 3)
-    assert np.allclose(tr.path[::5, 0], np.arange(25) * 0.5)
+    assert np.allclose(tr.path[::5, 0][:25], np.arange(25) * 0.5)
+    assert tr.path[-1, 0] == pytest.approx(12.5)
     start, end = np.array(tr.start[:2]), np.array(tr.end)
+    assert tuple(start) == pytest.approx((-1.0, -0.2)) and tr.start[2] == pytest.approx(0.0)
     assert np.linalg.norm(end - start) >= 3.0
-    assert 4.5 < tr.length < 5.2
+    assert 4.2 < tr.length < 4.5
+
+
+@pytest.mark.parametrize("world_seed", [0, 1, 2, 3, 4])
+def test_driven_paper_route_ends_where_the_authors_did(world_seed):
+    """Physics, not kinematics: the driven path ends within 0.15 m of world (0.72, -3.07) heading
+    south within 10 degrees, without a collision (train raises on one), on every tuned world."""
+    with Simulation(world_seed) as sim:
+        tr = train(sim, get_route("paper"), Vision())
+        x, y, th = tr.path[-1, 1:]
+        assert math.hypot(x - 0.72, y + 3.07) < 0.15, (x, y)
+        assert abs(math.degrees(th) + 90.0) < 10.0, th
+        # the straight line from start to end is blocked by furniture
+        line = np.linspace(tr.start[:2], tr.end, 200)
+        hits = {n for p in line for n in sim.world.blocking(*p, sim.robot.base_radius)}
+        assert "sofa" in hits, hits
 
 
 def test_training_cache_roundtrip(setup, tmp_path):
@@ -61,7 +79,7 @@ def test_colliding_or_leaving_route_is_an_error(setup):
 
 def test_perfect_memory_reaches_the_end(setup):
     sim, vision, tr = setup
-    res = run_trial(sim, perfect(), tr, vision=vision, v_test=V_TEST, alpha=1.0)
+    res = run_trial(sim, perfect(), tr, vision=vision, v_test=V_TEST, alpha=PAPER_ALPHA)
     s = res.summary()
     assert s["final_distance"] < 0.5, s
     assert s["success"] and s["coverage"] > 0.9

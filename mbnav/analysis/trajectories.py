@@ -21,15 +21,15 @@ from .load import (
     load_world,
     trial_arrays,
 )
-from .worldmap import draw_world, route_endpoints
+from .worldmap import draw_world, route_endpoints, to_frame
 
 
-def _training_xy(run_dir: str) -> tuple[np.ndarray, np.ndarray] | None:
+def _training_xy(run_dir: str, frame: str = "world") -> tuple[np.ndarray, np.ndarray] | None:
     try:
         tr = load_training(run_dir)
     except ValueError:
         return None
-    return (tr["x"], tr["y"]) if "x" in tr else None
+    return to_frame(tr["x"], tr["y"], frame) if "x" in tr else None
 
 
 SHORT_NAMES = {"encoder.n_kc": "N_KC", "encoder.kappa": "κ"}
@@ -54,12 +54,14 @@ def _groups(df: pd.DataFrame, by: str | None) -> list[tuple[str, pd.DataFrame]]:
 
 
 def plot_trajectories(df: pd.DataFrame, by: str | None = None, n_per_group: int = 10,
-                      ncols: int = 4, success_radius: float | None = None) -> Figure:
+                      ncols: int = 4, success_radius: float | None = None,
+                      frame: str = "world") -> Figure:
     """Fig. 3A: up to ``n_per_group`` trajectories per value of column ``by``, one panel each.
 
     Each panel: world map, training path (black line, ``gid="training"``), trial paths
     (``gid="trial"``, green if successful, orange otherwise). Panel titles name the group.
     ``success_radius`` (m; default: the one recorded with the trials) draws the success circle.
+    ``frame``: "world" (x, y) or "paper" (y, −x), as the paper's figures.
     """
     success_radius = success_radius_of(df) if success_radius is None else success_radius
     if n_per_group < 1:
@@ -73,14 +75,14 @@ def plot_trajectories(df: pd.DataFrame, by: str | None = None, n_per_group: int 
         ax.remove()
     for ax, (label, g) in zip(axes.flat, groups, strict=False):
         first = g[RUN_COLUMN].iloc[0]
-        draw_world(ax, load_world(first), success_radius=success_radius)
-        tr = _training_xy(first)
+        draw_world(ax, load_world(first), success_radius=success_radius, frame=frame)
+        tr = _training_xy(first, frame)
         if tr is not None:
             ax.plot(*tr, color="black", lw=2.0, gid="training", label="training", zorder=4)
         for _, row in g.head(n_per_group).iterrows():
             a = trial_arrays(row[RUN_COLUMN], row[TRIAL_COLUMN])
             ok = bool(row.get("success", False))
-            ax.plot(a["x"], a["y"], lw=1.0, alpha=0.8, gid="trial",
+            ax.plot(*to_frame(a["x"], a["y"], frame), lw=1.0, alpha=0.8, gid="trial",
                     color="tab:green" if ok else "tab:orange", zorder=3)
         ax.set_title(f"{label} ({min(len(g), n_per_group)} trials)", fontsize=9)
     fig.tight_layout()
@@ -88,25 +90,26 @@ def plot_trajectories(df: pd.DataFrame, by: str | None = None, n_per_group: int 
 
 
 def plot_final_positions(df: pd.DataFrame, by: str | None = None,
-                         success_radius: float | None = None) -> Figure:
+                         success_radius: float | None = None, frame: str = "world") -> Figure:
     """Fig. 3B: final (x, y) of every trial over the map, one colour per value of ``by``.
 
     Final positions come from the last sample of each trial's arrays (or the ``final_x`` /
     ``final_y`` columns when present). One scatter collection per group, labelled by group.
+    ``frame``: "world" or "paper", as in :func:`plot_trajectories`.
     """
     success_radius = success_radius_of(df) if success_radius is None else success_radius
     fig = Figure(figsize=(5.5, 6.0))
     ax = fig.subplots()
     first = df[RUN_COLUMN].iloc[0]
     world = load_world(first)
-    draw_world(ax, world, success_radius=success_radius)
-    tr = _training_xy(first)
+    draw_world(ax, world, success_radius=success_radius, frame=frame)
+    tr = _training_xy(first, frame)
     if tr is not None:
         ax.plot(*tr, color="black", lw=2.0, gid="training", label="training", zorder=4)
     colours = matplotlib.colormaps["viridis"]
     groups = _groups(df, by)
     for i, (label, g) in enumerate(groups):
-        xy = np.array([final_xy(r) for _, r in g.iterrows()])
+        xy = np.array([to_frame(*final_xy(r), frame) for _, r in g.iterrows()])
         ax.scatter(xy[:, 0], xy[:, 1], s=18, alpha=0.8, label=label, zorder=6,
                    color=colours(i / max(1, len(groups) - 1)) if len(groups) > 1 else "tab:blue",
                    edgecolors="k", linewidths=0.3)
@@ -132,16 +135,17 @@ def success_radius_of(df: pd.DataFrame, default: float = 2.0) -> float:
     return default
 
 
-def save_run_figures(run_dir: str | Path) -> list[Path]:
-    """Write ``trajectories.png`` and ``final_positions.png`` into ``run_dir``; return the paths."""
+def save_run_figures(run_dir: str | Path, frame: str = "world") -> list[Path]:
+    """Write ``trajectories.png`` and ``final_positions.png`` into ``run_dir`` (in ``frame``);
+    return the paths."""
     run = Path(run_dir)
     df = load_results(run)
     radius = success_radius_of(df)
     out = []
     for name, fig in (
         ("trajectories.png", plot_trajectories(df, by=None, n_per_group=len(df),
-                                               success_radius=radius)),
-        ("final_positions.png", plot_final_positions(df, success_radius=radius)),
+                                               success_radius=radius, frame=frame)),
+        ("final_positions.png", plot_final_positions(df, success_radius=radius, frame=frame)),
     ):
         fig.savefig(run / name, dpi=120, bbox_inches="tight")
         out.append(run / name)

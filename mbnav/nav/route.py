@@ -1,25 +1,28 @@
 """Training routes: a start pose and manual (v, ω, duration) commands.
 
-Units: v in m/s, ω in rad/s (counter-clockwise positive), durations in s. The paper quotes
-v_train = 0.5 and v_test = 0.2 in units of 2π·0.0613 ≈ 0.385 m/s (one wheel turn per second); taken
-literally its 25 snapshots every 0.5 s would cover only ~2.3 m, too short for its ≥3 m route. So the
-routes here keep the paper's timing (25 snapshots, t = 0, 0.5, ..., 12.0 s) and pick v_train so the
-route has the paper's geometry; the test speed keeps the paper's ratio v_test / v_train = 0.4.
+Units: v in m/s, ω in rad/s (counter-clockwise positive), durations in s.
 
-``ROUTES["paper"]``: the paper's living-room -> bedroom route ((−0.20, 1.00) -> (−3.07, −0.72)
-in the paper): start (−0.20, 0.90) heading west, 1.75 m west along y = 0.90 past the kitchen
-counter, then one gentle 90° left turn of radius 0.90 m that begins 0.13 m before the bedroom wall,
-passes the doorway (y in [0.45, 1.45]) and ends heading south at (−2.85, 0.00), then 1.60 m south to
-the end (−2.85, −1.60). Length 4.76 m, v_train = 0.397 m/s (ω = 0.44 rad/s in the turn, 12.6° of
-turn between snapshots), 12.0 s, 25 views. Start and end are 3.56 m apart and the bedroom wall rules
-out the straight line. A blind robot (ω = 0) drives straight west into the wardrobe and stays
-2.4-2.5 m from the end, outside the 2 m success radius.
+``ROUTES["paper"]``: the authors' fixed Rs_int route, driven as they drove it. Their robot starts at
+world (−1.0, −0.2) in the living room heading +x and runs 125 control periods of 0.1 s at a linear
+command of 0.5, with angular commands −0.05 for 15 periods, then +0.1 for 60, −0.1 for 25 and
++0.05 for 25 (a positive command turns clockwise). It takes 25 views, one every 0.5 s
+(t = 0, 0.5, …, 12.0 s). The commands are in the robot's action units; a unicycle fit of the
+commands to the route's end in the paper's figures, world (0.72, −3.07), gives
 
-Why this shape (measured with noisy perfect-memory trials, scripts/issue3_experiment.py and
-docs/issue3_experiment.md): with a tight turn (radius 0.55-0.65 m) that starts inside the doorway,
-the lateralised steering lags in the turn and cuts the corner into the door jamb, and perfect
-memory succeeds in only ~45% of noisy trials; the gentle turn that starts before the door gives
-~100%.
+    v = 0.696 m/s per linear unit   (v_train = 0.348 m/s, v_test = 0.2 units = 0.139 m/s)
+    ω = 3.97 rad/s per angular unit (clockwise; so the paper's steering gain α = 1 is 3.97 rad/s)
+
+(:data:`PAPER_V_UNIT`, :data:`PAPER_W_UNIT`). A differential drive's limit 2·v_max/axle gives
+3.75 rad/s, so the two scales agree. The path is 4.35 m long: east, a slight left, a long right
+curve past the east end of the sofa, and south to (0.72, −3.06), heading south (−91°). Start and
+end are 3.33 m apart, and the sofa blocks the straight line. The paper's figures plot (y, −x) of
+this frame (``frame="paper"`` in :mod:`mbnav.analysis`). A blind robot (ω = 0) drives east into
+the dining table and stops 2.9 m from the end, outside the 2 m success radius.
+
+``ROUTES["kitchen_bedroom"]``: the package's earlier stand-in for the paper's route, placed from the
+paper's figure coordinates read as world coordinates: start (−0.20, 0.90) heading west, 1.75 m
+west past the kitchen counter, a 90° left turn of radius 0.90 m through the bedroom doorway
+(y in [0.45, 1.45]) and 1.60 m south to (−2.85, −1.60). 4.76 m at 0.397 m/s, 12.0 s, 25 views.
 
 ``ROUTES["living"]``: a second route in the living room (start (−1.10, 0.30) heading south, 1.2 m
 south, 90° left turn of radius 0.5 m, 1.2 m east), used as the "memory of a different route"
@@ -27,9 +30,9 @@ control.
 
 ``ROUTES["dining_sofa"]``: the default second route of the fitness check (``mbnav.fitness``):
 start (0.60, 0.95) heading west between the dining chairs and the kitchen gap, 0.90 m west, a 90°
-left turn of radius 0.90 m (the paper route's), 1.55 m south past the floor lamp to (−1.20, −1.50),
-just north of the sofa. 3.86 m, 9.7 s, 20 views. Start and end are 3.04 m apart; a blind robot
-drives west through the bedroom doorway to the wardrobe and stops 3.0-3.1 m from the end.
+left turn of radius 0.90 m, 1.55 m south past the floor lamp to (−1.20, −1.50), just north of the
+sofa. 3.86 m, 9.7 s, 20 views. Start and end are 3.04 m apart; a blind robot drives west through
+the bedroom doorway to the wardrobe and stops 3.0-3.1 m from the end.
 """
 
 from __future__ import annotations
@@ -43,6 +46,7 @@ class Route:
     name: str
     start: tuple[float, float, float]
     commands: list[tuple[float, float, float]] = field(default_factory=list)
+    views: int | None = None  # snapshots taken; None: one every interval up to and incl. the end
 
     def __post_init__(self):
         if len(self.start) != 3:
@@ -53,6 +57,8 @@ class Route:
         for c in self.commands:
             if len(c) != 3 or not c[2] > 0:
                 raise ValueError(f"command={c} is invalid: must be (v, omega, duration > 0)")
+        if self.views is not None and (int(self.views) != self.views or self.views < 1):
+            raise ValueError(f"views={self.views} is invalid: must be a positive integer or None")
         object.__setattr__(self, "start", tuple(float(s) for s in self.start))
         object.__setattr__(self, "commands", [tuple(float(x) for x in c) for c in self.commands])
 
@@ -72,7 +78,8 @@ class Route:
         if not v > 0:
             raise ValueError(f"v={v} is invalid: must be > 0")
         k = v / self.speed()
-        return Route(self.name, self.start, [(c[0] * k, c[1] * k, c[2] / k) for c in self.commands])
+        return Route(self.name, self.start, [(c[0] * k, c[1] * k, c[2] / k) for c in self.commands],
+                     self.views)
 
     def command_at(self, t: float) -> tuple[float, float]:
         """(v, ω) active at time t (the last command after the end)."""
@@ -97,8 +104,11 @@ class Route:
         return x, y, th
 
     def to_dict(self) -> dict:
-        return {"name": self.name, "start": list(self.start),
-                "commands": [list(c) for c in self.commands]}
+        d = {"name": self.name, "start": list(self.start),
+             "commands": [list(c) for c in self.commands]}
+        if self.views is not None:
+            d["views"] = int(self.views)
+        return d
 
 
 def from_legs(name: str, start, legs, v: float) -> Route:
@@ -114,18 +124,36 @@ def from_legs(name: str, start, legs, v: float) -> Route:
     return Route(name, start, cmds)
 
 
-_PAPER_LEGS = [("straight", 1.75), ("turn", 90, 0.90), ("straight", 1.60)]
-_PAPER_LENGTH = 1.75 + 1.60 + (math.pi / 2) * 0.90
-V_TRAIN = _PAPER_LENGTH / 12.0  # 0.397 m/s: 12.0 s of driving, 25 snapshots every 0.5 s
-V_TEST = 0.4 * V_TRAIN
+PAPER_V_UNIT = 0.696  # m/s per linear action unit (the unicycle fit in the module docstring)
+PAPER_W_UNIT = 3.97   # rad/s per angular action unit, clockwise positive
+PAPER_PERIOD = 0.1    # s per action
+PAPER_ALPHA = PAPER_W_UNIT  # the paper's steering gain α = 1, in rad/s
+
+
+def from_actions(name: str, start, linear: float, angular: list[tuple[float, int]],
+                 views: int | None = None, period: float = PAPER_PERIOD,
+                 v_unit: float = PAPER_V_UNIT, w_unit: float = PAPER_W_UNIT) -> Route:
+    """Route from the authors' action units: ``linear`` (constant) and ``angular`` as
+    (command, periods) pairs, clockwise positive; converted to m/s and CCW rad/s."""
+    cmds = [(linear * v_unit, -a * w_unit, n * period) for a, n in angular]
+    return Route(name, start, cmds, views)
+
+
+_PAPER_ACTIONS = [(-0.05, 15), (0.1, 60), (-0.1, 25), (0.05, 25)]
+V_TRAIN = 0.5 * PAPER_V_UNIT  # 0.348 m/s
+V_TEST = 0.2 * PAPER_V_UNIT   # 0.139 m/s = 0.4 · V_TRAIN
+
+_KB_LEGS = [("straight", 1.75), ("turn", 90, 0.90), ("straight", 1.60)]
+_KB_SPEED = (1.75 + 1.60 + (math.pi / 2) * 0.90) / 12.0  # 0.397 m/s: 12.0 s, 25 views
 
 ROUTES: dict[str, Route] = {
-    "paper": from_legs("paper", (-0.20, 0.90, math.pi), _PAPER_LEGS, V_TRAIN),
+    "paper": from_actions("paper", (-1.0, -0.2, 0.0), 0.5, _PAPER_ACTIONS, views=25),
+    "kitchen_bedroom": from_legs("kitchen_bedroom", (-0.20, 0.90, math.pi), _KB_LEGS, _KB_SPEED),
     "living": from_legs("living", (-1.10, 0.30, -math.pi / 2),
-                        [("straight", 1.20), ("turn", 90, 0.50), ("straight", 1.20)], V_TRAIN),
+                        [("straight", 1.20), ("turn", 90, 0.50), ("straight", 1.20)], _KB_SPEED),
     "dining_sofa": from_legs("dining_sofa", (0.60, 0.95, math.pi),
                              [("straight", 0.90), ("turn", 90, 0.90), ("straight", 1.55)],
-                             V_TRAIN),
+                             _KB_SPEED),
 }
 
 

@@ -1,8 +1,14 @@
 """The paper's visual pipeline: RGB render -> 33x33 grey, 7x7 box blur -> left/middle/right fields.
 
-    rgb (H, W, 3) uint8 --cv2.resize(INTER_AREA)--> (33, 33, 3) --cv2.cvtColor(RGB2GRAY)--> (33, 33)
+    rgb (H, W, 3) uint8 --cv2.resize(interpolation)--> (33, 33, 3)
+        --cv2.cvtColor(RGB2GRAY)--> (33, 33)
         --cv2.blur(7x7)--> view (33, 33) uint8
     field_f = view[:, c_f : c_f + 22].reshape(-1)    (726 PNs, row-major)  with c = 0 / 5 / 11
+
+``interpolation`` names the resize: ``"area"`` (the default: each output pixel averages its block of
+the render, so fine texture does not alias) or ``"linear"`` (OpenCV's default bilinear, which the
+authors used on 256x256 frames: it reads about 2x2 render pixels of every 7.8x7.8 block, so fine
+texture aliases), or ``"nearest"``, ``"cubic"``, ``"lanczos4"``.
 
 Column 0 is the leftmost column of the robot's view; row 0 is the top. The left field (columns 0-21)
 sees the robot's left, the right field (11-32) its right, the middle field (5-26) straight ahead.
@@ -18,10 +24,17 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+INTERPOLATIONS = {"area": cv2.INTER_AREA, "linear": cv2.INTER_LINEAR,
+                  "nearest": cv2.INTER_NEAREST, "cubic": cv2.INTER_CUBIC,
+                  "lanczos4": cv2.INTER_LANCZOS4}
+
 
 class Vision:
     def __init__(self, size: int = 33, blur: int = 7, field_width: int = 22, left: int = 0,
-                 middle: int = 5, right: int = 11):
+                 middle: int = 5, right: int = 11, interpolation: str = "area"):
+        if interpolation not in INTERPOLATIONS:
+            raise ValueError(f"interpolation={interpolation!r} is invalid: must be one of "
+                             f"{sorted(INTERPOLATIONS)}")
         if int(size) != size or size < 1:
             raise ValueError(f"size={size} is invalid: must be a positive integer")
         if int(blur) != blur or blur < 1:
@@ -36,6 +49,8 @@ class Vision:
                                  f"{field_width}) must fit in [0, {size}]")
         self.size, self.blur, self.field_width = int(size), int(blur), int(field_width)
         self.columns = {"left": int(left), "middle": int(middle), "right": int(right)}
+        self.interpolation = interpolation
+        self._flag = INTERPOLATIONS[interpolation]
 
     @property
     def n_pn(self) -> int:
@@ -43,8 +58,17 @@ class Vision:
         return self.size * self.field_width
 
     def settings(self) -> dict:
-        return {"size": self.size, "blur": self.blur, "field_width": self.field_width,
-                **self.columns}
+        out = {"size": self.size, "blur": self.blur, "field_width": self.field_width,
+               **self.columns}
+        if self.interpolation != "area":   # keeps the cache keys of area-resized views
+            out["interpolation"] = self.interpolation
+        return out
+
+    def check_render_size(self, render_size: int) -> None:
+        """ValueError unless renders of ``render_size`` pixels can be resized to the view."""
+        if not render_size >= self.size:
+            raise ValueError(f"camera.render_size={render_size} is invalid: must be >= "
+                             f"vision.size={self.size}")
 
     def process(self, rgb: np.ndarray) -> np.ndarray:
         """(H, W, 3) uint8 RGB -> (size, size) uint8 blurred grey view."""
@@ -52,7 +76,7 @@ class Vision:
         if rgb.ndim != 3 or rgb.shape[2] != 3 or min(rgb.shape[:2]) < self.size:
             raise ValueError(f"rgb.shape={rgb.shape} is invalid: must be (H, W, 3) with H, W >= "
                              f"{self.size}")
-        small = cv2.resize(rgb, (self.size, self.size), interpolation=cv2.INTER_AREA)
+        small = cv2.resize(rgb, (self.size, self.size), interpolation=self._flag)
         grey = cv2.cvtColor(small, cv2.COLOR_RGB2GRAY)
         return cv2.blur(grey, (self.blur, self.blur))
 
