@@ -22,7 +22,7 @@ def main(argv=None) -> pd.DataFrame:
                     "WAYPOINT_ROUTES) route names, or waypoints 'x,y;x,y;...'")
     ap.add_argument("--trials", type=int, default=10)
     ap.add_argument("--world", default="apartment")
-    ap.add_argument("--alpha", type=float, default=1.0)
+    ap.add_argument("--alpha", type=float, default=3.97)
     ap.add_argument("--v-test", type=float, default=None)
     ap.add_argument("--success-radius", type=float, default=2.0)
     ap.add_argument("--start-noise", type=float, nargs=2, default=[0.05, 2.0],

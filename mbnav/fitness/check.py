@@ -19,7 +19,7 @@ from mbnav.fitness.tables import cell_table, format_cells, format_summary, summa
 def fitness(world_seeds=(0, 1, 2, 3, 4), routes=("paper", "dining_sofa"), trials: int = 10,
             *,
             world: str = "apartment", v_train: float | None = None, v_test: float | None = None,
-            alpha: float = 1.0, duration: float | None = None, success_radius: float = 2.0,
+            alpha: float = 3.97, duration: float | None = None, success_radius: float = 2.0,
             noise: dict | None = None, n_kc: int = 16000, kappa: float = 0.5,
             familiarity_poses: int = 3, offsets_deg=OFFSETS_DEG, n_views: int = 8,
             workers: int = 2, seed: int = 0, out: str | Path | None = None,
@@ -33,7 +33,8 @@ def fitness(world_seeds=(0, 1, 2, 3, 4), routes=("paper", "dining_sofa"), trials
         trials: trials per controller per cell (start-pose noise; FlyHash W seed = trial index).
         v_train: speed for planned routes (default: the paper route's).  v_test: test speed
             (default 0.4 × the route's training speed, as the paper's 0.2 / 0.5).
-        alpha: steering gain (blind control: 0).  duration: trial length (None: run_trial's).
+        alpha: steering gain, rad/s (3.97: the paper's α = 1; blind control: 0).
+        duration: trial length (None: run_trial's).
         success_radius: final distance (m) counted as success.  noise: ``Noise(**noise)``.
         n_kc, kappa: FlyHash size and sparsity.  workers: processes (1 runs inline; at most 2).
         out: folder for cells.csv, trials.csv, summary.csv/.md and figures (None: nothing written).

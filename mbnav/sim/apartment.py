@@ -23,7 +23,13 @@ tables. No fine floor or ceiling texture (TinyRenderer would alias it).
 
 The seed varies colours, picture placement and a small jitter of movable furniture,
 deterministically.
-Furniture keeps clear of the routes in :mod:`mbnav.nav.route`.
+Furniture keeps clear of the routes in :mod:`mbnav.nav.route` (the robot's footprint, radius
+0.28 m, stays at least 0.10 m from every box). Rs_int's exact furniture positions are not
+available here; for the paper's driven route (east from (−1.0, −0.2), curving south to
+(0.72, −3.07)) the living room's east side was moved as little as needed: the dining table
+narrowed and moved east (x 0.75–1.55 → 1.05–1.60) with its chairs (0.20 m east; the east chair
+0.10 m), the sofa 0.12 m west (east end at x = 0.03, so it still blocks the straight line from
+start to end), and the desk chair from in front of the desk (x 0.85–1.20) to its south end.
 """
 
 from __future__ import annotations
