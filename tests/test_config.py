@@ -33,7 +33,7 @@ def test_group_options_are_the_documented_ones():
             for g in ("encoder", "readout", "world", "experiment")}
     assert opts == {"encoder": ["flyhash", "lsh", "perfect"], "readout": ["mbon", "memory"],
                     "world": ["apartment"],
-                    "experiment": ["memory_vs_mbon", "paper_fig3", "smoke"]}
+                    "experiment": ["authors_pipeline", "memory_vs_mbon", "paper_fig3", "smoke"]}
     assert "paper" in ROUTE_OPTIONS and len(ROUTE_OPTIONS) >= 2
     for name in ROUTE_OPTIONS:                  # every route option names a real route
         assert make([f"route={name}"]).route.name in ROUTES
@@ -149,6 +149,14 @@ def test_command_line_narrows_every_grid():
     assert all("encoder.n_kc=1000" in j for j in hashes)
     perfect = [j for j in jobs if "encoder=perfect" in j]       # it has no n_kc: left alone
     assert perfect == [["encoder=perfect", "experiment=paper_fig3", "trials=5"]]
+
+
+def test_authors_pipeline_grid_renders_256_and_resizes_bilinear():
+    jobs = _jobs(["experiment=authors_pipeline"])
+    assert len(jobs) == 2 * 4 + 4 + 1
+    cfg = make(["experiment=authors_pipeline", "encoder=lsh", "encoder.n_kc=250"])
+    assert cfg.camera.render_size == 256 and cfg.vision.interpolation == "linear"
+    assert cfg.trials == 10
 
 
 def test_memory_vs_mbon_and_smoke_grids():

@@ -1,5 +1,7 @@
-# The paper's route: from the kitchen counter, through the bedroom doorway, into the bedroom
-# (mbnav.nav.ROUTES["paper"]). Driven at trial.v_train for training.
+# The paper's route, as the authors drove it in Rs_int (mbnav.nav.ROUTES["paper"]): start
+# (-1.0, -0.2) heading east, 125 periods of 0.1 s at 0.348 m/s curving right past the sofa's east
+# end, ending heading south at (0.72, -3.07); 4.35 m, 25 views every 0.5 s. Driven at
+# trial.v_train for training.
 defaults:
   - /schema_route_route@_here_
   - _self_
