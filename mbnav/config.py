@@ -50,6 +50,7 @@ class PerfectMemoryConfig:
 class StoredMemoryConfig:
     _target_: str = "mbnav.models.StoredMemory"
     metric: str = "auto"
+    codec: str = "none"  # none | index_list | exact_k | golomb (mbnav.models.codecs)
 
 
 @dataclass

@@ -212,3 +212,89 @@ def test_mbon_bad_input():
         mbon.learn(torch.zeros(1, 10))
     with pytest.raises(ValueError, match=r"^codes\.shape=\(1, 9\) is invalid"):
         mbon.learn(torch.zeros(1, 9, dtype=torch.bool))
+
+
+# --- compressed stored memory and saved state ----------------------------------------------------
+@pytest.mark.parametrize("codec", ["exact_k", "golomb", "index_list"])
+def test_compressed_memory_gives_identical_novelties(codec):
+    from mbnav.models import FlyHash
+
+    rng = np.random.default_rng(11)
+    enc = FlyHash(726, 2000, kappa=0.05, seed=3)
+    views = rng.integers(0, 256, (25, 726), dtype=np.uint8)
+    probes = np.concatenate([views[:3], rng.integers(0, 256, (40, 726), dtype=np.uint8)])
+    plain, packed = StoredMemory(), StoredMemory(codec=codec)
+    for mem in (plain, packed):
+        mem.learn(enc(views[:10]))
+        mem.learn(enc(views[10:]))          # learning appends to the compressed store too
+    assert packed.compressed and packed.n_learned == 25 and plain.size_bits() == 25 * 2000
+    np.testing.assert_array_equal(packed.items(), plain.items())   # decoded from the bytes
+    q = enc(probes)
+    np.testing.assert_array_equal(packed.novelty(q).numpy(), plain.novelty(q).numpy())
+    np.testing.assert_array_equal(packed.distances(q), plain.distances(q))
+    bits = packed.compressed_bits()
+    assert bits == 8 * packed.store.numel() and plain.compressed_bits() is None
+    if codec == "exact_k":                   # 25 hashes near the bound 25·N·H(κ)
+        assert bits < 1.2 * 25 * 2000 * theory.entropy(0.05)
+
+
+def test_compressed_memory_bad_input():
+    with pytest.raises(ValueError, match=r"^codec='zip' is invalid: must be one of none, "):
+        StoredMemory(codec="zip")
+    with pytest.raises(ValueError, match=r"^codec='exact_k' is invalid: must be none for "
+                                         r"non-binary"):
+        StoredMemory(codec="exact_k").learn(np.zeros((1, 10), np.uint8))
+    from mbnav.models import MushroomBody, PerfectMemory
+    with pytest.raises(ValueError, match=r"^readout\.codec='golomb' is invalid"):
+        MushroomBody(PerfectMemory(20), StoredMemory(codec="golomb"))
+
+
+def _saved_and_loaded(module, fresh):
+    import io
+
+    buf = io.BytesIO()
+    torch.save(module.state_dict(), buf)
+    buf.seek(0)
+    fresh.load_state_dict(torch.load(buf, weights_only=True))
+    return fresh
+
+
+@pytest.mark.parametrize("codec,kind", [("none", "binary"), ("exact_k", "binary"),
+                                        ("golomb", "binary"), ("none", "pixels")])
+def test_stored_memory_state_dict_round_trip(codec, kind):
+    rng = np.random.default_rng(12)
+    make = (lambda b: rng.random((b, 300)) < 0.1) if kind == "binary" else (
+        lambda b: rng.integers(0, 256, (b, 300)).astype(np.uint8))
+    mem = StoredMemory(codec=codec)
+    mem.learn(make(7))
+    state = mem.state_dict()
+    assert set(state) == {"store", "offsets", "width"} and state["store"].numel() > 0
+    loaded = _saved_and_loaded(mem, StoredMemory(codec=codec))
+    assert loaded.n_learned == 7 and loaded.n == 300 and loaded.binary == (kind == "binary")
+    q = make(20)
+    np.testing.assert_array_equal(loaded.novelty(q).numpy(), mem.novelty(q).numpy())
+    assert loaded.size_bits() == mem.size_bits()
+    assert loaded.compressed_bits() == mem.compressed_bits()
+    loaded.learn(make(2))                    # and it goes on learning
+    assert loaded.n_learned == 9
+
+
+def test_compressed_state_needs_a_codec():
+    mem = StoredMemory(codec="exact_k")
+    mem.learn(np.eye(10, dtype=bool))
+    with pytest.raises(ValueError, match=r"^codec='none' is invalid: must be the codec"):
+        _saved_and_loaded(mem, StoredMemory())
+
+
+@pytest.mark.parametrize("rate", [1.0, 0.3])
+def test_mbon_state_dict_round_trip(rate):
+    rng = np.random.default_rng(13)
+    mbon = MBON(500, learning_rate=rate)
+    mbon.learn(rng.random((6, 500)) < 0.1)
+    assert set(mbon.state_dict()) == {"weights", "learned"}
+    loaded = _saved_and_loaded(mbon, MBON(500, learning_rate=rate))
+    assert loaded.n_learned == 6
+    q = rng.random((10, 500)) < 0.1
+    np.testing.assert_array_equal(loaded.novelty(q).numpy(), mbon.novelty(q).numpy())
+    loaded.reset()
+    assert loaded.n_learned == 0 and int(loaded.state_dict()["learned"]) == 0

@@ -27,7 +27,8 @@ from mbnav.models._validate import as_codes
 
 
 class MBON(nn.Module):
-    """One output neuron; ``weights`` is a float32 (N_KC,) buffer.
+    """One output neuron; ``weights`` is a float32 (N_KC,) buffer, ``learned`` (the number of
+    learned views) an int64 one, so ``state_dict()`` holds all that was learned.
 
     ``size_bits()``: at η = 1 each weight is 0 or 1, so N_KC bits; for η < 1 the weights are real,
     stored as float32: 32·N_KC bits. The count does not depend on how many views were learned.
@@ -39,7 +40,15 @@ class MBON(nn.Module):
         self.learning_rate = check_real("learning_rate", learning_rate, 0.0, 1.0,
                                         high_open=False)
         self.register_buffer("weights", torch.ones(self.n_kc))
-        self.n_learned = 0
+        self.register_buffer("learned", torch.zeros((), dtype=torch.int64))  # saved with weights
+
+    @property
+    def n_learned(self) -> int:
+        return int(self.learned)
+
+    @n_learned.setter
+    def n_learned(self, value: int) -> None:
+        self.learned.fill_(int(value))
 
     def reset(self) -> None:
         """Weights back to 1; nothing learned."""

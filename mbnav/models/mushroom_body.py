@@ -45,6 +45,9 @@ class MushroomBody(nn.Module):
         if isinstance(readout, StoredMemory) and readout.metric == "hamming" and not encoder.binary:
             raise fail("readout.metric", "hamming", "a real metric (auto, euclidean, l1, cosine) "
                        f"for the non-binary encoder {type(encoder).__name__}")
+        if isinstance(readout, StoredMemory) and readout.codec != "none" and not encoder.binary:
+            raise fail("readout.codec", readout.codec,
+                       f"none for the non-binary encoder {type(encoder).__name__}")
         self.encoder, self.readout = encoder, readout
 
     def encode(self, x) -> torch.Tensor:
