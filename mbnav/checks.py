@@ -1,12 +1,29 @@
-"""The project's one-line argument errors: ``<name>=<value> is invalid: must be <allowed>``.
+"""The project's one-line argument errors and the fence of every user-facing setting.
+
+Every error reads ``<name>=<value> is invalid: must be <allowed>`` and is raised through
+:func:`fail`. :data:`FENCE` holds the type and range of every numeric config key, keyed as the
+user types it (``trial.v_test``); adding a key's fence is one line there. The same table serves
+``python -m mbnav.run`` (via :func:`mbnav.config.validate`), ``python -m mbnav.fitness`` and the
+Python API (``Noise``, ``steer``, ``Simulation.reset``), which pass their own spelling of the
+name (``--v-test``, ``alpha``).
 
 Pure Python (no torch, no numpy), so every layer can use it.
+
+>>> fence("trial.success_radius", 2)
+2.0
+>>> fence("trial.success_radius", float("inf"), "--success-radius")
+Traceback (most recent call last):
+ValueError: --success-radius=inf is invalid: must be a finite number in (0, 10] (m)
+>>> check_kappa(0.999, 500)  # doctest: +ELLIPSIS
+Traceback (most recent call last):
+ValueError: kappa=0.999 is invalid: must be such that ... at n_kc=500, kappa in (0.001, 0.999)
 """
 
 from __future__ import annotations
 
 import math
 import numbers
+from dataclasses import dataclass
 
 
 def fail(name: str, value, allowed: str) -> ValueError:
@@ -15,6 +32,104 @@ def fail(name: str, value, allowed: str) -> ValueError:
     if len(text) > 80:
         text = text[:77] + "..."
     return ValueError(f"{name}={text} is invalid: must be {allowed}")
+
+
+def _fmt(x: float) -> str:
+    return f"{x:g}" if isinstance(x, float) else str(x)
+
+
+@dataclass(frozen=True)
+class Rule:
+    """A number in [low, high] (ends open where marked); ``integer`` demands an int; ``none``
+    (if set) says what null means, and allows it."""
+
+    low: float
+    high: float
+    integer: bool = False
+    low_open: bool = False
+    high_open: bool = False
+    unit: str = ""
+    none: str | None = None
+
+    def allowed(self) -> str:
+        left, right = ("(" if self.low_open else "["), (")" if self.high_open else "]")
+        kind = "an integer" if self.integer else "a finite number"
+        text = f"{kind} in {left}{_fmt(self.low)}, {_fmt(self.high)}{right}"
+        text += f" ({self.unit})" if self.unit else ""
+        return text + (f", or null for {self.none}" if self.none else "")
+
+    def check(self, name: str, value):
+        if value is None and self.none is not None:
+            return None
+        integral = isinstance(value, numbers.Integral) and not isinstance(value, bool)
+        if not (integral or (not self.integer and isinstance(value, numbers.Real)
+                             and not isinstance(value, bool))):
+            raise fail(name, value, self.allowed())
+        v = int(value) if self.integer else float(value)
+        if not math.isfinite(v):
+            raise fail(name, value, self.allowed())
+        if (v <= self.low if self.low_open else v < self.low) or \
+                (v >= self.high if self.high_open else v > self.high):
+            raise fail(name, value, self.allowed())
+        return v
+
+
+def Int(low: int, high: int, unit: str = "", none: str | None = None) -> Rule:  # noqa: N802
+    return Rule(low, high, integer=True, unit=unit, none=none)
+
+
+def Pos(high: float, unit: str = "", none: str | None = None) -> Rule:  # noqa: N802
+    """A finite number in (0, high]."""
+    return Rule(0.0, high, low_open=True, unit=unit, none=none)
+
+
+def NonNeg(high: float, unit: str = "") -> Rule:  # noqa: N802
+    """A finite number in [0, high]."""
+    return Rule(0.0, high, unit=unit)
+
+
+SEED_MAX = 2**32 - 1
+#: Type and range of every numeric config key (relations between keys: mbnav.config.validate).
+FENCE: dict[str, Rule] = {
+    "seed": Int(0, SEED_MAX),
+    "trials": Int(1, 100_000),
+    "threads": Int(1, 1024),
+    "world.seed": Int(0, SEED_MAX),
+    "encoder.n_kc": Int(1, 2**31 - 1),       # and the memory estimate (mbnav.fence)
+    "encoder.kappa": Rule(0.0, 1.0, low_open=True, high_open=True),
+    "encoder.fan_in": Rule(1.0, 100_000.0),
+    "readout.learning_rate": Pos(1.0),
+    "robot.wheel_radius": Pos(0.5, "m"),
+    "robot.axle_track": Pos(2.0, "m"),
+    "robot.base_radius": Pos(1.0, "m"),
+    "camera.render_size": Int(33, 512, "pixels"),
+    "camera.fov_deg": Rule(0.0, 180.0, low_open=True, high_open=True, unit="degrees"),
+    "camera.camera_height": Pos(3.0, "m"),
+    "physics.physics_dt": Pos(1.0, "s"),
+    "physics.control_dt": Pos(1.0, "s"),
+    "vision.size": Int(1, 512, "pixels"),
+    "vision.blur": Int(1, 99, "pixels"),
+    "vision.field_width": Int(1, 512, "columns"),
+    "vision.left": Int(0, 511, "column"),
+    "vision.middle": Int(0, 511, "column"),
+    "vision.right": Int(0, 511, "column"),
+    "steering.alpha": NonNeg(100.0, "rad/s; 0 is the blind control"),
+    "trial.v_train": Pos(2.0, "m/s", none="the route's own speed"),
+    "trial.v_test": Pos(2.0, "m/s", none="0.4 * trial.v_train"),
+    "trial.duration": Pos(3600.0, "s", none="the route's length at v_test"),
+    "trial.success_radius": Pos(10.0, "m"),
+    "trial.snapshot_interval": Pos(60.0, "s"),
+    "noise.start_pose": NonNeg(1.0, "m"),
+    "noise.start_heading": NonNeg(math.pi, "rad"),
+    "noise.motor": NonNeg(10.0, "rad/s"),
+    "noise.image": NonNeg(255.0, "grey levels"),
+    "familiarity_poses": Int(0, 1000),         # mbnav.fitness only
+}
+
+
+def fence(key: str, value, name: str | None = None):
+    """``value`` checked against ``FENCE[key]`` (int or float); the error names ``name or key``."""
+    return FENCE[key].check(name or key, value)
 
 
 def check_int(name: str, value, low: int, high: int | None = None) -> int:
@@ -30,13 +145,26 @@ def check_int(name: str, value, low: int, high: int | None = None) -> int:
 def check_real(name: str, value, low: float, high: float, *, low_open: bool = True,
                high_open: bool = True) -> float:
     """Return ``value`` as float if it lies in the interval; raise otherwise."""
-    left, right = ("(" if low_open else "["), (")" if high_open else "]")
-    allowed = f"a finite number in {left}{low}, {high}{right}"
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise fail(name, value, allowed)
-    v = float(value)
-    if not math.isfinite(v):
-        raise fail(name, value, allowed)
-    if (v <= low if low_open else v < low) or (v >= high if high_open else v > high):
-        raise fail(name, value, allowed)
-    return v
+    return Rule(low, high, low_open=low_open, high_open=high_open).check(name, value)
+
+
+def check_finite(name: str, value) -> float:
+    """Return ``value`` as float if it is a finite real number; raise otherwise."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) \
+            or not math.isfinite(float(value)):
+        raise fail(name, value, "a finite number")
+    return float(value)
+
+
+def check_kappa(kappa, n_kc: int, name: str = "kappa", n_kc_name: str = "n_kc"
+                ) -> tuple[float, int]:
+    """Check κ ∈ (0, 1) and that k = round(κ·n_kc) leaves at least one KC active and one
+    inactive (1 <= k <= n_kc - 1; k = n_kc makes every code all ones); return (κ, k)."""
+    kappa = check_real(name, kappa, 0.0, 1.0)
+    k = round(kappa * n_kc)
+    if not 1 <= k <= n_kc - 1:
+        span = (f"kappa in ({_fmt(0.5 / n_kc)}, {_fmt((n_kc - 0.5) / n_kc)})" if n_kc >= 2
+                else f"{n_kc_name} >= 2 (no kappa works at {n_kc_name}={n_kc})")
+        raise fail(name, kappa, f"such that 1 <= k = round(kappa*n_kc) <= n_kc - 1 (one KC "
+                   f"inactive at least): at {n_kc_name}={n_kc}, {span}")
+    return kappa, k

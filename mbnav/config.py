@@ -4,11 +4,13 @@ Each dataclass is registered in Hydra's ConfigStore and named in the defaults li
 file it types (``conf/config.yaml`` starts with ``- schema``, ``conf/encoder/flyhash.yaml`` with
 ``- /schema_encoder_flyhash@_here_``, ...). Hydra then rejects a value of the wrong type while
 composing, e.g. ``encoder.n_kc=abc``. Model parts keep ``_target_`` plus exactly their
-constructor's arguments; ``???`` (MISSING) marks sizes known only at run time (``n_pn``,
-``seed``, the MBON's ``n_kc``), which :func:`mbnav.run.build_model` fills in before
+constructor's arguments; ``???`` (MISSING) in a YAML marks sizes known only at run time
+(``n_pn``, ``seed``, the MBON's ``n_kc``), which :func:`mbnav.run.build_model` fills in before
 ``hydra.utils.instantiate``.
 
-:func:`validate` checks ranges (κ ∈ (0, 1), n_kc ≥ 1, trials ≥ 1, ...) and raises
+One source per default: the dataclasses hold only types (every field ``MISSING``); the values
+live in the YAML files. :func:`validate` (:mod:`mbnav.fence`) checks ranges, relations between
+keys, unknown keys and model sizes, and raises
 ``ValueError("<key>=<value> is invalid: must be <allowed>")`` with the key as the user types it.
 """
 
@@ -18,7 +20,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from hydra.core.config_store import ConfigStore
-from omegaconf import MISSING, DictConfig, OmegaConf
+from omegaconf import MISSING, OmegaConf
 
 
 # --- model parts (group options) --------------------------------------------------------------
@@ -26,9 +28,9 @@ from omegaconf import MISSING, DictConfig, OmegaConf
 class FlyHashConfig:
     _target_: str = "mbnav.models.FlyHash"
     n_pn: int = MISSING
-    n_kc: int = 8000
-    kappa: float = 0.1
-    fan_in: float = 10.0
+    n_kc: int = MISSING
+    kappa: float = MISSING
+    fan_in: float = MISSING
     seed: int = MISSING
 
 
@@ -36,7 +38,7 @@ class FlyHashConfig:
 class LSHConfig:
     _target_: str = "mbnav.models.LSH"
     n_pn: int = MISSING
-    n_kc: int = 8000
+    n_kc: int = MISSING
     seed: int = MISSING
 
 
@@ -49,78 +51,78 @@ class PerfectMemoryConfig:
 @dataclass
 class StoredMemoryConfig:
     _target_: str = "mbnav.models.StoredMemory"
-    metric: str = "auto"
+    metric: str = MISSING
 
 
 @dataclass
 class MBONConfig:
     _target_: str = "mbnav.models.MBON"
     n_kc: int = MISSING
-    learning_rate: float = 1.0
+    learning_rate: float = MISSING
 
 
 @dataclass
 class WorldConfig:
-    name: str = "apartment"
-    seed: int = 0
+    name: str = MISSING
+    seed: int = MISSING
 
 
 @dataclass
 class RouteConfig:
-    name: str = "paper"
+    name: str = MISSING
 
 
 # --- plain sections (keys = constructor / function arguments) ---------------------------------
 @dataclass
 class RobotConfig:
-    wheel_radius: float = 0.0613
-    axle_track: float = 0.372
-    base_radius: float = 0.28
+    wheel_radius: float = MISSING
+    axle_track: float = MISSING
+    base_radius: float = MISSING
 
 
 @dataclass
 class CameraConfig:
-    render_size: int = 48  # TinyRenderer's cost grows with the pixel count
-    fov_deg: float = 90.0
-    camera_height: float = 0.6
+    render_size: int = MISSING
+    fov_deg: float = MISSING
+    camera_height: float = MISSING
 
 
 @dataclass
 class PhysicsConfig:
-    physics_dt: float = 1 / 240
-    control_dt: float = 0.1
+    physics_dt: float = MISSING
+    control_dt: float = MISSING
 
 
 @dataclass
 class VisionConfig:
-    size: int = 33
-    blur: int = 7
-    field_width: int = 22
-    left: int = 0
-    middle: int = 5
-    right: int = 11
+    size: int = MISSING
+    blur: int = MISSING
+    field_width: int = MISSING
+    left: int = MISSING
+    middle: int = MISSING
+    right: int = MISSING
 
 
 @dataclass
 class SteeringConfig:
-    alpha: float = 1.0
+    alpha: float = MISSING
 
 
 @dataclass
 class TrialConfig:
-    v_train: float | None = None
-    v_test: float | None = None
-    duration: float | None = None
-    success_radius: float = 2.0
-    snapshot_interval: float = 0.5
+    v_train: float | None = MISSING
+    v_test: float | None = MISSING
+    duration: float | None = MISSING
+    success_radius: float = MISSING
+    snapshot_interval: float = MISSING
 
 
 @dataclass
 class NoiseConfig:
-    start_pose: float = 0.05
-    start_heading: float = 0.035
-    motor: float = 0.02
-    image: float = 0.0
+    start_pose: float = MISSING
+    start_heading: float = MISSING
+    motor: float = MISSING
+    image: float = MISSING
 
 
 @dataclass
@@ -138,77 +140,38 @@ class Config:
     steering: SteeringConfig = field(default_factory=SteeringConfig)
     trial: TrialConfig = field(default_factory=TrialConfig)
     noise: NoiseConfig = field(default_factory=NoiseConfig)
-    seed: int = 0
-    trials: int = 20
-    threads: int = 1
-    figures: bool = True
-    cache_dir: str | None = None
+    seed: int = MISSING
+    trials: int = MISSING
+    threads: int = MISSING
+    figures: bool = MISSING
+    cache_dir: str | None = MISSING
+
+
+#: (group, name, schema) of every group option: one line per option.
+OPTIONS = (
+    ("encoder", "flyhash", FlyHashConfig),
+    ("encoder", "lsh", LSHConfig),
+    ("encoder", "perfect", PerfectMemoryConfig),
+    ("readout", "memory", StoredMemoryConfig),
+    ("readout", "mbon", MBONConfig),
+    ("world", "world", WorldConfig),
+    ("route", "route", RouteConfig),
+)
 
 
 def register() -> None:
     """Store every schema in Hydra's ConfigStore (idempotent)."""
     cs = ConfigStore.instance()
     cs.store(name="schema", node=Config)
-    for group, name, node in (
-        ("encoder", "flyhash", FlyHashConfig),
-        ("encoder", "lsh", LSHConfig),
-        ("encoder", "perfect", PerfectMemoryConfig),
-        ("readout", "memory", StoredMemoryConfig),
-        ("readout", "mbon", MBONConfig),
-        ("world", "world", WorldConfig),
-        ("route", "route", RouteConfig),
-    ):  # top-level names, so that they are neither choices of <group> nor groups in --help
+    for group, name, node in OPTIONS:
+        # top-level names, so that they are neither choices of <group> nor groups in --help
         cs.store(name=f"schema_{group}_{name}", node=node)
 
 
 register()
 
 
-# --- range checks -----------------------------------------------------------------------------
-def _bad(key: str, value: Any, allowed: str) -> ValueError:
-    return ValueError(f"{key}={value} is invalid: must be {allowed}")
-
-
-def _check(cfg: DictConfig, key: str, ok, allowed: str) -> None:
-    value = OmegaConf.select(cfg, key, default=None, throw_on_missing=False)
-    if value is None or value == "???":
-        return
-    if not ok(value):
-        raise _bad(key, value, allowed)
-
-
-_RULES = (
-    ("trials", lambda v: v >= 1, ">= 1"),
-    ("seed", lambda v: v >= 0, ">= 0"),
-    ("threads", lambda v: v >= 1, ">= 1"),
-    ("world.seed", lambda v: v >= 0, ">= 0"),
-    ("encoder.n_kc", lambda v: v >= 1, ">= 1"),
-    ("encoder.kappa", lambda v: 0 < v < 1, "in (0, 1)"),
-    ("encoder.fan_in", lambda v: v > 0, "> 0"),
-    ("readout.learning_rate", lambda v: 0 < v <= 1, "in (0, 1]"),
-    ("steering.alpha", lambda v: v >= 0, ">= 0 (0 is the blind control)"),
-    ("trial.v_train", lambda v: v > 0, "> 0 (m/s), or null for the route's own speed"),
-    ("trial.v_test", lambda v: v > 0, "> 0 (m/s), or null for 0.4 * trial.v_train"),
-    ("trial.duration", lambda v: v > 0, "> 0 (s), or null for the route's length at v_test"),
-    ("trial.success_radius", lambda v: v > 0, "> 0 (m)"),
-    ("trial.snapshot_interval", lambda v: v > 0, "> 0 (s)"),
-    ("noise.start_pose", lambda v: v >= 0, ">= 0 (m)"),
-    ("noise.start_heading", lambda v: v >= 0, ">= 0 (rad)"),
-    ("noise.motor", lambda v: v >= 0, ">= 0 (rad/s)"),
-    ("noise.image", lambda v: v >= 0, ">= 0 (grey levels)"),
-    ("camera.render_size", lambda v: v >= 1, ">= 1"),
-    ("physics.control_dt", lambda v: v > 0, "> 0 (s)"),
-    ("physics.physics_dt", lambda v: v > 0, "> 0 (s)"),
-)
-
-
-def validate(cfg: DictConfig) -> None:
-    """Raise ValueError naming key, value and allowed range for the first bad value in ``cfg``."""
-    for key, ok, allowed in _RULES:
-        _check(cfg, key, ok, allowed)
-    if cfg.physics.physics_dt > cfg.physics.control_dt:
-        raise _bad("physics.physics_dt", cfg.physics.physics_dt,
-                   f"<= physics.control_dt={cfg.physics.control_dt}")
+from mbnav.fence import validate  # noqa: E402,F401  (re-exported: config.validate)
 
 
 # --- folder names -----------------------------------------------------------------------------

@@ -6,20 +6,21 @@ Layout (docs/architecture.md, "Result files")::
     <run>/trials/000007.json  its row: trial index, flattened parameters, scalars (written last)
     <run>/trials.csv          all rows;  <run>/summary.json  aggregate over the rows
 
-Every file is written to a temporary name in the same folder and moved into place with
-``os.replace``, which is atomic on POSIX: a reader (or a rerun after SIGKILL) sees either the
-old file or the complete new one. A trial counts as done when its ``.json`` and ``.npz`` both
-parse and its parameters equal the current run's; a rerun skips done trials and recomputes the
-rest, so a killed run loses only the trials in flight.
+Every file is written atomically, as strict JSON where it is JSON (:mod:`mbnav.io`): a reader
+(or a rerun after SIGKILL) sees either the old file or the complete new one. A trial counts as
+done when its ``.json`` parses with every key a row has, every array of its ``.npz`` reads back
+(CRC-checked), and its parameters equal the current run's; a rerun skips done trials and
+recomputes the rest (saying which files were corrupt), so a killed run loses only the trials in
+flight. :class:`RunLock` (``fcntl.flock`` on ``<run>/.lock``) keeps two processes from working
+on one folder at once: the second waits, then finds the trials done.
 """
 
 from __future__ import annotations
 
-import io
-import json
+import fcntl
+import logging
 import math
 import os
-import zipfile
 from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 from typing import Any
@@ -27,44 +28,21 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from mbnav.io import (  # noqa: F401  (re-exported: results.atomic_write_json, ...)
+    atomic_save_npz,
+    atomic_write_bytes,
+    atomic_write_json,
+    dumps,
+    load_npz,
+    loads,
+    remove_stale_temporaries,
+)
+
+log = logging.getLogger(__name__)
+
 #: Parameters that do not change a trial's outcome; a rerun may change them and still resume.
 NEUTRAL_KEYS = ("trials", "threads", "figures", "cache_dir")
 TRIAL = "trial"
-
-
-def atomic_write_bytes(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` via a temporary file in the same folder and ``os.replace``."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        with open(tmp, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-
-
-def atomic_write_json(path: Path, obj: Any) -> None:
-    atomic_write_bytes(path, (json.dumps(obj, indent=1, default=_jsonable) + "\n").encode())
-
-
-def atomic_save_npz(path: Path, arrays: Mapping[str, np.ndarray]) -> None:
-    buf = io.BytesIO()
-    np.savez_compressed(buf, **{k: np.asarray(v) for k, v in arrays.items()})
-    atomic_write_bytes(path, buf.getvalue())
-
-
-def _jsonable(x: Any) -> Any:
-    if isinstance(x, np.generic):
-        return x.item()
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    if isinstance(x, Path):
-        return str(x)
-    raise TypeError(f"{type(x).__name__} is not JSON serialisable")
 
 
 def flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
@@ -75,7 +53,7 @@ def flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
         if isinstance(value, Mapping):
             out.update(flatten(value, f"{name}."))
         elif isinstance(value, (list, tuple)):
-            out[name] = json.dumps(list(value), default=_jsonable)
+            out[name] = dumps(list(value))
         else:
             out[name] = value
     return out
@@ -96,51 +74,103 @@ def _isnan(x: Any) -> bool:
     return isinstance(x, float) and math.isnan(x)
 
 
+#: Keys every trial row holds besides its parameters (a row without them is a corrupt file).
+ROW_KEYS = (TRIAL, "success", "final_distance")
+
+
 class TrialStore:
     """``<run>/trials/``: one ``NNNNNN.json`` + ``NNNNNN.npz`` pair per finished trial."""
 
     def __init__(self, run_dir: str | Path) -> None:
         self.dir = Path(run_dir) / "trials"
         self.dir.mkdir(parents=True, exist_ok=True)
-        for stale in self.dir.glob(".*.tmp"):   # left by a process killed mid-write
-            stale.unlink(missing_ok=True)
+        remove_stale_temporaries(self.dir)      # left by a process killed mid-write
 
     def paths(self, i: int) -> tuple[Path, Path]:
         stem = self.dir / f"{i:06d}"
         return stem.with_suffix(".json"), stem.with_suffix(".npz")
 
-    def load(self, i: int) -> dict | None:
-        """Row of trial ``i`` if both its files exist and parse, else None."""
-        js, npz = self.paths(i)
-        try:
-            row = json.loads(js.read_text())
-            with np.load(npz) as z:
-                z.files  # noqa: B018  (reads the zip directory: fails on a truncated file)
-        except (OSError, ValueError, EOFError, zipfile.BadZipFile):
-            return None
-        return row if isinstance(row, dict) and row.get(TRIAL) == i else None
+    def on_disk(self) -> list[int]:
+        """Indices of the trials with a ``.json`` file (done or not)."""
+        return sorted(int(p.stem) for p in self.dir.glob("[0-9]*.json") if p.stem.isdigit())
 
-    def done(self, params_of: Callable[[int], Mapping[str, Any]], n: int) -> dict[int, dict]:
-        """Rows of trials ``0..n-1`` already done. ValueError if one was run with other params."""
+    def load(self, i: int, keys: Iterable[str] = ()) -> dict | None:
+        """Row of trial ``i`` if both its files are whole, else None (a corrupt file is said).
+
+        Whole: the JSON is strict, a dict for trial ``i`` with :data:`ROW_KEYS` and ``keys``; every
+        array of the ``.npz`` reads back."""
+        js, npz = self.paths(i)
+        if not js.exists():
+            return None
+        try:
+            row = loads(js.read_text())
+            if not isinstance(row, dict) or row.get(TRIAL) != i:
+                raise ValueError(f"{js} is corrupt (not the row of trial {i})")
+            missing = [k for k in (*ROW_KEYS, *keys) if k not in row]
+            if missing:
+                raise ValueError(f"{js} is corrupt (no key {missing[0]!r})")
+            load_npz(npz)
+        except (OSError, ValueError) as err:   # UnicodeDecodeError is a ValueError
+            text = str(err) if str(err).startswith(str(self.dir)) else f"{js}: {err}"
+            log.warning("trial %d will be recomputed: %s", i, text.splitlines()[0])
+            return None
+        return row
+
+    def done(self, params_of: Callable[[int], Mapping[str, Any]],
+             indices: Iterable[int]) -> dict[int, dict]:
+        """Rows of the trials in ``indices`` already done (an int n means 0..n-1). ValueError if
+        one was run with other params."""
         rows = {}
-        for i in range(n):
-            row = self.load(i)
+        for i in (range(indices) if isinstance(indices, int) else indices):
+            want = params_of(i)
+            row = self.load(i, want)
             if row is None:
                 continue
-            key = same_params({k: row.get(k) for k in params_of(i)}, params_of(i))
+            key = same_params({k: row.get(k) for k in want}, want)
             if key is not None:
                 raise ValueError(
                     f"hydra.run.dir={self.dir.parent} is invalid: it holds trial {i} run with "
-                    f"{key}={row.get(key)!r}, not {params_of(i).get(key)!r}; "
+                    f"{key}={row.get(key)!r}, not {want.get(key)!r}; "
                     "use another folder or delete it")
             rows[i] = row
         return rows
 
     def write(self, i: int, row: Mapping[str, Any], arrays: Mapping[str, np.ndarray]) -> None:
-        """Arrays first, row last: the ``.json`` marks the trial done."""
+        """Arrays first, row last: the ``.json`` marks the trial done. Refuses non-finite rows."""
+        bad = next((k for k, v in row.items() if isinstance(v, float) and not math.isfinite(v)),
+                   None)
+        if bad is not None:
+            raise RuntimeError(f"trial {i}: {bad}={row[bad]} is not finite; nothing written")
         js, npz = self.paths(i)
         atomic_save_npz(npz, arrays)
         atomic_write_json(js, {TRIAL: i, **row})
+
+
+class RunLock:
+    """An exclusive advisory lock (``fcntl.flock``) on ``<run>/.lock`` for a ``with`` block.
+
+    A second process on the same folder waits (saying so once on the log) until the first is
+    done; the lock goes with the process, so a killed holder never leaves the folder locked."""
+
+    def __init__(self, run_dir: str | Path) -> None:
+        self.path = Path(run_dir) / ".lock"
+        self.fd: int | None = None
+
+    def __enter__(self) -> RunLock:
+        self.fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(self.fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            log.warning("%s is in use by another process; waiting for it to finish",
+                        self.path.parent)
+            fcntl.flock(self.fd, fcntl.LOCK_EX)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self.fd is not None:
+            fcntl.flock(self.fd, fcntl.LOCK_UN)
+            os.close(self.fd)
+            self.fd = None
 
 
 def write_table(run_dir: str | Path, rows: Iterable[Mapping[str, Any]]) -> Path:
@@ -156,21 +186,30 @@ def summarize(rows: list[Mapping[str, Any]], interval: Callable[[int, int], tupl
     n = len(rows)
     success = np.array([bool(r["success"]) for r in rows])
     col = lambda k: np.array([float(r[k]) for r in rows if r.get(k) is not None])  # noqa: E731
+
+    def mean(k: str) -> float | None:   # None (JSON null) when no row has the value
+        v = col(k)
+        return float(np.mean(v)) if v.size and np.isfinite(v).all() else None
+
     low, high = interval(int(success.sum()), n)
     return {
         "n_trials": n,
         "successes": int(success.sum()),
         "success_rate": float(success.mean()),
         "success_ci95": [float(low), float(high)],
-        "median_final_distance": float(np.median(col("final_distance"))),
-        "mean_final_distance": float(np.mean(col("final_distance"))),
-        "mean_deviation": float(np.mean(col("mean_deviation"))),
-        "mean_collisions": float(np.mean(col("n_collisions"))),
-        "memory_bits": float(np.mean(col("memory_bits"))),
-        "entropy_bound_bits": float(np.mean(col("entropy_bound_bits"))),
-        "weights_bits": float(np.mean(col("weights_bits"))),
-        "mean_time_per_step_s": float(np.mean(col("time_per_step_s"))),
+        "median_final_distance": float(np.median(col("final_distance"))),   # a row must have it
+        "mean_final_distance": mean("final_distance"),
+        "mean_deviation": mean("mean_deviation"),
+        "mean_collisions": mean("n_collisions"),
+        "memory_bits": mean("memory_bits"),
+        "entropy_bound_bits": mean("entropy_bound_bits"),
+        "weights_bits": mean("weights_bits"),
+        "mean_time_per_step_s": mean("time_per_step_s"),
     }
+
+
+def _num(x: Any, spec: str, scale: float = 1.0) -> str:
+    return "n/a" if x is None else format(scale * x, spec)
 
 
 def format_summary(summary: Mapping[str, Any], title: str) -> str:
@@ -181,10 +220,12 @@ def format_summary(summary: Mapping[str, Any], title: str) -> str:
         title,
         f"  success rate           {s['successes']}/{s['n_trials']} = {s['success_rate']:.0%}"
         f"   (95% Wilson interval {lo:.0%} – {hi:.0%})",
-        f"  median final distance  {s['median_final_distance']:.2f} m",
-        f"  mean deviation         {s['mean_deviation']:.2f} m",
-        f"  memory                 {s['memory_bits']:,.0f} bits measured, "
-        f"{s['entropy_bound_bits']:,.0f} bits entropy bound",
-        f"  mean time per step     {1e3 * s['mean_time_per_step_s']:.2f} ms",
+        f"  median final distance  {_num(s['median_final_distance'], '.2f')} m",
+        f"  mean deviation         {_num(s['mean_deviation'], '.2f')} m",
+        f"  memory                 {_num(s['memory_bits'], ',.0f')} bits measured, "
+        f"{_num(s['entropy_bound_bits'], ',.0f')} bits entropy bound",
+        f"  mean time per step     {_num(s['mean_time_per_step_s'], '.2f', 1e3)} ms",
     ]
+    if s.get("note"):
+        lines.append(f"  note                   {s['note']}")
     return "\n".join(lines)

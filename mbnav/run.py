@@ -17,6 +17,9 @@ from __future__ import annotations
 import logging
 import os
 import sys
+import tempfile
+import threading
+import time
 from pathlib import Path
 from typing import Any
 
@@ -123,65 +126,103 @@ def _output_dir() -> Path:
     return Path(HydraConfig.get().runtime.output_dir)
 
 
-def _writable(run_dir: Path) -> Path:
+def _writable(folder: Path, key: str = "hydra.run.dir") -> Path:
+    """``folder``, created if needed, after writing and deleting a uniquely named probe file."""
     try:
-        run_dir.mkdir(parents=True, exist_ok=True)
-        res.atomic_write_bytes(run_dir / ".write_test", b"")
-        (run_dir / ".write_test").unlink()
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=folder, prefix=".write_test.", suffix=".tmp"):
+            pass
     except OSError as err:
-        raise ValueError(f"hydra.run.dir={run_dir} is invalid: must be a writable folder "
+        raise ValueError(f"{key}={folder} is invalid: must be a writable folder "
                          f"({err.strerror or err})") from None
-    return run_dir
+    return folder
+
+
+def _scaled_route(cfg: DictConfig, control_dt: float):
+    """The route at ``trial.v_train`` (ValueError if it would last under two control periods)."""
+    from mbnav.nav import get_route
+
+    route = get_route(cfg.route.name)
+    v_train = float(cfg.trial.v_train) if cfg.trial.v_train is not None else route.speed()
+    scaled = route.scaled(v_train)
+    if scaled.duration() < 2 * control_dt:
+        fastest = route.speed() * route.duration() / (2 * control_dt)
+        raise ValueError(f"trial.v_train={cfg.trial.v_train} is invalid: must be <= "
+                         f"{fastest:.3g} m/s, so that route={cfg.route.name} lasts at least two "
+                         f"control periods")
+    return scaled, v_train
+
+
+def _rows_on_disk(store: res.TrialStore, params_of, n: int) -> tuple[dict, str | None]:
+    """Done rows of trials 0..n-1, plus those finished beyond n by an earlier, longer run (they
+    stay in the table; the note says so)."""
+    extra = [i for i in store.on_disk() if i >= n]
+    rows = store.done(params_of, [*range(n), *extra])
+    beyond = sorted(i for i in rows if i >= n)
+    note = None
+    if beyond:
+        note = (f"trials={n}, but the folder also holds {len(beyond)} finished trial(s) "
+                f"{beyond[0]}..{beyond[-1]} of the same config: the table and summary include "
+                "them")
+        log.warning(note)
+    return rows, note
 
 
 def run(cfg: DictConfig, run_dir: str | Path | None = None) -> dict:
     """Run (or resume) ``cfg.trials`` trials into ``run_dir`` (default: Hydra's output folder).
 
-    Returns ``{"run_dir", "rows", "summary"}``; writes the files of docs/architecture.md.
+    Returns ``{"run_dir", "rows", "summary", "computed"}`` (``computed``: the trials this call
+    ran; the others were on disk); writes the files of docs/architecture.md. The folder is
+    locked meanwhile (:class:`mbnav.results.RunLock`): a second process waits, then resumes.
     """
     _config.validate(cfg)
     import torch
 
     from mbnav.analysis import save_run_figures, wilson_interval
-    from mbnav.nav import Noise, Vision, get_route, train
+    from mbnav.nav import Noise, Vision, train
 
     run_dir = _writable(Path(run_dir) if run_dir is not None else _output_dir())
+    cache_dir = _cache_dir(cfg)
+    if cache_dir is not None:
+        _writable(Path(cache_dir), "cache_dir")
     torch.set_num_threads(cfg.threads)
     vision = _keyed(cfg, ("vision",), Vision, **cfg.vision)
     n_pn = int(cfg.vision.size * cfg.vision.field_width)
     probe = build_model(cfg, n_pn, cfg.seed)             # bad model settings fail before training
-    route = get_route(cfg.route.name)
-    v_train = float(cfg.trial.v_train) if cfg.trial.v_train is not None else route.speed()
-    route = route.scaled(v_train)
+    route, v_train = _scaled_route(cfg, cfg.physics.control_dt)
     v_test = float(cfg.trial.v_test) if cfg.trial.v_test is not None else 0.4 * v_train
     params_of = lambda i: trial_params(  # noqa: E731
         cfg, i, n_pn, probe.encoder.n_out, v_train, v_test)
-    store = res.TrialStore(run_dir)
-    rows = store.done(params_of, cfg.trials)
-    sim = build_sim(cfg)
-    try:
-        training = train(sim, route, vision, snapshot_interval=cfg.trial.snapshot_interval,
-                         cache_dir=_cache_dir(cfg))
-        _write_world_and_training(run_dir, sim, route, training)
+    noise = Noise(**cfg.noise)
+    with res.RunLock(run_dir):       # a second process on this folder waits here
+        store = res.TrialStore(run_dir)
+        rows, note = _rows_on_disk(store, params_of, cfg.trials)
         todo = [i for i in range(cfg.trials) if i not in rows]
-        if rows:
-            log.info("resuming %s: %d of %d trials already done", run_dir, len(rows), cfg.trials)
-        noise = Noise(**cfg.noise)
-        for i in tqdm(todo, desc="trials", unit="trial", total=cfg.trials,
-                      initial=len(rows), dynamic_ncols=True):
-            rows[i] = _one_trial(cfg, i, n_pn, sim, training, vision, noise, v_test,
-                                 params_of(i))
-            store.write(i, rows[i], rows[i].pop("_arrays"))
-    finally:
-        sim.close()
-    ordered = [rows[i] for i in range(cfg.trials)]
-    res.write_table(run_dir, ordered)
-    summary = res.summarize(ordered, wilson_interval)
-    summary["params"] = {k: v for k, v in params_of(0).items() if k != "encoder.seed"}
-    res.atomic_write_json(run_dir / "summary.json", summary)
-    if cfg.figures:
-        save_run_figures(run_dir)
-    return {"run_dir": run_dir, "rows": ordered, "summary": summary}
+        sim = build_sim(cfg)
+        try:
+            training = train(sim, route, vision, snapshot_interval=cfg.trial.snapshot_interval,
+                             cache_dir=cache_dir)
+            _write_world_and_training(run_dir, sim, route, training)
+            if rows:
+                log.info("resuming %s: %d of %d trials already done", run_dir, len(rows),
+                         cfg.trials)
+            for i in tqdm(todo, desc="trials", unit="trial", total=cfg.trials,
+                          initial=cfg.trials - len(todo), dynamic_ncols=True):
+                rows[i] = _one_trial(cfg, i, n_pn, sim, training, vision, noise, v_test,
+                                     params_of(i))
+                store.write(i, rows[i], rows[i].pop("_arrays"))
+        finally:
+            sim.close()
+        ordered = [rows[i] for i in sorted(rows)]
+        res.write_table(run_dir, ordered)
+        summary = res.summarize(ordered, wilson_interval)
+        summary["params"] = {k: v for k, v in params_of(0).items() if k != "encoder.seed"}
+        if note:
+            summary["note"] = note
+        res.atomic_write_json(run_dir / "summary.json", summary)
+        if cfg.figures:
+            save_run_figures(run_dir)
+    return {"run_dir": run_dir, "rows": ordered, "summary": summary, "computed": todo}
 
 
 def _one_trial(cfg, i, n_pn, sim, training, vision, noise, v_test, params) -> dict:
@@ -234,6 +275,7 @@ class SweepTable(Callback):
 @hydra.main(config_path=CONF_DIR, config_name="config", version_base="1.3")
 def main(cfg: DictConfig) -> dict:
     """Hydra entry point: :func:`run` on the composed config, then the summary table."""
+    _exit_with_parent()
     try:
         out = run(cfg)
     except ValueError as err:
@@ -246,6 +288,27 @@ def main(cfg: DictConfig) -> dict:
 
 
 _FULL_ERROR = False   # set by cli() when the user asked for tracebacks (HYDRA_FULL_ERROR=1)
+_LAUNCHER = "MBNAV_LAUNCHER_PID"   # set by cli(); a job in another process is a worker
+_WATCHING = False
+
+
+def _exit_with_parent(poll_s: float = 0.2) -> None:
+    """In a launcher's worker process (joblib, submitit): a daemon thread ends the process when
+    its parent dies, so a SIGKILLed sweep leaves no orphan computing and writing on. Files stay
+    whole (atomic writes); the next run removes the dead writer's temporaries."""
+    global _WATCHING
+    launcher = os.environ.get(_LAUNCHER)
+    if _WATCHING or launcher is None or launcher == str(os.getpid()):
+        return
+    _WATCHING = True
+    parent = os.getppid()
+
+    def watch() -> None:
+        while os.getppid() == parent and parent != 1:
+            time.sleep(poll_s)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="mbnav-exit-with-parent", daemon=True).start()
 
 
 def cli(argv: list[str] | None = None) -> int:
@@ -253,6 +316,7 @@ def cli(argv: list[str] | None = None) -> int:
     global _FULL_ERROR
     _FULL_ERROR = os.environ.get("HYDRA_FULL_ERROR") == "1"
     os.environ["HYDRA_FULL_ERROR"] = "1"       # Hydra re-raises; we print the short form
+    os.environ[_LAUNCHER] = str(os.getpid())
     if argv is not None:
         sys.argv = [sys.argv[0], *argv]
     try:

@@ -21,13 +21,13 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import multiprocessing as mp
-import os
 import time
 from pathlib import Path
 
 import numpy as np
+
+from mbnav.io import atomic_write_json
 
 NOISE = dict(motor=0.02, image=0.0, start_pose=0.05, start_heading=0.035)
 N_KCS = (250, 1000, 4000, 16000, 32000)
@@ -154,9 +154,7 @@ def main() -> None:
     t0 = time.perf_counter()
     with mp.get_context("fork").Pool(a.workers) as pool:
         rows = list(pool.imap(run_one, todo, chunksize=2))
-    tmp = out / f".trials.{os.getpid()}.json"
-    tmp.write_text(json.dumps(rows, indent=1))
-    os.replace(tmp, out / "trials.json")
+    atomic_write_json(out / "trials.json", rows)
     print(table(rows))
     print()
     print(diagnostic(out))

@@ -13,15 +13,16 @@ CASES = [
     (["readout=bar"], "readout=bar is invalid: must be one of mbon, memory"),
     (["experiment=nope"], "experiment=nope is invalid: must be one of memory_vs_mbon, "
                           "paper_fig3, smoke"),
-    (["encoder.kappa=1.5"], "encoder.kappa=1.5 is invalid: must be in (0, 1)"),
-    (["encoder.kappa=0"], "encoder.kappa=0.0 is invalid: must be in (0, 1)"),
-    (["encoder.n_kc=0"], "encoder.n_kc=0 is invalid: must be >= 1"),
-    (["trials=0"], "trials=0 is invalid: must be >= 1"),
+    (["encoder.kappa=1.5"], "encoder.kappa=1.5 is invalid: must be a finite number in (0, 1)"),
+    (["encoder.kappa=0"], "encoder.kappa=0.0 is invalid: must be a finite number in (0, 1)"),
+    (["encoder.n_kc=0"], "encoder.n_kc=0 is invalid: must be an integer in [1, "),
+    (["trials=0"], "trials=0 is invalid: must be an integer in [1, 100000]"),
     (["encoder.n_kc=abc"], "encoder.n_kc=abc is invalid: must be an integer"),
     (["trials=1.5"], "trials=1.5 is invalid: must be an integer"),
     (["encoder=lsh", "encoder.kappa=0.1"], "encoder.kappa=0.1 is invalid: encoder has no key"),
     (["-m", "encoder=flyhash,foo"], "encoder=foo is invalid: must be one of"),
-    (["-m", "encoder.kappa=0.1,2"], "encoder.kappa=2.0 is invalid: must be in (0, 1)"),
+    (["-m", "encoder.kappa=0.1,2"], "encoder.kappa=2.0 is invalid: must be a finite number in "
+                                    "(0, 1)"),
 ]
 
 

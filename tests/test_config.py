@@ -95,13 +95,14 @@ def test_unknown_option_is_a_composition_error():
 
 
 @pytest.mark.parametrize("override,message", [
-    ("encoder.kappa=1.5", "encoder.kappa=1.5 is invalid: must be in (0, 1)"),
-    ("encoder.kappa=0", "encoder.kappa=0.0 is invalid: must be in (0, 1)"),
-    ("encoder.n_kc=0", "encoder.n_kc=0 is invalid: must be >= 1"),
-    ("trials=0", "trials=0 is invalid: must be >= 1"),
+    ("encoder.kappa=1.5", "encoder.kappa=1.5 is invalid: must be a finite number in (0, 1)"),
+    ("encoder.kappa=0", "encoder.kappa=0.0 is invalid: must be a finite number in (0, 1)"),
+    ("encoder.n_kc=0", "encoder.n_kc=0 is invalid: must be an integer in [1, "),
+    ("trials=0", "trials=0 is invalid: must be an integer in [1, 100000]"),
     ("readout=mbon", None),
     ("steering.alpha=0", None),
-    ("trial.success_radius=-1", "trial.success_radius=-1.0 is invalid: must be > 0 (m)"),
+    ("trial.success_radius=-1", "trial.success_radius=-1.0 is invalid: must be a finite number "
+                                "in (0, 10] (m)"),
 ])
 def test_validate_names_key_value_and_range(override, message):
     cfg = make([override])
@@ -110,7 +111,7 @@ def test_validate_names_key_value_and_range(override, message):
         return
     with pytest.raises(ValueError) as err:
         mbconfig.validate(cfg)
-    assert str(err.value) == message
+    assert str(err.value).startswith(message)
 
 
 def _jobs(overrides, cmdline=()):

@@ -33,24 +33,75 @@ def test_atomic_write_replaces_whole_file_and_leaves_no_temporary(tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["a.json"]
 
 
-def test_store_accepts_only_complete_trials(tmp_path):
+ROW = {"seed": 1, "success": True, "final_distance": 0.5}
+
+
+def test_store_accepts_only_complete_trials(tmp_path, caplog):
     store = res.TrialStore(tmp_path)
-    store.write(0, {"seed": 1, "final_distance": 0.5}, {"x": np.arange(3.0)})
-    assert store.load(0) == {"trial": 0, "seed": 1, "final_distance": 0.5}
+    store.write(0, ROW, {"x": np.arange(3.0)})
+    assert store.load(0) == {"trial": 0, **ROW}
     js, npz = store.paths(1)
     js.write_text('{"trial": 1, "seed": ')                  # truncated json
     assert store.load(1) is None
-    store.write(2, {"seed": 1}, {"x": np.arange(3.0)})
+    store.write(2, ROW, {"x": np.arange(3.0)})
     npz2 = store.paths(2)[1]
     npz2.write_bytes(npz2.read_bytes()[:20])                # truncated npz
     assert store.load(2) is None
-    (tmp_path / "trials" / ".000003.npz.123.tmp").write_bytes(b"partial")
-    res.TrialStore(tmp_path)                                # reopening clears stale temporaries
-    assert not list((tmp_path / "trials").glob(".*.tmp"))
     done = store.done(lambda i: {"seed": 1}, 4)
     assert sorted(done) == [0]
     with pytest.raises(ValueError, match=r"hydra.run.dir=.* is invalid: .*seed=1"):
         store.done(lambda i: {"seed": 2}, 4)
+
+
+def test_corrupt_member_data_and_missing_keys_are_corrupt_files(tmp_path, caplog):
+    store = res.TrialStore(tmp_path)
+    store.write(0, ROW, {"x": np.arange(1000.0)})
+    npz = store.paths(0)[1]
+    data = bytearray(npz.read_bytes())
+    mid = len(data) // 2                      # inside the member's deflate stream
+    data[mid:mid + 8] = bytes(b ^ 0xFF for b in data[mid:mid + 8])
+    npz.write_bytes(bytes(data))
+    with np.load(npz) as z:
+        assert z.files == ["x"]               # the zip directory is intact
+    assert store.load(0) is None
+    store.paths(1)[0].write_text('{"trial": 1}')            # missing keys: corrupt, not mismatch
+    store.paths(1)[1].write_bytes(store.paths(0)[1].read_bytes())
+    caplog.clear()
+    assert store.done(lambda i: {"seed": 2}, 2) == {}
+    said = [r.getMessage() for r in caplog.records]
+    assert any("000000.npz is corrupt" in m for m in said), said
+    assert any("000001.json is corrupt (no key 'success')" in m for m in said), said
+
+
+def test_strict_json_and_finite_rows(tmp_path):
+    with pytest.raises(ValueError, match="JSON"):
+        res.atomic_write_json(tmp_path / "a.json", {"x": float("inf")})
+    assert not list(tmp_path.iterdir())
+    store = res.TrialStore(tmp_path)
+    with pytest.raises(RuntimeError, match="final_distance=nan is not finite"):
+        store.write(0, {**ROW, "final_distance": float("nan")}, {"x": np.arange(3.0)})
+    (tmp_path / "b.json").write_text('{"x": NaN}')
+    with pytest.raises(ValueError, match="strict JSON"):
+        res.loads((tmp_path / "b.json").read_text())
+
+
+def test_only_stale_temporaries_are_removed(tmp_path):
+    trials = tmp_path / "trials"
+    trials.mkdir()
+    child = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    try:
+        dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                              capture_output=True, text=True).stdout.strip()
+        live = trials / f".000003.npz.{child.pid}.abcd0123.tmp"
+        stale = trials / f".000004.npz.{dead}.abcd0123.tmp"
+        old = trials / ".000005.npz.123.tmp"               # the old naming: no owner
+        for f in (live, stale, old):
+            f.write_bytes(b"partial")
+        res.TrialStore(tmp_path)
+        assert live.exists() and not stale.exists() and not old.exists()
+    finally:
+        child.kill()
+        child.wait()
 
 
 def test_flatten_nested_config():

@@ -9,19 +9,9 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from mbnav.checks import check_real, fail
+from mbnav.checks import check_kappa, fail
 
-
-def check_kappa(kappa, n_kc: int) -> tuple[float, int]:
-    """Check κ ∈ (0, 1) and that k = round(κ·n_kc) ≥ 1; return (κ, k)."""
-    kappa = check_real("kappa", kappa, 0.0, 1.0)
-    k = round(kappa * n_kc)
-    if k < 1:
-        raise fail("kappa", kappa, f"large enough that round(kappa*n_kc) >= 1 (n_kc={n_kc}, "
-                   f"so kappa > {0.5 / n_kc:.3g})")
-    if k > n_kc:  # cannot happen for kappa < 1, kept for clarity
-        raise fail("kappa", kappa, f"at most 1 (n_kc={n_kc})")
-    return kappa, k
+__all__ = ["as_codes", "as_pixels", "check_kappa"]   # check_kappa lives in mbnav.checks
 
 
 def _to_numpy(x, name: str) -> np.ndarray:

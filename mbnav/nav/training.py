@@ -8,23 +8,27 @@ floor, or whose footprint leaves the world, raises ValueError.
 
 Training is deterministic, so with ``cache_dir`` the result is stored in
 ``cache_dir/training_<key>.npz`` keyed by a SHA-256 of the simulation settings, the route, the
-vision settings and Δ; the file is written atomically (temporary file + ``os.replace``).
+vision settings and Δ; the file is written atomically (:mod:`mbnav.io`), and one that does not
+read back whole (truncated, corrupt) is said on the log and rebuilt.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
+import logging
 import os
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from mbnav.io import atomic_save_npz, load_npz
 from mbnav.nav.route import Route
 from mbnav.nav.vision import Vision
 
 CACHE_VERSION = 1
+log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -91,13 +95,15 @@ def train(sim, route: Route, vision: Vision, snapshot_interval: float = 0.5,
     if cache_dir is not None:
         path = Path(cache_dir) / f"training_{cache_key(sim, route, vision, snapshot_interval)}.npz"
         if path.exists():
-            with np.load(path) as f:
+            try:
+                f = load_npz(path)
                 return Training(route, f["views"], f["snapshot_poses"], f["path"])
+            except (ValueError, KeyError) as err:   # truncated, corrupt or foreign file
+                log.warning("training cache %s is unreadable (%s); rebuilding it", path,
+                            str(err).splitlines()[0] if str(err) else type(err).__name__)
     views, poses, trail = _drive(sim, route, vision, int(round(every)))
     if path is not None:
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp")
-        with open(tmp, "wb") as f:
-            np.savez(f, views=views, snapshot_poses=poses, path=trail)
-        os.replace(tmp, path)
+        atomic_save_npz(path, {"views": views, "snapshot_poses": poses, "path": trail},
+                        compressed=False)
     return Training(route, views, poses, trail)

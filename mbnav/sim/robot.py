@@ -27,11 +27,12 @@ from __future__ import annotations
 
 import hashlib
 import math
-import os
 import tempfile
 from pathlib import Path
 
 import pybullet as p
+
+from mbnav.io import atomic_write_bytes
 
 BASE_HEIGHT = 0.30
 BASE_CLEARANCE = 0.03
@@ -101,9 +102,7 @@ def urdf_path(**kwargs) -> str:
     folder.mkdir(exist_ok=True)
     path = folder / f"freight_{digest}.urdf"
     if not path.exists():
-        tmp = folder / f".{digest}.{os.getpid()}.tmp"
-        tmp.write_text(text)
-        os.replace(tmp, path)
+        atomic_write_bytes(path, text.encode())
     return str(path)
 
 
