@@ -2,8 +2,8 @@
 
     python benchmarks/bench_models.py [--n-kc 1000 32000] [--repeats 7]
 
-Prints encode / novelty / step times for FlyHash, LSH and perfect memory, then the two targets of
-issue 2, measured in the same run: FlyHash encoding of a batch of 2 at N_KC = 32,000, κ = 0.05 at
+Prints encode / novelty / step times for FlyHash, LSH and perfect memory, then the two speed
+targets, measured in the same run: FlyHash encoding of a batch of 2 at N_KC = 32,000, κ = 0.05 at
 least 10× faster than LSH; novelty over 25 stored 32,000-bit items at most 100 µs per query.
 """
 

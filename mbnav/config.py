@@ -68,6 +68,7 @@ class WorldConfig:
 @dataclass
 class RouteConfig:
     name: str = "paper"
+    train_name: str | None = None  # route whose views are learned; None: ``name`` (see run.py)
 
 
 # --- plain sections (keys = constructor / function arguments) ---------------------------------

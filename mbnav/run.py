@@ -14,6 +14,7 @@ thin Hydra entry point over :func:`run`; :func:`cli` turns bad input into one li
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import os
 import sys
@@ -51,8 +52,20 @@ def _sized(group: DictConfig, name: str, sizes: dict[str, Any]) -> Any:
         raise
 
 
+def compose(overrides: list[str] | tuple[str, ...] = ()) -> DictConfig:
+    """The app's config (conf/config.yaml) with ``overrides`` as typed on the command line,
+    outside a Hydra job: for scripts, benchmarks and the fitness check, e.g.
+    ``build_model(compose(["encoder=lsh", "encoder.n_kc=4000"]), 726, seed=0)``."""
+    from hydra import compose as _compose
+    from hydra import initialize_config_dir
+
+    with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
+        return _compose(config_name="config", overrides=list(overrides))
+
+
 def build_model(cfg: DictConfig, n_pn: int, seed: int):
-    """MushroomBody(encoder, readout) with ``n_pn`` PNs and encoder seed ``seed``."""
+    """MushroomBody(encoder, readout) with ``n_pn`` PNs and encoder seed ``seed``: the one model
+    factory of the app, the controls, the fitness check and the benchmarks."""
     from mbnav.models import MushroomBody
 
     encoder = _sized(cfg.encoder, "encoder", {"n_pn": n_pn, "seed": seed})
@@ -116,6 +129,23 @@ def _write_world_and_training(run_dir: Path, sim, route, training) -> None:
         "snapshot_poses": np.asarray(training.snapshot_poses), "views": np.asarray(training.views)})
 
 
+def _training(cfg: DictConfig, sim, route, vision, v_train: float):
+    """Training along ``route``; with ``route.train_name`` set, the views are those of that other
+    route (driven at its own speed, or ``trial.v_train``) while the start, the path and the end
+    that trials are scored against stay ``route``'s: the "memory of another route" control."""
+    from mbnav.nav import get_route, train
+
+    kw = dict(snapshot_interval=cfg.trial.snapshot_interval, cache_dir=_cache_dir(cfg))
+    training = train(sim, route, vision, **kw)
+    other = cfg.route.get("train_name")
+    if other is None or other == route.name:
+        return training
+    learned = get_route(other)
+    if cfg.trial.v_train is not None:
+        learned = learned.scaled(v_train)
+    return dataclasses.replace(training, views=train(sim, learned, vision, **kw).views)
+
+
 def _output_dir() -> Path:
     if not HydraConfig.initialized():
         raise ValueError("run_dir=None is invalid: must be a folder when run() is called "
@@ -143,7 +173,7 @@ def run(cfg: DictConfig, run_dir: str | Path | None = None) -> dict:
     import torch
 
     from mbnav.analysis import save_run_figures, wilson_interval
-    from mbnav.nav import Noise, Vision, get_route, train
+    from mbnav.nav import ROUTES, Noise, Vision, get_route
 
     run_dir = _writable(Path(run_dir) if run_dir is not None else _output_dir())
     torch.set_num_threads(cfg.threads)
@@ -151,6 +181,9 @@ def run(cfg: DictConfig, run_dir: str | Path | None = None) -> dict:
     n_pn = int(cfg.vision.size * cfg.vision.field_width)
     probe = build_model(cfg, n_pn, cfg.seed)             # bad model settings fail before training
     route = get_route(cfg.route.name)
+    if cfg.route.get("train_name") not in (None, *ROUTES):
+        raise ValueError(f"route.train_name={cfg.route.train_name!r} is invalid: must be null "
+                         f"or one of {sorted(ROUTES)}")
     v_train = float(cfg.trial.v_train) if cfg.trial.v_train is not None else route.speed()
     route = route.scaled(v_train)
     v_test = float(cfg.trial.v_test) if cfg.trial.v_test is not None else 0.4 * v_train
@@ -160,8 +193,7 @@ def run(cfg: DictConfig, run_dir: str | Path | None = None) -> dict:
     rows = store.done(params_of, cfg.trials)
     sim = build_sim(cfg)
     try:
-        training = train(sim, route, vision, snapshot_interval=cfg.trial.snapshot_interval,
-                         cache_dir=_cache_dir(cfg))
+        training = _training(cfg, sim, route, vision, v_train)
         _write_world_and_training(run_dir, sim, route, training)
         todo = [i for i in range(cfg.trials) if i not in rows]
         if rows:
@@ -211,6 +243,10 @@ def _title(run_dir: Path) -> str:
     return f"{name}  →  {run_dir}"
 
 
+#: Keys that tell the rows of a sweep's table apart when they vary (the controls' conditions).
+_TABLE_KEYS = ("readout.learning_rate", "route.name", "route.train_name", "steering.alpha")
+
+
 class SweepTable(Callback):
     """Hydra callback (``hydra.callbacks`` in conf/config.yaml): after a multirun, print one
     success table over every run folder in ``hydra.sweep.dir`` (mbnav.analysis)."""
@@ -224,6 +260,7 @@ class SweepTable(Callback):
         except ValueError:       # nothing finished
             return
         by = [c for c in ("model", "encoder.n_kc") if c in df.columns]
+        by += [c for c in _TABLE_KEYS if c in df.columns and df[c].nunique(dropna=False) > 1]
         table = success_table(df, by=by)
         if "encoder.n_kc" in table:       # NaN for perfect memory made it float
             table["encoder.n_kc"] = table["encoder.n_kc"].astype("Int64")

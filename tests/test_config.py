@@ -33,7 +33,7 @@ def test_group_options_are_the_documented_ones():
             for g in ("encoder", "readout", "world", "experiment")}
     assert opts == {"encoder": ["flyhash", "lsh", "perfect"], "readout": ["mbon", "memory"],
                     "world": ["apartment"],
-                    "experiment": ["memory_vs_mbon", "paper_fig3", "smoke"]}
+                    "experiment": ["controls", "memory_vs_mbon", "paper_fig3", "smoke"]}
     assert "paper" in ROUTE_OPTIONS and len(ROUTE_OPTIONS) >= 2
     for name in ROUTE_OPTIONS:                  # every route option names a real route
         assert make([f"route={name}"]).route.name in ROUTES

@@ -101,7 +101,7 @@ def timing_table(n_pn: int = 726, n_kcs: list[int] = (1000, 4000), kappa: float 
     (a control step's model work), per model and N_KC, on one torch thread.
 
     Builds real models through ``mbnav.benchmarking.measure`` (imported lazily: it needs torch),
-    the models engineer's timing function, so the notebook and ``benchmarks/`` agree.
+    the timing function of ``benchmarks/bench_models.py``, so the notebook and the benchmark agree.
     """
     from mbnav.benchmarking import measure
 

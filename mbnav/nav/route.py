@@ -15,11 +15,10 @@ turn between snapshots), 12.0 s, 25 views. Start and end are 3.56 m apart and th
 out the straight line. A blind robot (ω = 0) drives straight west into the wardrobe and stays
 2.4-2.5 m from the end, outside the 2 m success radius.
 
-Why this shape (measured with noisy perfect-memory trials, scripts/issue3_experiment.py and
-docs/issue3_experiment.md): with a tight turn (radius 0.55-0.65 m) that starts inside the doorway,
-the lateralised steering lags in the turn and cuts the corner into the door jamb, and perfect
-memory succeeds in only ~45% of noisy trials; the gentle turn that starts before the door gives
-~100%.
+Why this shape (measured with noisy perfect-memory trials; docs/history/controls.md): with a
+tight turn (radius 0.55-0.65 m) that starts inside the doorway, the lateralised steering lags in
+the turn and cuts the corner into the door jamb, and perfect memory succeeds in only ~45% of
+noisy trials; the gentle turn that starts before the door gives ~100%.
 
 ``ROUTES["living"]``: a second route in the living room (start (−1.10, 0.30) heading south, 1.2 m
 south, 90° left turn of radius 0.5 m, 1.2 m east), used as the "memory of a different route"

@@ -1,6 +1,6 @@
 """The apartment world: Rs_int's floor plan rebuilt from axis-aligned boxes.
 
-Rooms (inner wall faces, metres; Rs_int's coordinates, see docs/issue3_experiment.md):
+Rooms (inner wall faces, metres; Rs_int's coordinates, see docs/controls.md):
 
 ============  ==================  ==================
 room          x                   y
@@ -14,8 +14,8 @@ study         [-4.02, -2.13]      [-4.12, -2.08]
 ============  ==================  ==================
 
 Interior walls run along x = -2.08 and y = 1.54 (and y = -2.03, x = 0.49) with doorways; the bedroom
-doorway spans y in [0.45, 1.45]. Visual statistics follow the prototype that worked (REFERENCE.md):
-light-grey walls (0.75 +- 0.05), a dark ceiling (0.3, so the wall tops
+doorway spans y in [0.45, 1.45]. Visual statistics follow an earlier prototype world in which
+route following worked: light-grey walls (0.75 +- 0.05), a dark ceiling (0.3, so the wall tops
 draw a skyline), six bright 1.1 x 1.2 m windows on the outer walls, ten
 near-black (0.08) or near-white (0.95) pictures of 0.4-1.0 m hung at 1.0-1.7 m, dark furniture
 (0.05-0.25) for sofa, TV cabinet, counters, shelves, wardrobe and cabinets, light bed, fridge and
