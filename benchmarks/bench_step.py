@@ -29,8 +29,9 @@ import numpy as np
 import pybullet as p
 import torch
 
-from mbnav.models import LSH, FlyHash, MushroomBody, PerfectMemory, StoredMemory
+from mbnav.models import MushroomBody
 from mbnav.nav import Vision, get_route, run_trial, train
+from mbnav.run import build_model, compose
 from mbnav.sim import Simulation, make_world
 from mbnav.sim.build import build
 from mbnav.sim.camera import Camera
@@ -115,12 +116,12 @@ class _TimedModel:
 
 
 def _models(n_kc: int) -> dict:
-    return {
-        "perfect memory": MushroomBody(PerfectMemory(726), StoredMemory()),
-        f"FlyHash κ=0.05 N={n_kc}": MushroomBody(FlyHash(726, n_kc, kappa=0.05), StoredMemory()),
-        f"FlyHash κ=0.1 N={n_kc}": MushroomBody(FlyHash(726, n_kc, kappa=0.1), StoredMemory()),
-        f"LSH N={n_kc}": MushroomBody(LSH(726, n_kc), StoredMemory()),
-    }
+    n = f"encoder.n_kc={n_kc}"
+    models = {"perfect memory": ["encoder=perfect"],
+              f"FlyHash κ=0.05 N={n_kc}": ["encoder=flyhash", "encoder.kappa=0.05", n],
+              f"FlyHash κ=0.1 N={n_kc}": ["encoder=flyhash", "encoder.kappa=0.1", n],
+              f"LSH N={n_kc}": ["encoder=lsh", n]}
+    return {name: build_model(compose(o), 726, seed=0) for name, o in models.items()}
 
 
 def time_trial(sim, training, vision, model) -> dict:

@@ -52,17 +52,17 @@ def time_calls(fns: dict, repeats: int = 7, number: int = 20) -> dict:
 
 
 def _models(n_pn: int, n_kc: int, kappa: float, seed: int):
-    from mbnav.models import LSH, MBON, FlyHash, PerfectMemory, StoredMemory
+    """(name, encoder, readout) per timed model, built by ``mbnav.run.build_model``; the two
+    FlyHash models share one encoder (timed once)."""
+    from mbnav.run import build_model, compose
 
-    fh = FlyHash(n_pn, n_kc, kappa=kappa, seed=seed)
-    lsh = LSH(n_pn, n_kc, seed=seed)
-    pm = PerfectMemory(n_pn)
-    return [
-        (f"flyhash k={kappa:g}", fh, StoredMemory()),
-        (f"flyhash k={kappa:g} + MBON", fh, MBON(n_kc)),
-        ("lsh", lsh, StoredMemory()),
-        ("perfect memory (euclidean)", pm, StoredMemory()),
-    ]
+    fh = ["encoder=flyhash", f"encoder.n_kc={n_kc}", f"encoder.kappa={kappa}"]
+    specs = {f"flyhash k={kappa:g}": fh, f"flyhash k={kappa:g} + MBON": [*fh, "readout=mbon"],
+             "lsh": ["encoder=lsh", f"encoder.n_kc={n_kc}"],
+             "perfect memory (euclidean)": ["encoder=perfect"]}
+    mbs = {name: build_model(compose(o), n_pn, seed) for name, o in specs.items()}
+    mbs[f"flyhash k={kappa:g} + MBON"].encoder = mbs[f"flyhash k={kappa:g}"].encoder
+    return [(name, mb.encoder, mb.readout) for name, mb in mbs.items()]
 
 
 def measure(n_kc: int, *, n_pn: int = 726, kappa: float = 0.05, batch: int = 2,

@@ -89,7 +89,7 @@ def test_summary_applies_targets():
     assert F._merge_counts(["sofa×2, bed×1", "bed×3", ""]) == "bed×4, sofa×2"
 
 
-@pytest.mark.parametrize("kw, name", [({"trials": 0}, "trials"), ({"workers": 3}, "workers"),
+@pytest.mark.parametrize("kw, name", [({"trials": 0}, "trials"), ({"workers": 0}, "workers"),
                                       ({"world_seeds": []}, "world_seeds"),
                                       ({"controllers": ["pm_foo"]}, "controllers")])
 def test_fitness_bad_arguments(kw, name):

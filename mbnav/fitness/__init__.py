@@ -67,6 +67,8 @@ from mbnav.fitness.cells import (
     METRICS,
     OFFSETS_DEG,
     flyhash,
+    learned,
+    model_config,
     perfect_memory,
     run_cell,
 )
@@ -102,7 +104,8 @@ from mbnav.fitness.tables import (
 __all__ = [
     "CELL_COLUMNS", "CONTROLLERS", "DEFAULT_NOISE", "METRICS", "OFFSETS_DEG", "SNAPSHOT_INTERVAL",
     "TARGETS", "_merge_counts", "_pose_indices", "between_snapshots", "cell_table", "check_routes",
-    "familiarity_scores", "fitness", "flyhash", "format_cells", "format_summary", "main",
+    "familiarity_scores", "fitness", "flyhash", "format_cells", "format_summary", "learned", "main",
+    "model_config",
     "perfect_memory", "plot_familiarity", "plot_steering", "plot_trajectories", "plot_views",
     "resolve_route", "route_label", "route_steering", "run_cell", "save_figures", "signal_score",
     "signal_slope", "summary_table", "turn_gain",

@@ -30,14 +30,14 @@ def main(argv=None) -> pd.DataFrame:
     ap.add_argument("--familiarity-poses", type=int, default=3, help="0 skips the diagnostic")
     ap.add_argument("--n-kc", type=int, default=16000)
     ap.add_argument("--kappa", type=float, default=0.5)
-    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--workers", type=int, default=None, help="processes (default: every core)")
     ap.add_argument("--controllers", nargs="+", default=list(CONTROLLERS), choices=CONTROLLERS)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", default=None, help="folder for tables and figures")
     a = ap.parse_args(argv)
     try:  # bad input gets one line; errors in the run itself keep their traceback
-        if not 1 <= a.workers <= 2:
-            raise ValueError(f"--workers={a.workers} is invalid: must be 1 or 2")
+        if a.workers is not None and a.workers < 1:
+            raise ValueError(f"--workers={a.workers} is invalid: must be >= 1")
         check_routes(a.routes, a.world, a.world_seeds)
     except ValueError as e:
         ap.error(str(e))

@@ -19,35 +19,50 @@ from mbnav.fitness.scores import SNAPSHOT_INTERVAL, _pose_indices, between_snaps
 METRICS = ("euclidean", "l1", "cosine")
 CONTROLLERS = ("pm_euclidean", "pm_l1", "pm_cosine", "blind", "flyhash")
 OFFSETS_DEG = tuple(range(-90, 91, 5))
-# start-pose noise of the trials (mbnav.nav.Noise fields), as conf/config.yaml: 5 cm and 2°
-DEFAULT_NOISE = {"start_pose": 0.05, "start_heading": math.radians(2.0)}
+# Trial noise as ``noise.*`` of the app's config (conf/config.yaml), overridden: start pose 5 cm
+# and exactly 2° as there, but no ω noise, so that a cell's outcome depends on the world alone.
+DEFAULT_NOISE = {"start_pose": 0.05, "start_heading": math.radians(2.0), "motor": 0.0}
+
+
+def model_config(model: str, *, n_kc: int = 16000, kappa: float = 0.5, seed: int = 0,
+                 world: str = "apartment", noise: dict | None = None):
+    """The app's config (``mbnav.run.compose``) of one fitness model: ``pm_<metric>`` (perfect
+    memory, stored views compared by that metric) or ``flyhash`` (stored hashes, Hamming), with
+    the cell's world, seed and trial ``noise`` (``noise.*`` keys over DEFAULT_NOISE)."""
+    from mbnav.run import compose
+
+    if model.startswith("pm_") and model[3:] in METRICS:
+        parts = ["encoder=perfect", f"readout.metric={model[3:]}"]
+    elif model == "flyhash":
+        parts = ["encoder=flyhash", f"encoder.n_kc={n_kc}", f"encoder.kappa={kappa}",
+                 "readout.metric=hamming"]
+    else:
+        raise ValueError(f"model={model!r} is invalid: must be flyhash or pm_<{'|'.join(METRICS)}>")
+    noise = {**DEFAULT_NOISE, **(noise or {})}
+    return compose([*parts, f"seed={seed}", f"world.name={world}",
+                    *(f"noise.{k}={float(v)!r}" for k, v in noise.items())])
+
+
+def learned(cfg, views, seed: int):
+    """``mbnav.run.build_model(cfg, n_pn, seed)`` after learning ``views`` (N, n_pn)."""
+    import torch
+
+    from mbnav.run import build_model
+
+    x = torch.as_tensor(np.asarray(views))
+    mb = build_model(cfg, x.shape[1], seed)
+    mb.learn(x)
+    return mb
 
 
 def perfect_memory(views, metric: str):
     """Perfect memory (the pixels themselves) storing ``views`` (N, n_pn), compared by metric."""
-    from mbnav.models import MushroomBody, PerfectMemory, StoredMemory
-
-    x = _as_tensor(views)
-    mb = MushroomBody(PerfectMemory(x.shape[1]), StoredMemory(metric=metric))
-    mb.learn(x)
-    return mb
+    return learned(model_config(f"pm_{metric}"), views, 0)
 
 
 def flyhash(views, n_kc: int, kappa: float, seed: int):
     """FlyHash (W seeded by ``seed``) with stored hashes and Hamming distance, storing ``views``."""
-    from mbnav.models import FlyHash, MushroomBody, StoredMemory
-
-    x = _as_tensor(views)
-    mb = MushroomBody(FlyHash(x.shape[1], n_kc, kappa=kappa, seed=seed),
-                      StoredMemory(metric="hamming"))
-    mb.learn(x)
-    return mb
-
-
-def _as_tensor(views):
-    import torch
-
-    return torch.as_tensor(np.asarray(views))
+    return learned(model_config("flyhash", n_kc=n_kc, kappa=kappa), views, seed)
 
 
 def _trial_rows(job, sim, training, vision, pms, v_test: float) -> tuple[list, dict]:
@@ -55,10 +70,10 @@ def _trial_rows(job, sim, training, vision, pms, v_test: float) -> tuple[list, d
     Returns the summary rows and, per controller, the (T, 2) paths of its trials."""
     from mbnav.nav.trial import Noise, run_trial
 
-    ctrls = job["controllers"]
+    ctrls, cfgs = job["controllers"], job["configs"]
     rows, paths = [], {c: [] for c in ctrls}
     for t in range(job["trials"]):
-        fh = (flyhash(training.views, job["n_kc"], job["kappa"], seed=t)
+        fh = (learned(cfgs["flyhash"], training.views, cfgs["flyhash"].seed + t)
               if "flyhash" in ctrls else None)
         for ctrl in ctrls:
             model = fh if ctrl == "flyhash" else pms["pm_euclidean" if ctrl == "blind" else ctrl]
@@ -66,13 +81,18 @@ def _trial_rows(job, sim, training, vision, pms, v_test: float) -> tuple[list, d
             res = run_trial(sim, model, training, vision=vision, v_test=v_test,
                             alpha=0.0 if ctrl == "blind" else job["alpha"],
                             duration=job["duration"], success_radius=job["success_radius"],
-                            noise=Noise(**job["noise"]), rng=rng)
+                            noise=Noise(**cfgs[_config_of(ctrl)].noise), rng=rng)
             hit = res.collisions[0] if res.collisions else (math.nan, "")
             rows.append({"world_seed": job["world_seed"], "route": job["label"],
                          "controller": ctrl, "trial": t, **res.summary(),
                          "first_contact": hit[1], "first_contact_t": hit[0]})
             paths[ctrl].append(np.stack([res.x, res.y], axis=1).astype(np.float32))
     return rows, paths
+
+
+def _config_of(controller: str) -> str:
+    """The model config a controller drives with (blind: Euclidean perfect memory, α = 0)."""
+    return "pm_euclidean" if controller == "blind" else controller
 
 
 def _familiarity(job, sim, training, vision, models) -> dict:
@@ -104,22 +124,25 @@ def run_cell(job: dict) -> dict:
 
     from mbnav.nav.training import train
     from mbnav.nav.vision import Vision
-    from mbnav.sim import Simulation
+    from mbnav.run import build_sim
 
     torch.set_num_threads(1)
     t0 = time.perf_counter()
-    with Simulation(job["world_seed"], world=job["world"]) as sim:
+    cfgs = job["configs"]
+    base = cfgs["pm_euclidean"].copy()
+    base.world.seed = job["world_seed"]
+    with build_sim(base) as sim:
         route = resolve_route(job["route"], sim.world, job["v_train"])
-        vision = Vision()
+        vision = Vision(**base.vision)
         training = train(sim, route, vision, snapshot_interval=SNAPSHOT_INTERVAL)
-        pms = {f"pm_{m}": perfect_memory(training.views, m) for m in METRICS}
+        pms = {f"pm_{m}": learned(cfgs[f"pm_{m}"], training.views, base.seed) for m in METRICS}
         v_train = max(abs(c[0]) for c in route.commands)
         v_test = job["v_test"] or 0.4 * v_train
         job = {**job, "v_ratio": v_test / v_train}
         rows, paths = _trial_rows(job, sim, training, vision, pms, v_test)
         models = dict(pms)
         if "flyhash" in job["controllers"]:
-            models["flyhash"] = flyhash(training.views, job["n_kc"], job["kappa"], seed=0)
+            models["flyhash"] = learned(cfgs["flyhash"], training.views, cfgs["flyhash"].seed)
         fam = _familiarity(job, sim, training, vision, models)
         idx = _pose_indices(len(training.snapshot_poses), job["n_views"])
         poses = np.asarray(training.snapshot_poses)[idx]

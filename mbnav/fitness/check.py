@@ -1,19 +1,27 @@
 """The fitness check itself: validate the arguments, describe one job per world seed × route, run
-them (inline or in a spawn process pool), and print and write the tables and figures."""
+them (``mbnav.parallel.map_jobs``: inline or on spawned workers), and print and write the tables
+and figures. Every model, the simulation, the vision pipeline and the trial noise come from the
+app's config (``mbnav.fitness.cells.model_config``, ``mbnav.run.build_model``)."""
 
 from __future__ import annotations
 
 import time
-from concurrent.futures import ProcessPoolExecutor
-from multiprocessing import get_context
 from pathlib import Path
 
 import pandas as pd
 
-from mbnav.fitness.cells import CONTROLLERS, DEFAULT_NOISE, OFFSETS_DEG, run_cell
+from mbnav.fitness.cells import (
+    CONTROLLERS,
+    METRICS,
+    OFFSETS_DEG,
+    _config_of,
+    model_config,
+    run_cell,
+)
 from mbnav.fitness.figures import save_figures
 from mbnav.fitness.routes import check_routes, route_label
 from mbnav.fitness.tables import cell_table, format_cells, format_summary, summary_table
+from mbnav.parallel import default_workers, map_jobs
 
 
 def fitness(world_seeds=(0, 1, 2, 3, 4), routes=("paper", "dining_sofa"), trials: int = 10,
@@ -22,7 +30,7 @@ def fitness(world_seeds=(0, 1, 2, 3, 4), routes=("paper", "dining_sofa"), trials
             alpha: float = 1.0, duration: float | None = None, success_radius: float = 2.0,
             noise: dict | None = None, n_kc: int = 16000, kappa: float = 0.5,
             familiarity_poses: int = 3, offsets_deg=OFFSETS_DEG, n_views: int = 8,
-            workers: int = 2, seed: int = 0, out: str | Path | None = None,
+            workers: int | None = None, seed: int = 0, out: str | Path | None = None,
             controllers=CONTROLLERS,
             verbose: bool = True) -> pd.DataFrame:
     """Run the fitness check; returns ``cell_table`` (one row per seed × route × controller).
@@ -34,15 +42,19 @@ def fitness(world_seeds=(0, 1, 2, 3, 4), routes=("paper", "dining_sofa"), trials
         v_train: speed for planned routes (default: the paper route's).  v_test: test speed
             (default 0.4 × the route's training speed, as the paper's 0.2 / 0.5).
         alpha: steering gain (blind control: 0).  duration: trial length (None: run_trial's).
-        success_radius: final distance (m) counted as success.  noise: ``Noise(**noise)``.
-        n_kc, kappa: FlyHash size and sparsity.  workers: processes (1 runs inline; at most 2).
+        success_radius: final distance (m) counted as success.  noise: ``noise.*`` values over
+            ``DEFAULT_NOISE`` (the app's start-pose noise, no ω noise).
+        n_kc, kappa: FlyHash size and sparsity.  seed: the FlyHash W of trial t is drawn from
+            encoder seed ``seed + t`` (as in ``mbnav.run``), its start noise from
+            ``default_rng([seed, world_seed, t])`` (shared by the controllers).
+        workers: processes (None: every core; 1 runs inline).
         out: folder for cells.csv, trials.csv, summary.csv/.md and figures (None: nothing written).
         controllers: a subset of CONTROLLERS to run (quick looks, e.g. pm_euclidean and blind).
     """
     if not (isinstance(trials, int) and trials >= 1):
         raise ValueError(f"trials={trials!r} is invalid: must be an integer >= 1")
-    if not (isinstance(workers, int) and 1 <= workers <= 2):
-        raise ValueError(f"workers={workers!r} is invalid: must be 1 or 2")
+    if workers is not None and not (isinstance(workers, int) and workers >= 1):
+        raise ValueError(f"workers={workers!r} is invalid: must be an integer >= 1, or None")
     if not list(world_seeds) or not list(routes):
         raise ValueError(f"world_seeds={world_seeds!r}, routes={routes!r} are invalid: "
                          "must both be non-empty")
@@ -52,13 +64,12 @@ def fitness(world_seeds=(0, 1, 2, 3, 4), routes=("paper", "dining_sofa"), trials
                          f"subset of {list(CONTROLLERS)}")
     check_routes(routes, world, world_seeds, v_train)
     kw = dict(locals())
-    jobs = [_job(ws, r, kw) for ws in world_seeds for r in routes]
+    configs = {m: model_config(m, n_kc=n_kc, kappa=kappa, seed=seed, world=world, noise=noise)
+               for m in {*(f"pm_{k}" for k in METRICS), *map(_config_of, controllers)}}
+    jobs = [_job(ws, r, kw, configs) for ws in world_seeds for r in routes]
     t0 = time.perf_counter()
-    if workers == 1 or len(jobs) == 1:
-        results = [run_cell(j) for j in jobs]
-    else:
-        with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as ex:
-            results = list(ex.map(run_cell, jobs))
+    workers = default_workers() if workers is None else workers
+    results = map_jobs(run_cell, jobs, workers)
     cells = cell_table(results)
     summary = summary_table(cells)
     if verbose:
@@ -70,14 +81,14 @@ def fitness(world_seeds=(0, 1, 2, 3, 4), routes=("paper", "dining_sofa"), trials
     return cells
 
 
-def _job(world_seed, route, kw: dict) -> dict:
-    """The picklable description of one cell for ``run_cell``."""
+def _job(world_seed, route, kw: dict, configs: dict) -> dict:
+    """The picklable description of one cell for ``run_cell``; ``configs``: the app configs of
+    the cell's models (``model_config``) by name."""
     job = {k: kw[k] for k in ("world", "trials", "v_train", "alpha", "duration", "success_radius",
-                              "n_kc", "kappa", "familiarity_poses", "n_views", "seed")}
+                              "familiarity_poses", "n_views", "seed")}
     job.update(world_seed=int(world_seed), route=route, label=route_label(route),
                offsets_deg=tuple(kw["offsets_deg"]), controllers=tuple(kw["controllers"]),
-               noise=dict(DEFAULT_NOISE if kw["noise"] is None else kw["noise"]),
-               v_test=kw["v_test"])
+               configs=configs, v_test=kw["v_test"])
     return job
 
 
