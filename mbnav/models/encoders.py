@@ -18,7 +18,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from mbnav.checks import check_int, check_real, fail
+from mbnav.checks import check_int, check_real
 from mbnav.models._validate import as_pixels, check_kappa
 from mbnav.models.kwta import kwta, tie_priority
 from mbnav.models.projections import DenseGaussianProjection, SparseBinaryProjection
@@ -153,10 +153,3 @@ class PerfectMemory(nn.Module):
 
     def extra_repr(self) -> str:
         return f"n_pn={self.n_pn}"
-
-
-def check_encoder(encoder) -> None:
-    """Raise ValueError unless ``encoder`` has the encoder interface (n_pn, n_out, binary)."""
-    for attr in ("n_pn", "n_out", "binary"):
-        if not hasattr(encoder, attr):
-            raise fail("encoder", type(encoder).__name__, f"an encoder with .{attr}")

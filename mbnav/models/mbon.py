@@ -22,8 +22,10 @@ import numpy as np
 import torch
 from torch import nn
 
+from mbnav import theory
 from mbnav.checks import check_int, check_real, fail
 from mbnav.models._validate import as_codes
+from mbnav.models.protocols import require_learned
 
 
 class MBON(nn.Module):
@@ -63,8 +65,7 @@ class MBON(nn.Module):
 
     def novelty(self, codes) -> torch.Tensor:
         """d = Σ_j w_j·y_j for each code: (B,) float32 (0-d for a 1-D code)."""
-        if self.n_learned == 0:
-            raise fail("n_learned", 0, ">= 1: learn something before asking for novelty")
+        require_learned(self.n_learned)
         arr, was_1d = as_codes(codes, self.n_kc, binary=True)
         d = torch.from_numpy(arr).to(torch.float32) @ self.weights  # (B,)
         return d[0] if was_1d else d
@@ -72,6 +73,19 @@ class MBON(nn.Module):
     def size_bits(self) -> int:
         """N_KC bits at η = 1 (binary weights), else 32·N_KC (float32 weights)."""
         return self.n_kc * (1 if self.learning_rate == 1.0 else 32)
+
+    def check_encoder(self, encoder) -> None:
+        """The MBON reads binary codes of width ``n_kc`` (the Readout protocol)."""
+        if not encoder.binary:
+            raise fail("encoder", type(encoder).__name__,
+                       "a binary encoder (FlyHash or LSH) when readout is an MBON")
+        if self.n_kc != encoder.n_out:
+            raise fail("readout.n_kc", self.n_kc, f"equal to encoder.n_out={encoder.n_out}")
+
+    def entropy_bound_bits(self, encoder) -> float:
+        """The weights' entropy after the views learned (:func:`mbnav.theory.mbon_entropy_bits`)."""
+        return theory.mbon_entropy_bits(self.n_kc, encoder.kappa, self.n_learned,
+                                        self.learning_rate)
 
     def extra_repr(self) -> str:
         return f"n_kc={self.n_kc}, learning_rate={self.learning_rate}, n_learned={self.n_learned}"

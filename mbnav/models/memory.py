@@ -19,6 +19,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from mbnav import theory
 from mbnav.checks import fail
 from mbnav.models._validate import as_codes
 from mbnav.models.distances import (
@@ -28,6 +29,7 @@ from mbnav.models.distances import (
     pack_bits,
     unpack_bits,
 )
+from mbnav.models.protocols import require_learned
 
 
 class StoredMemory(nn.Module):
@@ -77,15 +79,13 @@ class StoredMemory(nn.Module):
     def items(self) -> np.ndarray:
         """All stored items: (M, words) uint64 packed bits, or (M, n) float32."""
         if self._items is None:
-            if not self._chunks:
-                raise fail("n_learned", 0, ">= 1: learn something before asking for novelty")
+            require_learned(len(self._chunks))
             self._items = np.concatenate(self._chunks, axis=0)
             self._chunks = [self._items]
         return self._items
 
     def _check_query(self, codes) -> tuple[np.ndarray, bool]:
-        if self.n_learned == 0:
-            raise fail("n_learned", 0, ">= 1: learn something before asking for novelty")
+        require_learned(self.n_learned)
         return as_codes(codes, self.n, binary=self.binary)
 
     def _distances(self, arr: np.ndarray) -> np.ndarray:
@@ -112,6 +112,19 @@ class StoredMemory(nn.Module):
         if self.n_learned == 0:
             return 0
         return self.n_learned * self.n * (1 if self.binary else 8)
+
+    def check_encoder(self, encoder) -> None:
+        """Hamming distance needs binary codes (the Readout protocol)."""
+        if self.metric == "hamming" and not encoder.binary:
+            raise fail("readout.metric", "hamming", "a real metric (auto, euclidean, l1, cosine) "
+                       f"for the non-binary encoder {type(encoder).__name__}")
+
+    def entropy_bound_bits(self, encoder) -> float:
+        """n_items·N_KC·H(κ) for stored hashes (i.i.d. Bernoulli(κ) bits); the raw size for
+        real codes (no bound claimed)."""
+        if encoder.binary:
+            return self.n_learned * encoder.n_out * theory.entropy(encoder.kappa)
+        return float(self.size_bits())
 
     def extra_repr(self) -> str:
         return f"metric={self.metric!r}, n_learned={self.n_learned}"

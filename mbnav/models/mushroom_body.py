@@ -1,4 +1,8 @@
-"""The mushroom body: an encoder (PN→KC) composed with a readout (stored memory or MBON).
+"""The mushroom body: an encoder (PN→KC) composed with a readout (stored memory, MBON, ...).
+
+Any encoder and readout with the members of :class:`mbnav.models.protocols.Encoder` and
+:class:`~mbnav.models.protocols.Readout` fit; the readout itself checks that it can read the
+encoder's codes (``readout.check_encoder``) and gives its memory's entropy bound.
 
     learn(x):   readout.learn(encoder(x))
     novelty(x): readout.novelty(encoder(x))
@@ -18,33 +22,21 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from mbnav import theory
-from mbnav.checks import fail
-from mbnav.models.encoders import check_encoder
-from mbnav.models.mbon import MBON
-from mbnav.models.memory import StoredMemory
+from mbnav.models.protocols import Encoder, Readout, check_encoder, check_readout, require_learned
 
 
 class MushroomBody(nn.Module):
-    """``MushroomBody(encoder, readout)``.
+    """``MushroomBody(encoder, readout)``: an :class:`Encoder` and a :class:`Readout`.
 
-    An MBON readout needs a binary encoder of the same width (``readout.n_kc == encoder.n_out``).
+    The readout may refuse the encoder (``readout.check_encoder``): an MBON needs a binary
+    encoder of the same width (``readout.n_kc == encoder.n_out``), Hamming distance binary codes.
     """
 
-    def __init__(self, encoder: nn.Module, readout: nn.Module):
+    def __init__(self, encoder: Encoder, readout: Readout):
         super().__init__()
         check_encoder(encoder)
-        if not isinstance(readout, (StoredMemory, MBON)):
-            raise fail("readout", type(readout).__name__, "a StoredMemory or an MBON")
-        if isinstance(readout, MBON):
-            if not encoder.binary:
-                raise fail("encoder", type(encoder).__name__,
-                           "a binary encoder (FlyHash or LSH) when readout is an MBON")
-            if readout.n_kc != encoder.n_out:
-                raise fail("readout.n_kc", readout.n_kc, f"equal to encoder.n_out={encoder.n_out}")
-        if isinstance(readout, StoredMemory) and readout.metric == "hamming" and not encoder.binary:
-            raise fail("readout.metric", "hamming", "a real metric (auto, euclidean, l1, cosine) "
-                       f"for the non-binary encoder {type(encoder).__name__}")
+        check_readout(readout)
+        readout.check_encoder(encoder)
         self.encoder, self.readout = encoder, readout
 
     def encode(self, x) -> torch.Tensor:
@@ -57,8 +49,7 @@ class MushroomBody(nn.Module):
 
     def novelty(self, x) -> torch.Tensor:
         """Novelty of the views x: (B,) float32 (0-d for a single 1-D view)."""
-        if self.readout.n_learned == 0:
-            raise fail("n_learned", 0, ">= 1: learn something before asking for novelty")
+        require_learned(self.readout.n_learned)
         return self.readout.novelty(self.encoder(x))
 
     def reset(self) -> None:
@@ -73,21 +64,14 @@ class MushroomBody(nn.Module):
         """{"weights", "memory", "entropy_bound"} in bits.
 
         weights: the encoder's W as the paper counts it (Table 1: FlyHash N_PN·N_KC, LSH
-        64·N_PN·N_KC, perfect memory 0). memory: ``readout.size_bits()``. entropy_bound: the
-        Shannon bound of the memory under i.i.d. Bernoulli(κ) bits — n_items·N_KC·H(κ) for
-        stored hashes, the MBON weight entropy (:func:`mbnav.theory.mbon_entropy_bits`), and
-        the raw size for pixels (no bound claimed).
+        64·N_PN·N_KC, perfect memory 0). memory: ``readout.size_bits()``. entropy_bound:
+        ``readout.entropy_bound_bits(encoder)``, the Shannon bound of the memory under i.i.d.
+        Bernoulli(κ) bits — n_items·N_KC·H(κ) for stored hashes, the MBON weight entropy
+        (:func:`mbnav.theory.mbon_entropy_bits`), and the raw size for pixels (no bound claimed).
         """
-        enc, ro = self.encoder, self.readout
-        memory = ro.size_bits()
-        weights = enc.weight_bits() if hasattr(enc, "weight_bits") else 0
-        if isinstance(ro, MBON):
-            bound = theory.mbon_entropy_bits(ro.n_kc, enc.kappa, ro.n_learned, ro.learning_rate)
-        elif enc.binary:
-            bound = ro.n_learned * enc.n_out * theory.entropy(enc.kappa)
-        else:
-            bound = float(memory)
-        return {"weights": int(weights), "memory": int(memory), "entropy_bound": float(bound)}
+        return {"weights": int(self.encoder.weight_bits()),
+                "memory": int(self.readout.size_bits()),
+                "entropy_bound": float(self.readout.entropy_bound_bits(self.encoder))}
 
     def extra_repr(self) -> str:
         return f"n_learned={self.n_learned}"
