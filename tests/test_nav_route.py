@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from mbnav.nav import ROUTES, V_TEST, V_TRAIN, Route, get_route, path_metrics
-from mbnav.nav.metrics import project
+from mbnav.nav.geometry import project
 
 
 def test_paper_route_geometry():

@@ -1,11 +1,15 @@
-"""Route planner: A*, shortcutting, pure pursuit, and plan_route on real World geometry."""
+"""Route planning: A* and shortcutting (grid_search), pure pursuit (pursuit), the unicycle step
+(geometry), and plan_route on real World geometry."""
 
 import math
 
 import numpy as np
 import pytest
 
+from mbnav.nav import geometry as GEO
+from mbnav.nav import grid_search as G
 from mbnav.nav import planner as P
+from mbnav.nav import pursuit as U
 from mbnav.sim.world import Box, World
 
 RADIUS = P.ROBOT_RADIUS
@@ -22,7 +26,7 @@ def two_rooms() -> World:
 def test_astar_is_shortest_and_avoids_corners():
     g = np.zeros((5, 5), bool)
     g[1:4, 2] = True  # a vertical bar
-    path = P.astar(g, (2, 0), (2, 4))
+    path = G.astar(g, (2, 0), (2, 4))
     assert path[0] == (2, 0) and path[-1] == (2, 4)
     assert all(not g[c] for c in path)
     steps = [(b[0] - a[0], b[1] - a[1]) for a, b in zip(path, path[1:], strict=False)]
@@ -40,19 +44,19 @@ def test_astar_is_shortest_and_avoids_corners():
 def test_astar_unreachable_returns_none():
     g = np.zeros((4, 4), bool)
     g[:, 2] = True
-    assert P.astar(g, (0, 0), (0, 3)) is None
-    assert P.astar(g, (0, 0), (0, 2)) is None  # goal blocked
+    assert G.astar(g, (0, 0), (0, 3)) is None
+    assert G.astar(g, (0, 0), (0, 2)) is None  # goal blocked
 
 
 def test_shortcut_keeps_endpoints_and_line_of_sight():
     g = np.zeros((20, 20), bool)
     g[5:15, 10] = True
-    cells = P.astar(g, (10, 2), (10, 18))
-    short = P.shortcut(g, cells)
+    cells = G.astar(g, (10, 2), (10, 18))
+    short = G.shortcut(g, cells)
     assert short[0] == cells[0] and short[-1] == cells[-1]
     assert len(short) < len(cells) and len(short) >= 3  # must bend around the wall
-    assert all(P.segment_free(g, a, b) for a, b in zip(short, short[1:], strict=False))
-    assert not P.segment_free(g, (10, 2), (10, 18))
+    assert all(G.segment_free(g, a, b) for a, b in zip(short, short[1:], strict=False))
+    assert not G.segment_free(g, (10, 2), (10, 18))
 
 
 def test_integrate_is_exact_on_a_circle():
@@ -61,21 +65,21 @@ def test_integrate_is_exact_on_a_circle():
     x, y, th = 0.0, 0.0, 0.0
     n = 7
     for _ in range(n):
-        x, y, th = P.integrate(x, y, th, v, v / R, (math.pi * R / 2) / v / n)
+        x, y, th = GEO.integrate(x, y, th, v, v / R, (math.pi * R / 2) / v / n)
     assert (x, y, th) == pytest.approx((R, R, math.pi / 2), abs=1e-9)
 
 
 def test_merge_sums_equal_consecutive_commands():
     cmds = [(0.3, 0.0, 0.1)] * 3 + [(0.3, 0.2, 0.1)] * 2 + [(0.3, 0.0, 0.1)]
-    assert P.merge(cmds) == [(0.3, 0.0, 0.3), (0.3, 0.2, 0.2), (0.3, 0.0, 0.1)]
+    assert U.merge(cmds) == [(0.3, 0.0, 0.3), (0.3, 0.2, 0.2), (0.3, 0.0, 0.1)]
 
 
 def test_pursue_follows_a_square_corner():
     poly = np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 2.0]])
-    cmds = P.pursue(poly, (0.0, 0.0, 0.0), 0.3, 0.1, lookahead=0.4)
-    end = P.replay((0.0, 0.0, 0.0), cmds)[-1]
+    cmds = U.pursue(poly, (0.0, 0.0, 0.0), 0.3, 0.1, lookahead=0.4)
+    end = U.replay((0.0, 0.0, 0.0), cmds)[-1]
     assert math.hypot(end[0] - 2.0, end[1] - 2.0) < 0.3 * 0.1  # within one control step
-    assert all(v == 0.3 and abs(w) <= 0.3 * P.MAX_CURVATURE + 1e-9 for v, w, _ in cmds)
+    assert all(v == 0.3 and abs(w) <= 0.3 * U.MAX_CURVATURE + 1e-9 for v, w, _ in cmds)
 
 
 # ------------------------------------------------------------------ plan_route on a World
@@ -94,7 +98,7 @@ def test_plan_route_collision_free_and_ends_where_asked(waypoints):
     assert all(v == speed for v, _, _ in route.commands)
     for _, _, dur in route.commands:  # every command is a whole number of control periods
         assert dur / dt == pytest.approx(round(dur / dt), abs=1e-6) and dur > 0
-    poses = P.replay(route.start, route.commands, step=0.01)
+    poses = U.replay(route.start, route.commands, step=0.01)
     assert all(world.is_free(x, y, RADIUS) for x, y, _ in poses)
     # End tolerance: the route stops at the control period closest to the goal, so the along-track
     # error is <= v·dt/2 (1.65 cm); pure pursuit's cross-track error at the end of the final
@@ -102,13 +106,13 @@ def test_plan_route_collision_free_and_ends_where_asked(waypoints):
     end = poses[-1]
     assert math.hypot(end[0] - waypoints[-1][0], end[1] - waypoints[-1][1]) < 0.1
     # heading=None starts toward the first leg: the first command is straight or a gentle turn
-    assert abs(route.commands[0][1]) < 0.5 * speed * P.MAX_CURVATURE
+    assert abs(route.commands[0][1]) < 0.5 * speed * U.MAX_CURVATURE
 
 
 def test_plan_route_heading_is_respected():
     route = P.plan_route(two_rooms(), [(0.6, 0.6), (1.5, 0.6)], speed=0.2, heading=math.pi / 2)
     assert route.start == pytest.approx((0.6, 0.6, math.pi / 2))
-    end = P.replay(route.start, route.commands)[-1]
+    end = U.replay(route.start, route.commands)[-1]
     assert math.hypot(end[0] - 1.5, end[1] - 0.6) < 0.1
 
 
@@ -143,7 +147,7 @@ def test_plan_route_bad_parameters(kw, name):
 def test_plan_route_passes_a_one_metre_doorway():
     """Inflation r + clearance = 0.38 m leaves a 0.24 m corridor through a 1.0 m doorway."""
     route = P.plan_route(two_rooms(), [(1.0, 2.0), (3.0, 2.0)], speed=0.3)
-    poses = P.replay(route.start, route.commands)
+    poses = U.replay(route.start, route.commands)
     assert poses[:, 0].min() < 1.9 and poses[:, 0].max() > 2.1
     assert P.clearance_along(two_rooms(), poses).min() > RADIUS
 
@@ -156,7 +160,7 @@ def test_named_routes_plan_on_every_apartment_seed(seed):
     world = apartment(seed)
     for name, wp in P.WAYPOINT_ROUTES.items():
         route = P.plan_route(world, wp, speed=0.4, name=name)
-        poses = P.replay(route.start, route.commands, step=0.01)
+        poses = U.replay(route.start, route.commands, step=0.01)
         assert P.clearance_along(world, poses).min() > RADIUS, name
         assert math.hypot(*(poses[-1, :2] - np.asarray(wp[-1]))) < 0.1, name
 
@@ -184,7 +188,7 @@ def test_doorway_is_passed_near_its_centre():
         world = World("door", 0, (0.0, 4.0, 0.0, 4.0), 2.4, obstacles=[
             Box("wall_s", 1.9, 2.1, 0.0, lo, 2.4), Box("wall_n", 1.9, 2.1, hi, 4.0, 2.4)])
         route = P.plan_route(world, [(0.8, 0.8), (3.2, 3.3)], speed=0.3)
-        poses = P.replay(route.start, route.commands, step=0.01)
+        poses = U.replay(route.start, route.commands, step=0.01)
         at_door = poses[np.argmin(np.abs(poses[:, 0] - 2.0))]
         assert lo < at_door[1] < hi
         if hi - lo >= 2 * (RADIUS + P.PREFERRED_CLEARANCE):

@@ -10,28 +10,14 @@ from __future__ import annotations
 
 import numpy as np
 
-
-def project(points: np.ndarray, path: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Distances (P,) and arc-length positions (P,) of ``points`` (P, 2) on a polyline (S+1, 2)."""
-    a, b = path[:-1], path[1:]  # (S, 2)
-    ab = b - a
-    seg = np.hypot(ab[:, 0], ab[:, 1])
-    s0 = np.concatenate([[0.0], np.cumsum(seg)])[:-1]
-    denom = np.where(seg > 0, seg**2, 1.0)
-    ap = points[:, None, :] - a[None]  # (P, S, 2)
-    u = np.clip((ap * ab[None]).sum(-1) / denom, 0.0, 1.0)  # (P, S)
-    nearest = a[None] + u[..., None] * ab[None]
-    d = np.hypot(*(points[:, None, :] - nearest).transpose(2, 0, 1))  # (P, S)
-    j = d.argmin(axis=1)
-    i = np.arange(len(points))
-    return d[i, j], s0[j] + u[i, j] * seg[j]
+from mbnav.nav.geometry import polyline_length, project
 
 
 def path_metrics(xy: np.ndarray, path_xy: np.ndarray, end_xy, success_radius: float,
                  coverage_radius: float = 0.5) -> dict:
     """Scalars for a trajectory ``xy`` (T, 2) against the training path ``path_xy`` (S+1, 2)."""
     dist, s = project(np.asarray(xy, float), np.asarray(path_xy, float))
-    length = float(np.hypot(*np.diff(path_xy, axis=0).T).sum())
+    length = polyline_length(path_xy)
     near = dist <= coverage_radius
     final = float(np.hypot(xy[-1, 0] - end_xy[0], xy[-1, 1] - end_xy[1]))
     return {

@@ -6,18 +6,14 @@ Pipeline, for waypoints p_0 … p_n (world frame, metres):
    robot's *centre* must avoid (configuration space). The plan is tried first with a wide margin
    c = PREFERRED_CLEARANCE (paths centred in doorways) unless that disconnects the waypoints,
    lengthens the path by more than DETOUR_LIMIT or fails the check (5.); then c = ``clearance``.
-2. **A\\*** per leg p_{i-1} → p_i, 8-connected, step cost 1 or √2, octile heuristic
-   h = max(|Δi|, |Δj|) + (√2 − 1)·min(|Δi|, |Δj|) (admissible, so paths are shortest on the grid).
-   Diagonal moves may not cut an occupied corner.
-3. **Shortcutting.** Greedy line-of-sight pruning of each leg's cell path: from a kept vertex, jump
-   to the farthest later vertex whose straight segment crosses only free cells. Legs stay joined at
-   the waypoints, so the polyline passes through every waypoint.
-4. **Curvature-limited following.** A unicycle  ẋ = v cos θ, ẏ = v sin θ, θ̇ = ω  at constant
-   v = ``speed`` tracks the polyline by pure pursuit: every control period the goal point g lies a
-   look-ahead L further along the path than the robot's projection, and
-   ω = v·κ,  κ = clip(2 sin(β) / L, −κ_max, κ_max),  β = bearing of g relative to the heading.
-   Each period is integrated exactly (circular arc), so the commands replay the same path.
-   The route ends at the control period that brings the robot closest to the last waypoint.
+2. **A\\*** per leg p_{i-1} → p_i (mbnav.nav.grid_search), 8-connected, octile heuristic;
+   diagonal moves may not cut an occupied corner.
+3. **Shortcutting** of each leg's cell path by line of sight (mbnav.nav.grid_search). Legs stay
+   joined at the waypoints, so the polyline passes through every waypoint.
+4. **Curvature-limited following** by pure pursuit at constant v = ``speed``
+   (mbnav.nav.pursuit), each control period integrated exactly (circular arc), so the commands
+   replay the same path. The route ends at the control period that brings the robot closest to
+   the last waypoint.
 5. **Check.** The integrated path is sampled every ≤ 2 cm and every sample must satisfy
    ``world.is_free(x, y, robot_radius)``. Several (look-ahead, κ_max) settings are tried in order
    (``CANDIDATES``); the first keeping robot_radius + clearance/2 from all obstacles is used, else
@@ -29,14 +25,16 @@ error of 0.01 rad per second of driving, corrected by the pursuit), so straight 
 
 from __future__ import annotations
 
-import heapq
 import math
 
 import numpy as np
 
+from mbnav.nav.geometry import polyline_length
+from mbnav.nav.grid_search import astar, shortcut
+from mbnav.nav.pursuit import merge, pursue, replay
+
 ROBOT_RADIUS = 0.28  # m, Simulation(base_radius=0.28)
 GRID_RESOLUTION = 0.05  # m per occupancy cell
-MAX_CURVATURE = 1.1  # 1/m: preferred turning radius >= 0.9 m (the scripted paper route's turn)
 # (look-ahead m, max curvature 1/m) tried in this order; the first whose path keeps
 # robot_radius + clearance/2 from every obstacle wins, else the one with the largest clearance.
 # Gentle settings first: a familiarity-steered robot lags the route heading on a turn by about
@@ -51,8 +49,6 @@ CANDIDATES = ((1.0, 1.1), (0.75, 1.1), (1.0, 1.4), (0.75, 1.4),
 # the check, it falls back to robot_radius + clearance.
 PREFERRED_CLEARANCE = 0.18
 DETOUR_LIMIT = 1.2  # ... unless the wide-margin path is more than 20 % longer
-GOAL_TOLERANCE = 0.08  # m: a route ends only when it passes this close to the last waypoint
-OMEGA_STEP = 0.01  # rad/s: ω is rounded to this grid so that straight stretches merge
 
 # Named waypoint routes for the apartment, planned per world by ``plan_route`` (numbers for the
 # nav layer's v_train = 0.397 m/s on world seed 0). Each ends > 3 m from its start and from where
@@ -68,205 +64,6 @@ WAYPOINT_ROUTES = {
     "living_bedroom": [(0.3, -1.3), (0.3, 0.5), (-2.5, 0.95), (-2.9, -0.5)],
     "bedroom_out": [(-3.0, -0.3), (-2.9, 0.95), (-1.3, 0.9), (0.4, -1.3)],
 }
-
-_NEIGHBOURS = [(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)]
-
-
-# --------------------------------------------------------------------------- grid algorithms
-def astar(grid: np.ndarray, start: tuple[int, int], goal: tuple[int, int]) -> list | None:
-    """Shortest 8-connected path on a boolean occupancy grid (True = blocked).
-
-    ``start`` and ``goal`` are (row, col) cells. Returns the list of cells from start to goal
-    (both included) or None if the goal cannot be reached. No corner cutting: a diagonal step is
-    allowed only when both orthogonal neighbours are free.
-
-    >>> g = np.zeros((3, 3), bool); g[1, 1] = True
-    >>> astar(g, (0, 0), (2, 2))[0], len(astar(g, (0, 0), (2, 2)))
-    ((0, 0), 5)
-    """
-    ny, nx = grid.shape
-    for cell in (start, goal):
-        if not (0 <= cell[0] < ny and 0 <= cell[1] < nx) or grid[cell]:
-            return None
-    sqrt2 = math.sqrt(2.0)
-
-    def h(c):
-        di, dj = abs(c[0] - goal[0]), abs(c[1] - goal[1])
-        return max(di, dj) + (sqrt2 - 1.0) * min(di, dj)
-
-    g_cost = {start: 0.0}
-    parent = {start: None}
-    heap = [(h(start), 0.0, start)]
-    closed = set()
-    while heap:
-        _, g, cell = heapq.heappop(heap)
-        if cell in closed:
-            continue
-        if cell == goal:
-            path = []
-            while cell is not None:
-                path.append(cell)
-                cell = parent[cell]
-            return path[::-1]
-        closed.add(cell)
-        i, j = cell
-        for di, dj in _NEIGHBOURS:
-            ni, nj = i + di, j + dj
-            if not (0 <= ni < ny and 0 <= nj < nx) or grid[ni, nj]:
-                continue
-            if di and dj and (grid[i + di, j] or grid[i, j + dj]):
-                continue  # no corner cutting
-            ng = g + (sqrt2 if di and dj else 1.0)
-            nb = (ni, nj)
-            if ng < g_cost.get(nb, math.inf):
-                g_cost[nb] = ng
-                parent[nb] = cell
-                heapq.heappush(heap, (ng + h(nb), ng, nb))
-    return None
-
-
-def segment_free(grid: np.ndarray, a, b) -> bool:
-    """True if the straight segment between cell centres a and b (row, col) crosses free cells only.
-
-    Samples the segment every 1/4 cell and checks the cell under each sample, plus both cells
-    touched when a sample falls near a cell corner is avoided by the dense sampling.
-    """
-    (i0, j0), (i1, j1) = a, b
-    n = max(1, int(math.ceil(4 * max(abs(i1 - i0), abs(j1 - j0)))))
-    t = np.linspace(0.0, 1.0, n + 1)
-    ii = np.rint(i0 + t * (i1 - i0)).astype(int)
-    jj = np.rint(j0 + t * (j1 - j0)).astype(int)
-    ny, nx = grid.shape
-    if ii.min() < 0 or jj.min() < 0 or ii.max() >= ny or jj.max() >= nx:
-        return False
-    return not grid[ii, jj].any()
-
-
-def shortcut(grid: np.ndarray, cells: list) -> list:
-    """Greedy line-of-sight pruning: keep a vertex only where a straight jump would hit an obstacle.
-
-    Returns a sub-list of ``cells`` with the same first and last cell; every consecutive pair is
-    joined by a segment for which ``segment_free`` holds.
-    """
-    if len(cells) <= 2:
-        return list(cells)
-    kept = [cells[0]]
-    i = 0
-    while i < len(cells) - 1:
-        j = len(cells) - 1
-        while j > i + 1 and not segment_free(grid, cells[i], cells[j]):
-            j -= 1
-        kept.append(cells[j])
-        i = j
-    return kept
-
-
-# --------------------------------------------------------------------------- kinematics
-def integrate(x: float, y: float, theta: float, v: float, omega: float, dt: float):
-    """Exact unicycle step: constant (v, ω) for dt is a circular arc of radius v/ω.
-
-    x' = x + (v/ω)(sin(θ + ωdt) − sin θ),  y' = y − (v/ω)(cos(θ + ωdt) − cos θ),  θ' = θ + ωdt
-    (straight line when |ω·dt| < 1e-9).
-    """
-    dth = omega * dt
-    if abs(dth) < 1e-9:
-        return x + v * dt * math.cos(theta), y + v * dt * math.sin(theta), theta
-    r = v / omega
-    return (x + r * (math.sin(theta + dth) - math.sin(theta)),
-            y - r * (math.cos(theta + dth) - math.cos(theta)),
-            theta + dth)
-
-
-def replay(start, commands, step: float = 0.02) -> np.ndarray:
-    """Integrate (v, ω, duration) commands from ``start`` = (x, y, θ); returns (T, 3) poses
-    sampled at most ``step`` metres (and 0.05 rad) apart, first row = start."""
-    x, y, th = start
-    out = [(x, y, th)]
-    for v, w, dur in commands:
-        n = max(1, int(math.ceil(max(abs(v) * dur / step, abs(w) * dur / 0.05))))
-        for _ in range(n):
-            x, y, th = integrate(x, y, th, v, w, dur / n)
-            out.append((x, y, th))
-    return np.asarray(out, dtype=float)
-
-
-class _Polyline:
-    """Arc-length parametrised polyline (K, 2) for pure pursuit."""
-
-    def __init__(self, pts: np.ndarray):
-        self.pts = pts
-        seg = np.diff(pts, axis=0)
-        self.seg_len = np.hypot(seg[:, 0], seg[:, 1])
-        self.cum = np.concatenate([[0.0], np.cumsum(self.seg_len)])
-        self.length = float(self.cum[-1])
-
-    def project(self, p, s_min: float, s_max: float) -> float:
-        """Arc length of the point nearest p with s in [s_min, s_max] (progress stays monotone)."""
-        best_s, best_d = s_min, math.inf
-        for k in range(len(self.seg_len)):
-            if self.cum[k + 1] < s_min or self.cum[k] > s_max or self.seg_len[k] == 0:
-                continue
-            a, d = self.pts[k], self.pts[k + 1] - self.pts[k]
-            u = float(np.clip(np.dot(p - a, d) / self.seg_len[k] ** 2, 0.0, 1.0))
-            s = float(np.clip(self.cum[k] + u * self.seg_len[k], s_min, s_max))
-            q = self.point(s)
-            dist = math.hypot(p[0] - q[0], p[1] - q[1])
-            if dist < best_d:
-                best_s, best_d = s, dist
-        return best_s
-
-    def point(self, s: float) -> np.ndarray:
-        s = min(max(s, 0.0), self.length)
-        k = int(np.searchsorted(self.cum, s, side="right") - 1)
-        k = min(k, len(self.seg_len) - 1)
-        u = 0.0 if self.seg_len[k] == 0 else (s - self.cum[k]) / self.seg_len[k]
-        return self.pts[k] + u * (self.pts[k + 1] - self.pts[k])
-
-
-def pursue(polyline: np.ndarray, start, speed: float, control_dt: float, lookahead: float,
-           max_curvature: float = MAX_CURVATURE) -> list:
-    """Pure-pursuit commands [(v, ω, control_dt), ...] along ``polyline`` (K, 2) from ``start``.
-
-    Stops at the period that leaves the robot closest to the polyline's last point, once that is
-    within max(v·dt, GOAL_TOLERANCE) of it (a wider pass keeps pursuing, i.e. circles back).
-    Raises RuntimeError if the end is not reached within 3× the nominal time plus 60 s.
-    """
-    path = _Polyline(np.asarray(polyline, float))
-    goal = path.pts[-1]
-    x, y, th = start
-    s = 0.0
-    step = speed * control_dt
-    max_steps = int(3 * path.length / step + 60.0 / control_dt)
-    cmds = []
-    for _ in range(max_steps):
-        s = path.project(np.array([x, y]), s, s + 2 * step + 0.2)
-        dist_goal = math.hypot(goal[0] - x, goal[1] - y)
-        g = path.point(s + lookahead)
-        beta = math.atan2(g[1] - y, g[0] - x) - th
-        ld = max(math.hypot(g[0] - x, g[1] - y), 1e-9)
-        if math.cos(beta) < 0.0:  # goal point behind: turn as hard as allowed toward it
-            kappa = math.copysign(max_curvature, math.sin(beta) or 1.0)
-        else:
-            kappa = float(np.clip(2.0 * math.sin(beta) / ld, -max_curvature, max_curvature))
-        omega = round(round(speed * kappa / OMEGA_STEP) * OMEGA_STEP, 6) + 0.0
-        nx_, ny_, nth = integrate(x, y, th, speed, omega, control_dt)
-        if (dist_goal <= max(step, GOAL_TOLERANCE) and path.length - s <= lookahead
-                and math.hypot(goal[0] - nx_, goal[1] - ny_) >= dist_goal):
-            return cmds  # near the goal and the next period would move away from it: stop
-        cmds.append((speed, omega, control_dt))
-        x, y, th = nx_, ny_, nth
-    raise RuntimeError(f"pure pursuit did not reach the goal {tuple(goal)} in {max_steps} periods")
-
-
-def merge(commands: list) -> list:
-    """Merge consecutive commands with equal (v, ω) by summing their durations."""
-    out = []
-    for v, w, dt in commands:
-        if out and out[-1][0] == v and out[-1][1] == w:
-            out[-1] = (v, w, out[-1][2] + dt)
-        else:
-            out.append((v, w, dt))
-    return [(v, w, round(dt, 9)) for v, w, dt in out]
 
 
 # --------------------------------------------------------------------------- world interface
@@ -349,10 +146,6 @@ def _grid_polyline(world, pts, inflate, resolution):
     return np.asarray(out, float)
 
 
-def _poly_length(poly: np.ndarray) -> float:
-    return float(np.hypot(*np.diff(poly, axis=0).T).sum())
-
-
 def clearance_along(world, poses: np.ndarray) -> np.ndarray:
     """Distance (m) from each pose's centre to the nearest obstacle footprint or outer wall."""
     xmin, xmax, ymin, ymax = world.bounds
@@ -419,7 +212,7 @@ def plan_route(world, waypoints, *, speed: float, name: str = "planned", heading
     if PREFERRED_CLEARANCE > clearance:
         try:
             wide = _grid_polyline(world, pts, robot_radius + PREFERRED_CLEARANCE, resolution)
-            if _poly_length(wide) <= DETOUR_LIMIT * _poly_length(polys[0]):
+            if polyline_length(wide) <= DETOUR_LIMIT * polyline_length(polys[0]):
                 polys.insert(0, wide)
         except ValueError:
             pass

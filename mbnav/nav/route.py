@@ -36,6 +36,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from mbnav.nav.geometry import integrate
+
 
 @dataclass(frozen=True)
 class Route:
@@ -86,13 +88,7 @@ class Route:
         """Pose after integrating the commands exactly (unicycle kinematics, no physics)."""
         x, y, th = self.start
         for v, w, d in self.commands:
-            if abs(w) < 1e-12:
-                x, y = x + v * d * math.cos(th), y + v * d * math.sin(th)
-            else:
-                th2 = th + w * d
-                x += v / w * (math.sin(th2) - math.sin(th))
-                y -= v / w * (math.cos(th2) - math.cos(th))
-                th = th2
+            x, y, th = integrate(x, y, th, v, w, d)
         return x, y, th
 
     def to_dict(self) -> dict:

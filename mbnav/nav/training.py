@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from mbnav.nav.geometry import polyline_length
 from mbnav.nav.route import Route
 from mbnav.nav.vision import Vision
 
@@ -37,7 +38,7 @@ class Training:
     @property
     def length(self) -> float:
         """Length of the driven path (m)."""
-        return float(np.hypot(*np.diff(self.path[:, 1:3], axis=0).T).sum())
+        return polyline_length(self.path[:, 1:3])
 
     @property
     def end(self) -> tuple[float, float]:
