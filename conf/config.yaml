@@ -60,7 +60,7 @@ hydra:
     chdir: false
     config:
       override_dirname:
-        exclude_keys: [experiment, trials, cache_dir, threads, figures]
+        exclude_keys: ${mbnav.neutral_keys:}   # experiment + mbnav.results.NEUTRAL_KEYS
   run:
     dir: outputs/runs/${mbnav.rundir:${hydra.runtime.choices.experiment},${hydra.job.override_dirname}}
   sweep:

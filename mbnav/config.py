@@ -226,6 +226,17 @@ def rundir(experiment: object, overrides: object) -> str:
     return dirname(",".join(p for p in parts if p))
 
 
-for _name, _fn in (("mbnav.dirname", dirname), ("mbnav.rundir", rundir)):
+def folder_neutral_keys() -> list[str]:
+    """Overrides left out of run-folder names (``hydra.job.config.override_dirname.exclude_keys``):
+    ``experiment`` (named by :func:`rundir` itself) and the keys that do not change a trial's
+    outcome, :data:`mbnav.results.NEUTRAL_KEYS`, so that a rerun changing them resumes the
+    same folder."""
+    from mbnav.results import NEUTRAL_KEYS
+
+    return ["experiment", *NEUTRAL_KEYS]
+
+
+for _name, _fn in (("mbnav.dirname", dirname), ("mbnav.rundir", rundir),
+                   ("mbnav.neutral_keys", folder_neutral_keys)):
     if not OmegaConf.has_resolver(_name):
         OmegaConf.register_new_resolver(_name, _fn)

@@ -13,12 +13,12 @@ at κ = 0.1, N_KC at κ = 0.5 (and for LSH).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 from matplotlib.ticker import NullFormatter
+
+from mbnav.theory import entropy
 
 from .stats import success_table
 
@@ -26,13 +26,8 @@ N_PN_DEFAULT = 726
 NKC = "encoder.n_kc"
 
 
-def binary_entropy(kappa: float) -> float:
-    """H(κ) in bits; 0 at κ ∈ {0, 1}. ValueError outside [0, 1]."""
-    if not 0.0 <= kappa <= 1.0:
-        raise ValueError(f"kappa={kappa} is invalid: must be in [0, 1]")
-    if kappa in (0.0, 1.0):
-        return 0.0
-    return -kappa * math.log2(kappa) - (1 - kappa) * math.log2(1 - kappa)
+#: H(κ) in bits; 0 at κ ∈ {0, 1}; ValueError outside [0, 1] (:func:`mbnav.theory.entropy`).
+binary_entropy = entropy
 
 
 def _kappa(row: pd.Series) -> float:

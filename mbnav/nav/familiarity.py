@@ -15,11 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from mbnav.nav.steering import familiarity_signal
-
-
-def _nov(model, x: np.ndarray) -> np.ndarray:
-    d = model.novelty(x)
-    return d.detach().cpu().numpy() if hasattr(d, "detach") else np.asarray(d)
+from mbnav.nav.trial import novelties
 
 
 def rotational_familiarity(model, sim, training, poses, offsets_deg, vision, learn: bool = True
@@ -36,7 +32,7 @@ def rotational_familiarity(model, sim, training, poses, offsets_deg, vision, lea
     out = {k: np.zeros((P, O)) for k in ("novelty", "d_left", "d_right", "signal")}
     for i, (x, y, th) in enumerate(poses):
         f = [vision.fields(sim.render_at(x, y, th + np.radians(o))) for o in offs]
-        d = _nov(model, np.stack([g[k] for g in f for k in ("middle", "left", "right")]))
+        d = novelties(model, np.stack([g[k] for g in f for k in ("middle", "left", "right")]))
         d = d.reshape(O, 3)
         out["novelty"][i], out["d_left"][i], out["d_right"][i] = d[:, 0], d[:, 1], d[:, 2]
         out["signal"][i] = [familiarity_signal(a, b) for a, b in d[:, 1:]]

@@ -68,9 +68,14 @@ class TrialResult:
                 ("t", "x", "y", "theta", "v", "omega", "d_left", "d_right")}
 
 
+def novelties(model, views: np.ndarray) -> np.ndarray:
+    """``model.novelty(views)`` as a numpy array (B,): a torch tensor is detached and copied."""
+    d = model.novelty(views)
+    return d.detach().cpu().numpy() if hasattr(d, "detach") else np.asarray(d)
+
+
 def _novelty(model, left: np.ndarray, right: np.ndarray) -> tuple[float, float]:
-    d = model.novelty(np.stack([left, right]))
-    d = d.detach().cpu().numpy() if hasattr(d, "detach") else np.asarray(d)
+    d = novelties(model, np.stack([left, right]))
     return float(d[0]), float(d[1])
 
 
