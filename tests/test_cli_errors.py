@@ -11,7 +11,7 @@ import pytest
 CASES = [
     (["encoder=foo"], "encoder=foo is invalid: must be one of flyhash, lsh, perfect"),
     (["readout=bar"], "readout=bar is invalid: must be one of mbon, memory"),
-    (["experiment=nope"], "experiment=nope is invalid: must be one of memory_vs_mbon, "
+    (["experiment=nope"], "experiment=nope is invalid: must be one of controls, memory_vs_mbon, "
                           "paper_fig3, smoke"),
     (["encoder.kappa=1.5"], "encoder.kappa=1.5 is invalid: must be in (0, 1)"),
     (["encoder.kappa=0"], "encoder.kappa=0.0 is invalid: must be in (0, 1)"),
