@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from mbnav.nav import ROUTES, V_TEST, V_TRAIN, Route, get_route, path_metrics
-from mbnav.nav.metrics import project
+from mbnav.nav.geometry import project
 from mbnav.nav.route import PAPER_ALPHA, PAPER_V_UNIT, PAPER_W_UNIT, from_actions
 
 

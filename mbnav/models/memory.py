@@ -27,6 +27,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from mbnav import theory
 from mbnav.checks import fail
 from mbnav.models._validate import as_codes
 from mbnav.models.codecs import check_codec_name, make_codec
@@ -37,6 +38,7 @@ from mbnav.models.distances import (
     pack_bits,
     unpack_bits,
 )
+from mbnav.models.protocols import require_learned
 
 
 class StoredMemory(nn.Module):
@@ -128,8 +130,7 @@ class StoredMemory(nn.Module):
 
     def items(self) -> np.ndarray:
         """All stored items, decoded: (M, words) uint64 packed bits, or (M, n) float32."""
-        if self.n_learned == 0:
-            raise fail("n_learned", 0, ">= 1: learn something before asking for novelty")
+        require_learned(self.n_learned)
         if self._cache is None:
             if self.compressed:
                 self._cache = pack_bits(self._coder().decode_many(self._blobs()))
@@ -140,8 +141,7 @@ class StoredMemory(nn.Module):
         return self._cache
 
     def _check_query(self, codes) -> tuple[np.ndarray, bool]:
-        if self.n_learned == 0:
-            raise fail("n_learned", 0, ">= 1: learn something before asking for novelty")
+        require_learned(self.n_learned)
         return as_codes(codes, self.n, binary=self.binary)
 
     def _distances(self, arr: np.ndarray) -> np.ndarray:
@@ -185,6 +185,22 @@ class StoredMemory(nn.Module):
         if self.compressed and self.codec == "none":
             raise fail("codec", "none", "the codec of the saved items (they are compressed)")
         self._cache = None
+
+    def check_encoder(self, encoder) -> None:
+        """Hamming distance needs binary codes (the Readout protocol)."""
+        if self.metric == "hamming" and not encoder.binary:
+            raise fail("readout.metric", "hamming", "a real metric (auto, euclidean, l1, cosine) "
+                       f"for the non-binary encoder {type(encoder).__name__}")
+        if self.codec != "none" and not encoder.binary:
+            raise fail("readout.codec", self.codec,
+                       f"none for the non-binary encoder {type(encoder).__name__}")
+
+    def entropy_bound_bits(self, encoder) -> float:
+        """n_items·N_KC·H(κ) for stored hashes (i.i.d. Bernoulli(κ) bits); the raw size for
+        real codes (no bound claimed)."""
+        if encoder.binary:
+            return self.n_learned * encoder.n_out * theory.entropy(encoder.kappa)
+        return float(self.size_bits())
 
     def extra_repr(self) -> str:
         return f"metric={self.metric!r}, codec={self.codec!r}, n_learned={self.n_learned}"

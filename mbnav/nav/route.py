@@ -23,6 +23,9 @@ the dining table and stops 2.9 m from the end, outside the 2 m success radius.
 paper's figure coordinates read as world coordinates: start (−0.20, 0.90) heading west, 1.75 m
 west past the kitchen counter, a 90° left turn of radius 0.90 m through the bedroom doorway
 (y in [0.45, 1.45]) and 1.60 m south to (−2.85, −1.60). 4.76 m at 0.397 m/s, 12.0 s, 25 views.
+The turn starts before the door because, with a tight turn (radius 0.55-0.65 m) that starts
+inside the doorway, the lateralised steering lagged and cut the corner into the door jamb
+(docs/history/controls.md).
 
 ``ROUTES["living"]``: a second route in the living room (start (−1.10, 0.30) heading south, 1.2 m
 south, 90° left turn of radius 0.5 m, 1.2 m east), used as the "memory of a different route"
@@ -39,6 +42,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+
+from mbnav.nav.geometry import integrate
 
 
 @dataclass(frozen=True)
@@ -94,13 +99,7 @@ class Route:
         """Pose after integrating the commands exactly (unicycle kinematics, no physics)."""
         x, y, th = self.start
         for v, w, d in self.commands:
-            if abs(w) < 1e-12:
-                x, y = x + v * d * math.cos(th), y + v * d * math.sin(th)
-            else:
-                th2 = th + w * d
-                x += v / w * (math.sin(th2) - math.sin(th))
-                y -= v / w * (math.cos(th2) - math.cos(th))
-                th = th2
+            x, y, th = integrate(x, y, th, v, w, d)
         return x, y, th
 
     def to_dict(self) -> dict:

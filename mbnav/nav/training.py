@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from mbnav.io import atomic_save_npz, load_npz
+from mbnav.nav.geometry import polyline_length
 from mbnav.nav.route import Route
 from mbnav.nav.vision import Vision
 
@@ -42,7 +43,7 @@ class Training:
     @property
     def length(self) -> float:
         """Length of the driven path (m)."""
-        return float(np.hypot(*np.diff(self.path[:, 1:3], axis=0).T).sum())
+        return polyline_length(self.path[:, 1:3])
 
     @property
     def end(self) -> tuple[float, float]:
