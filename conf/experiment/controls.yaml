@@ -4,7 +4,7 @@
 #   python -m mbnav.run -m experiment=controls                  # 9 jobs x 20 trials on joblib
 #   python -m mbnav.run -m experiment=controls world.seed=0 trials=2   # a quick look, 3 jobs
 # Each control runs on world seeds 0, 1 and 2 (the world's random colours and decor):
-#   perfect memory      encoder=perfect, steering.alpha=1: the upper bound
+#   perfect memory      encoder=perfect at the default gain (3.97 rad/s): the upper bound
 #   blind               steering.alpha=0: drives the route's start heading straight on
 #   memory of another route   route.train_name=living: the model learns the views of route
 #                       `living` but starts at route.name's start (the paper route) and is
