@@ -28,7 +28,8 @@ import numpy as np
 import pandas as pd
 
 #: Parameters that do not change a trial's outcome; a rerun may change them and still resume.
-NEUTRAL_KEYS = ("trials", "threads", "figures", "cache_dir")
+#: (readout.codec: compressed items give bit-identical novelties.)
+NEUTRAL_KEYS = ("trials", "threads", "figures", "cache_dir", "readout.codec")
 TRIAL = "trial"
 
 
@@ -168,6 +169,8 @@ def summarize(rows: list[Mapping[str, Any]], interval: Callable[[int, int], tupl
         "mean_collisions": float(np.mean(col("n_collisions"))),
         "memory_bits": float(np.mean(col("memory_bits"))),
         "entropy_bound_bits": float(np.mean(col("entropy_bound_bits"))),
+        "memory_compressed_bits": (float(np.mean(col("memory_compressed_bits")))
+                                   if col("memory_compressed_bits").size else None),
         "weights_bits": float(np.mean(col("weights_bits"))),
         "mean_time_per_step_s": float(np.mean(col("time_per_step_s"))),
     }
@@ -184,7 +187,10 @@ def format_summary(summary: Mapping[str, Any], title: str) -> str:
         f"  median final distance  {s['median_final_distance']:.2f} m",
         f"  mean deviation         {s['mean_deviation']:.2f} m",
         f"  memory                 {s['memory_bits']:,.0f} bits measured, "
-        f"{s['entropy_bound_bits']:,.0f} bits entropy bound",
+        + (f"{s['memory_compressed_bits']:,.0f} bits compressed "
+           f"({s.get('params', {}).get('readout.codec', 'codec')}), "
+           if s.get("memory_compressed_bits") is not None else "")
+        + f"{s['entropy_bound_bits']:,.0f} bits entropy bound",
         f"  mean time per step     {1e3 * s['mean_time_per_step_s']:.2f} ms",
     ]
     return "\n".join(lines)

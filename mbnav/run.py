@@ -197,6 +197,7 @@ def _one_trial(cfg, i, n_pn, sim, training, vision, noise, v_test, params) -> di
     row = {res.TRIAL: i, **params, **result.summary(),
            "weights_bits": bits["weights"], "memory_bits": bits["memory"],
            "entropy_bound_bits": bits["entropy_bound"],
+           "memory_compressed_bits": getattr(model.readout, "compressed_bits", lambda: None)(),
            "success_radius": cfg.trial.success_radius}
     row["_arrays"] = result.arrays()
     return row

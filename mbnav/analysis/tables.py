@@ -2,7 +2,8 @@
 and time tables: measured encode/novelty times and the per-step times recorded by runs.
 
 ``mbnav.theory`` is pure Python (no torch), so these tables import nothing heavy; only
-:func:`timing_table` builds real models (lazily, through ``mbnav.benchmarking.measure``) — with
+:func:`timing_table` builds real models (lazily, through ``mbnav.benchmarking.measure``) and the
+"measured compressed" columns run a real codec (lazily, :mod:`mbnav.models.codecs`) — with
 ``capacity``, the only places in ``mbnav.analysis`` that touch torch.
 """
 
@@ -20,13 +21,37 @@ def _kappa_for(encoder: str, kappa: float) -> float | None:
     return {"flyhash": kappa, "lsh": 0.5, "perfect": None}[encoder]
 
 
+COMPRESSED = "measured compressed"
+
+
+def measured_item_bits(encoder: str, n_kc: int, kappa: float, codec: str = "exact_k",
+                       n_items: int = 25, seed: int = 0) -> float | None:
+    """Mean bits of one stored hash as ``codec`` writes it (header and checksum included):
+    ``n_items`` random hashes, FlyHash with exactly round(κ·N_KC) ones (k-WTA), LSH with
+    Bernoulli(1/2) bits; None for perfect memory (pixels are not coded)."""
+    if encoder == "perfect":
+        return None
+    from mbnav.models.codecs import make_codec
+
+    rng = np.random.default_rng([seed, n_kc])
+    if encoder == "flyhash":
+        codes = rng.random((n_items, n_kc)).argsort(axis=1) < round(kappa * n_kc)
+    else:
+        codes = rng.random((n_items, n_kc)) < 0.5
+    c = make_codec(codec, n_kc)
+    return float(np.mean([c.bits(code) for code in codes]))
+
+
 def model_size_table(n_pn: int = 726, n_kcs: list[int] = (1000, 4000, 16000, 32000),
-                     kappa: float = 0.05, n_items: int = 25) -> pd.DataFrame:
+                     kappa: float = 0.05, n_items: int = 25,
+                     codec: str | None = "exact_k") -> pd.DataFrame:
     """Table 1 evaluated: bits of W, of one stored item and its entropy bound, per model and N_KC.
 
     Columns: model, N_KC (None for perfect memory), W bits (paper), W bits as uint16 CSR,
-    item bits, item entropy bound N_KC·H(κ), item as uint16 index list, memory of ``n_items``
-    stored items, MBON weights (binary). Perfect memory appears once (it has no N_KC).
+    item bits, item entropy bound N_KC·H(κ), item as uint16 index list, item as ``codec``
+    measures it (:func:`measured_item_bits`), memory of ``n_items`` stored items (uncompressed
+    and measured compressed), MBON weights (binary). Perfect memory appears once (it has no
+    N_KC). ``codec=None`` leaves the measured columns out.
     """
     rows = []
     for enc in ("flyhash", "lsh", "perfect"):
@@ -34,6 +59,7 @@ def model_size_table(n_pn: int = 726, n_kcs: list[int] = (1000, 4000, 16000, 320
             k = _kappa_for(enc, kappa)
             size = theory.model_size_bits(enc, "memory", n_pn, n_kc, n_items, kappa=k)
             item = theory.item_bits(enc, n_pn, n_kc)
+            measured = measured_item_bits(enc, n_kc, k, codec, n_items) if codec else None
             rows.append({
                 "model": ENCODER_NAMES[enc] + (f" κ={kappa:g}" if enc == "flyhash" else ""),
                 "N_KC": None if enc == "perfect" else n_kc,
@@ -44,7 +70,10 @@ def model_size_table(n_pn: int = 726, n_kcs: list[int] = (1000, 4000, 16000, 320
                                        else theory.entropy_bound_bits(n_kc, k)),
                 "item bits (index list)": (theory.csr_item_bits(n_kc, k) if enc == "flyhash"
                                            else item),
+                f"item bits ({COMPRESSED}, {codec})": measured,
                 f"memory bits ({n_items} items)": size["memory"],
+                f"memory bits ({n_items} items, {COMPRESSED})": (
+                    size["memory"] if measured is None else n_items * measured),
                 "MBON bits": None if enc == "perfect" else theory.mbon_bits(n_kc),
             })
     t = pd.DataFrame(rows)
@@ -53,10 +82,14 @@ def model_size_table(n_pn: int = 726, n_kcs: list[int] = (1000, 4000, 16000, 320
 
 
 def operation_table(n_pn: int = 726, n_kcs: list[int] = (1000, 4000, 16000, 32000),
-                    kappa: float = 0.05, fan_in: float = 10.0) -> pd.DataFrame:
+                    kappa: float = 0.05, fan_in: float = 10.0,
+                    codec: str | None = "exact_k") -> pd.DataFrame:
     """Table 2 evaluated: operations to encode one view and to compare it with one stored item.
 
-    One row per (model, N_KC); columns ``encoding: <op>`` and ``evaluating: <op>``.
+    One row per (model, N_KC); columns ``encoding: <op>`` and ``evaluating: <op>``, and
+    ``evaluating: stored bits per item (measured compressed, <codec>)``: what comparing with one
+    stored item reads when the items are kept compressed (the XOR still runs on N_KC bits once
+    the item is decoded). ``codec=None`` leaves it out.
     """
     rows = []
     for enc in ("flyhash", "lsh", "perfect"):
@@ -67,6 +100,9 @@ def operation_table(n_pn: int = 726, n_kcs: list[int] = (1000, 4000, 16000, 3200
                    "N_KC": None if enc == "perfect" else n_kc}
             for phase, counts in ops.items():
                 row.update({f"{phase}: {op}": v for op, v in counts.items()})
+            if codec:
+                row[f"evaluating: stored bits per item ({COMPRESSED}, {codec})"] = (
+                    measured_item_bits(enc, n_kc, _kappa_for(enc, kappa), codec))
             rows.append(row)
     t = pd.DataFrame(rows)
     t["N_KC"] = t["N_KC"].astype("Int64")

@@ -140,25 +140,25 @@ def _split(m: int) -> tuple[int, int]:
 def golomb_bits(gaps: np.ndarray, m: int) -> int:
     """Length in bits of the Golomb code of ``gaps`` with parameter m."""
     b, u = _split(m)
-    r = gaps % m
-    return int((gaps // m).sum()) + len(gaps) * (b + 1) - int((r < u).sum()) * (b > 0)
+    q, r = np.divmod(gaps, m)
+    return int(q.sum()) + len(gaps) * (b + 1) - int(np.count_nonzero(r < u)) * (b > 0)
 
 
 def best_m(gaps: np.ndarray, n: int) -> int:
-    """The Golomb parameter, chosen by measurement (two passes) near ln 2 / density."""
+    """The Golomb parameter: the shortest of m0 − 1, m0, m0 + 1 (measured: a second pass),
+    m0 = ⌈log(2 − p) / −log(1 − p)⌉ the optimum for geometric gaps of density p (Gallager and
+    van Voorhis 1975)."""
     if len(gaps) == 0:
         return 1
     p = len(gaps) / n
     m0 = 1 if p >= 0.5 else int(np.ceil(np.log(2 - p) / -np.log1p(-p)))
-    cands = {max(1, m) for m in (m0 - 1, m0, m0 + 1, 1 << max(0, m0.bit_length() - 1),
-                                  1 << m0.bit_length())}
-    return min(sorted(cands), key=lambda m: golomb_bits(gaps, m))
+    return min(sorted({max(1, m0 - 1), m0, m0 + 1}), key=lambda m: golomb_bits(gaps, m))
 
 
 def golomb_encode(gaps: np.ndarray, m: int) -> np.ndarray:
     """(len,) bool bit stream of the gaps (int64 ≥ 0) with parameter m."""
     b, u = _split(m)
-    q, r = gaps // m, gaps % m
+    q, r = np.divmod(gaps, m)
     ends = np.cumsum(q + 1) - 1                      # the one closing each unary part
     unary = np.zeros(int(ends[-1]) + 1 if len(gaps) else 0, dtype=bool)
     unary[ends] = True
