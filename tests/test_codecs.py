@@ -193,3 +193,38 @@ def test_unknown_codec_name():
         check_codec_name("zip")
     with pytest.raises(ValueError, match="codec='none'"):
         make_codec("none", 10)
+
+
+# --- where the measured sizes are reported -----------------------------------------------------
+def test_tables_gain_measured_compressed_columns():
+    from mbnav import analysis as an
+
+    t = an.model_size_table(n_kcs=[32000], kappa=0.05).set_index("model")
+    col = "item bits (measured compressed, exact_k)"
+    fh = t.loc["FlyHash κ=0.05"]
+    assert fh["item entropy bound"] < fh[col] <= 1.01 * fh["item entropy bound"]
+    assert t.loc["LSH", col] == 32000 + 80                     # packed bits + header
+    assert np.isnan(t.loc["PerfectMemory", col])
+    assert t.loc["LSH", "memory bits (25 items, measured compressed)"] == 25 * (32000 + 80)
+    ops = an.operation_table(n_kcs=[1000], kappa=0.1).set_index("model")
+    per_item = ops.loc["FlyHash κ=0.1", "evaluating: stored bits per item (measured compressed, "
+                                        "exact_k)"]
+    assert 1000 * theory.entropy(0.1) < per_item < 1000
+    assert "item bits (measured compressed, exact_k)" not in an.model_size_table(codec=None)
+
+
+def test_summary_prints_compressed_bits_beside_the_bound():
+    from mbnav import results
+
+    rows = [{"success": True, "final_distance": 0.1, "mean_deviation": 0.1, "n_collisions": 0,
+             "memory_bits": 200000, "entropy_bound_bits": 93799.1, "weights_bits": 1,
+             "time_per_step_s": 0.01, "memory_compressed_bits": c} for c in (95512, 95544)]
+    s = results.summarize(rows, lambda k, n: (0.0, 1.0))
+    s["params"] = {"readout.codec": "exact_k"}
+    text = results.format_summary(s, "t")
+    assert "200,000 bits measured, 95,528 bits compressed (exact_k), 93,799 bits entropy" in text
+    for r in rows:
+        r["memory_compressed_bits"] = None
+    s = results.summarize(rows, lambda k, n: (0.0, 1.0))
+    assert s["memory_compressed_bits"] is None and "compressed" not in results.format_summary(
+        s, "t")
