@@ -228,3 +228,18 @@ def test_summary_prints_compressed_bits_beside_the_bound():
     s = results.summarize(rows, lambda k, n: (0.0, 1.0))
     assert s["memory_compressed_bits"] is None and "compressed" not in results.format_summary(
         s, "t")
+
+
+def test_codec_from_the_config():
+    from hydra import compose, initialize_config_dir
+
+    from mbnav.run import CONF_DIR, build_model
+
+    with initialize_config_dir(CONF_DIR, version_base="1.3"):
+        good = compose("config", overrides=["encoder=flyhash", "readout.codec=exact_k"])
+        bad = compose("config", overrides=["encoder=flyhash", "readout.codec=zip"])
+        default = compose("config", overrides=["encoder=flyhash"])
+    assert build_model(good, 726, 0).readout.codec == "exact_k"
+    assert build_model(default, 726, 0).readout.codec == "none"
+    with pytest.raises(ValueError, match=r"^readout\.codec='zip' is invalid: must be one of "):
+        build_model(bad, 726, 0)
