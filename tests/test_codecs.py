@@ -28,8 +28,8 @@ def random_codes(rng, count, n, kind):
         return rng.random((count, n)) < 0.5
     ks = rng.integers(0, n + 1, count)
     ks[:4] = [0, 1, n - 1, n]
-    order = rng.random((count, n)).argsort(axis=1)
-    return order < ks[:, None]
+    codes = np.arange(n)[None, :] < ks[:, None]
+    return rng.permuted(codes, axis=1, out=codes)
 
 
 def roundtrip(name, codes):
@@ -81,7 +81,8 @@ def test_real_hashes_roundtrip():
 
 
 def kwta_codes(rng, count, n, k):
-    return rng.random((count, n)).argsort(axis=1) < k
+    codes = np.broadcast_to(np.arange(n) < k, (count, n)).copy()
+    return rng.permuted(codes, axis=1, out=codes)
 
 
 @pytest.mark.parametrize("kappa", [0.05, 0.1])
