@@ -41,7 +41,8 @@ from mbnav.io import (  # noqa: F401  (re-exported: results.atomic_write_json, .
 log = logging.getLogger(__name__)
 
 #: Parameters that do not change a trial's outcome; a rerun may change them and still resume.
-NEUTRAL_KEYS = ("trials", "threads", "figures", "frame", "cache_dir")
+#: (readout.codec: compressed items give bit-identical novelties; frame only draws figures.)
+NEUTRAL_KEYS = ("trials", "threads", "figures", "frame", "cache_dir", "readout.codec")
 TRIAL = "trial"
 
 
@@ -203,6 +204,8 @@ def summarize(rows: list[Mapping[str, Any]], interval: Callable[[int, int], tupl
         "mean_collisions": mean("n_collisions"),
         "memory_bits": mean("memory_bits"),
         "entropy_bound_bits": mean("entropy_bound_bits"),
+        "memory_compressed_bits": (mean("memory_compressed_bits")
+                                   if col("memory_compressed_bits").size else None),
         "weights_bits": mean("weights_bits"),
         "mean_time_per_step_s": mean("time_per_step_s"),
     }
@@ -223,7 +226,10 @@ def format_summary(summary: Mapping[str, Any], title: str) -> str:
         f"  median final distance  {_num(s['median_final_distance'], '.2f')} m",
         f"  mean deviation         {_num(s['mean_deviation'], '.2f')} m",
         f"  memory                 {_num(s['memory_bits'], ',.0f')} bits measured, "
-        f"{_num(s['entropy_bound_bits'], ',.0f')} bits entropy bound",
+        + (f"{_num(s['memory_compressed_bits'], ',.0f')} bits compressed "
+           f"({s.get('params', {}).get('readout.codec', 'codec')}), "
+           if s.get("memory_compressed_bits") is not None else "")
+        + f"{_num(s['entropy_bound_bits'], ',.0f')} bits entropy bound",
         f"  mean time per step     {_num(s['mean_time_per_step_s'], '.2f', 1e3)} ms",
     ]
     if s.get("note"):

@@ -28,8 +28,8 @@ def random_codes(rng, count, n, kind):
         return rng.random((count, n)) < 0.5
     ks = rng.integers(0, n + 1, count)
     ks[:4] = [0, 1, n - 1, n]
-    order = rng.random((count, n)).argsort(axis=1)
-    return order < ks[:, None]
+    codes = np.arange(n)[None, :] < ks[:, None]
+    return rng.permuted(codes, axis=1, out=codes)
 
 
 def roundtrip(name, codes):
@@ -81,7 +81,8 @@ def test_real_hashes_roundtrip():
 
 
 def kwta_codes(rng, count, n, k):
-    return rng.random((count, n)).argsort(axis=1) < k
+    codes = np.broadcast_to(np.arange(n) < k, (count, n)).copy()
+    return rng.permuted(codes, axis=1, out=codes)
 
 
 @pytest.mark.parametrize("kappa", [0.05, 0.1])
@@ -193,3 +194,53 @@ def test_unknown_codec_name():
         check_codec_name("zip")
     with pytest.raises(ValueError, match="codec='none'"):
         make_codec("none", 10)
+
+
+# --- where the measured sizes are reported -----------------------------------------------------
+def test_tables_gain_measured_compressed_columns():
+    from mbnav import analysis as an
+
+    t = an.model_size_table(n_kcs=[32000], kappa=0.05).set_index("model")
+    col = "item bits (measured compressed, exact_k)"
+    fh = t.loc["FlyHash κ=0.05"]
+    assert fh["item entropy bound"] < fh[col] <= 1.01 * fh["item entropy bound"]
+    assert t.loc["LSH", col] == 32000 + 80                     # packed bits + header
+    assert np.isnan(t.loc["PerfectMemory", col])
+    assert t.loc["LSH", "memory bits (25 items, measured compressed)"] == 25 * (32000 + 80)
+    ops = an.operation_table(n_kcs=[1000], kappa=0.1).set_index("model")
+    per_item = ops.loc["FlyHash κ=0.1", "evaluating: stored bits per item (measured compressed, "
+                                        "exact_k)"]
+    assert 1000 * theory.entropy(0.1) < per_item < 1000
+    assert "item bits (measured compressed, exact_k)" not in an.model_size_table(codec=None)
+
+
+def test_summary_prints_compressed_bits_beside_the_bound():
+    from mbnav import results
+
+    rows = [{"success": True, "final_distance": 0.1, "mean_deviation": 0.1, "n_collisions": 0,
+             "memory_bits": 200000, "entropy_bound_bits": 93799.1, "weights_bits": 1,
+             "time_per_step_s": 0.01, "memory_compressed_bits": c} for c in (95512, 95544)]
+    s = results.summarize(rows, lambda k, n: (0.0, 1.0))
+    s["params"] = {"readout.codec": "exact_k"}
+    text = results.format_summary(s, "t")
+    assert "200,000 bits measured, 95,528 bits compressed (exact_k), 93,799 bits entropy" in text
+    for r in rows:
+        r["memory_compressed_bits"] = None
+    s = results.summarize(rows, lambda k, n: (0.0, 1.0))
+    assert s["memory_compressed_bits"] is None and "compressed" not in results.format_summary(
+        s, "t")
+
+
+def test_codec_from_the_config():
+    from hydra import compose, initialize_config_dir
+
+    from mbnav.run import CONF_DIR, build_model
+
+    with initialize_config_dir(CONF_DIR, version_base="1.3"):
+        good = compose("config", overrides=["encoder=flyhash", "readout.codec=exact_k"])
+        bad = compose("config", overrides=["encoder=flyhash", "readout.codec=zip"])
+        default = compose("config", overrides=["encoder=flyhash"])
+    assert build_model(good, 726, 0).readout.codec == "exact_k"
+    assert build_model(default, 726, 0).readout.codec == "none"
+    with pytest.raises(ValueError, match=r"^readout\.codec='zip' is invalid: must be one of "):
+        build_model(bad, 726, 0)
