@@ -25,13 +25,14 @@ def test_controls_experiment_bounds_route_following(tmp_path):
                        cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, (p.stdout + p.stderr)[-3000:]
     runs = {"perfect": sweep / "world.seed=0", "blind": sweep / "steering.alpha=0.0,world.seed=0",
-            "other": sweep / "route.train_name=living,world.seed=0"}
+            "other": sweep / "route.train_name=kitchen_bedroom,world.seed=0"}
     rows = {k: pd.read_csv(d / "trials.csv").iloc[0] for k, d in runs.items()}
     assert rows["perfect"]["success"] and rows["perfect"]["final_distance"] < 0.5
     assert not rows["blind"]["success"] and not rows["other"]["success"]
-    assert rows["other"]["route.train_name"] == "living" and rows["other"]["route.name"] == "paper"
+    assert rows["other"]["route.train_name"] == "kitchen_bedroom"
+    assert rows["other"]["route.name"] == "paper"
     train = {k: np.load(d / "training.npz") for k, d in runs.items()}
-    # the other-route robot drives and is scored on the paper route, with the living route's views
+    # the other-route robot drives and is scored on the paper route, with another route's views
     assert np.array_equal(train["other"]["path"], train["perfect"]["path"])
     assert train["other"]["views"].shape != train["perfect"]["views"].shape or \
         not np.array_equal(train["other"]["views"], train["perfect"]["views"])
