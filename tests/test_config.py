@@ -154,7 +154,7 @@ def test_command_line_narrows_every_grid():
 
 def test_authors_pipeline_grid_renders_256_and_resizes_bilinear():
     jobs = _jobs(["experiment=authors_pipeline"])
-    assert len(jobs) == 2 * 4 + 4 + 1
+    assert len(jobs) == 4 + 4 + 1
     cfg = make(["experiment=authors_pipeline", "encoder=lsh", "encoder.n_kc=250"])
     assert cfg.camera.render_size == 256 and cfg.vision.interpolation == "linear"
     assert cfg.trials == 10

@@ -27,9 +27,9 @@ Furniture keeps clear of the routes in :mod:`mbnav.nav.route` (the robot's footp
 0.28 m, stays at least 0.10 m from every box). Rs_int's exact furniture positions are not
 available here; for the paper's driven route (east from (−1.0, −0.2), curving south to
 (0.72, −3.07)) the living room's east side was moved as little as needed: the dining table
-narrowed and moved east (x 0.75–1.55 → 1.05–1.60) with its chairs (0.20 m east; the east chair
-0.10 m), the sofa 0.12 m west (east end at x = 0.03, so it still blocks the straight line from
-start to end), and the desk chair from in front of the desk (x 0.85–1.20) to its south end.
+narrowed and moved east and 0.40 m north (x 0.75–1.55 → 1.05–1.60, y −0.60…0.40 → −0.20…0.80)
+with its chairs, the sofa 0.12 m west (east end at x = 0.03, so it still blocks the straight line
+from start to end), and the desk chair from in front of the desk (x 0.85–1.20) to its south end.
 """
 
 from __future__ import annotations
@@ -67,10 +67,10 @@ FURNITURE = [
     ("coffee_table", -1.00, -0.25, -3.35, -2.95, 0.45, "light", 0.05),
     ("tv_cabinet", -1.35, 0.10, -4.12, -3.72, 0.60, "dark", 0.0),
     ("tv", -1.00, -0.25, -4.05, -3.95, 1.25, "dark", 0.0),
-    ("dining_table", 1.05, 1.60, -0.60, 0.40, 0.75, "light", 0.0),
-    ("chair_east", 1.60, 1.90, -0.30, 0.05, 0.90, "mid", 0.03),
-    ("chair_north", 1.15, 1.50, 0.50, 0.85, 0.90, "mid", 0.03),
-    ("chair_south", 1.15, 1.50, -1.05, -0.70, 0.90, "mid", 0.03),
+    ("dining_table", 1.05, 1.60, -0.20, 0.80, 0.75, "light", 0.0),
+    ("chair_east", 1.60, 1.90, 0.10, 0.45, 0.90, "mid", 0.03),
+    ("chair_north", 1.15, 1.50, 0.90, 1.25, 0.90, "mid", 0.03),
+    ("chair_south", 1.15, 1.50, -0.65, -0.30, 0.90, "mid", 0.03),
     ("desk", 1.30, 1.94, -3.30, -2.10, 0.75, "mid", 0.0),
     ("desk_chair", 1.45, 1.80, -3.65, -3.30, 0.90, "dark", 0.03),
     ("shelf_west", -2.03, -1.68, -1.60, -0.60, 1.80, "dark", 0.0),
