@@ -2,7 +2,7 @@
 
     python benchmarks/bench_step.py [--n-kc 32000] [--render-sizes 48 64] [--repeats 5]
 
-One step = render (TinyRenderer at ``render_size``²) + physics (24 substeps of 1/240 s) + vision
+One step = render (TinyRenderer at ``render_size``²) + physics (12 substeps of 1/120 s) + vision
 (33², blur, fields) + encode L and R + novelty against the 25 stored codes. Each row times the
 steps of whole :func:`mbnav.nav.run_trial` runs of the paper route (the robot really follows the
 route, so the camera sees what a trial sees), through thin timing wrappers around the simulation,

@@ -31,7 +31,7 @@ camera:          # mbnav.sim.Simulation arguments
   fov_deg: 90.0
   camera_height: 0.6
 physics:         # mbnav.sim.Simulation arguments
-  physics_dt: 0.004166666666666667   # 1/240 s
+  physics_dt: 0.008333333333333333   # 1/120 s
   control_dt: 0.1
 vision:          # mbnav.nav.Vision arguments: 33x33 grey, 7x7 blur, three 22-column fields
   size: 33

@@ -87,7 +87,7 @@ class CameraConfig:
 
 @dataclass
 class PhysicsConfig:
-    physics_dt: float = 1 / 240
+    physics_dt: float = 1 / 120
     control_dt: float = 0.1
 
 

@@ -1,8 +1,8 @@
 """``Simulation``: one PyBullet client holding a world, the robot and its camera.
 
 Each control period (``control_dt``, default 0.1 s) :meth:`Simulation.step` sets the two wheel
-velocity motors from (v, ω) and runs ``control_dt / physics_dt`` physics steps (default 24 of
-1/240 s).
+velocity motors from (v, ω) and runs ``control_dt / physics_dt`` physics steps (default 12 of
+1/120 s, the rate of iGibson's simulator).
 Any contact between the robot and a body other than the floor is a collision; ``step`` returns the
 names of bodies newly in contact. The client is ``p.DIRECT`` unless ``gui=True``; every PyBullet
 call names its client, so many simulations can live in one process. No ``resetSimulation`` (it
@@ -28,9 +28,11 @@ from mbnav.sim.camera import Camera
 from mbnav.sim.robot import Robot
 from mbnav.sim.world import World
 
-# 10 constraint-solver iterations (PyBullet's default is 50) keep (v, ω) within ~5% of the command
-# on a flat floor (tests/test_sim_robot.py) at a third of the physics cost.
-SOLVER_ITERATIONS = 10
+# 12 physics steps of 1/120 s per control period with 15 constraint-solver iterations (PyBullet's
+# default is 50) keep (v, ω) within ~4% of the command on a flat floor (tests/test_sim_robot.py;
+# 24 steps of 1/240 s with 10 iterations: ~3%) at 0.55x the physics time. 1/120 s with 10
+# iterations loosens the tracking to ~7%, 1/60 s to ~24%. Measured in benchmarks/bench_physics.py.
+SOLVER_ITERATIONS = 15
 # Two orthogonal friction directions per contact (Bullet's pyramid approximation) instead of the
 # friction cone: about 15% less physics time per step, and (v, ω) is still tracked within ~2%
 # (tests/test_sim_robot.py). Measured in benchmarks/bench_step.py.
@@ -44,7 +46,7 @@ def _positive(name: str, value: float) -> None:
 
 class Simulation:
     def __init__(self, world_seed: int = 0, *, world: str = "apartment", render_size: int = 48,
-                 fov_deg: float = 90.0, camera_height: float = 0.6, physics_dt: float = 1 / 240,
+                 fov_deg: float = 90.0, camera_height: float = 0.6, physics_dt: float = 1 / 120,
                  control_dt: float = 0.1, wheel_radius: float = 0.0613, axle_track: float = 0.372,
                  base_radius: float = 0.28, gui: bool = False):
         for name, val in (("physics_dt", physics_dt), ("control_dt", control_dt),
@@ -81,7 +83,8 @@ class Simulation:
     def settings(self) -> dict:
         """Everything that changes a rendered image or a trajectory (used in cache keys).
 
-        ``version`` 2: pyramid friction became the default (training paths changed with it).
+        ``version`` 2: pyramid friction became the default (training paths changed with it);
+        3: 1/120 s physics steps with 15 solver iterations.
 
         ``world_digest`` hashes the world's geometry and colours, so editing the layout of a
         world invalidates cached training views even under the same name and seed."""
@@ -94,7 +97,7 @@ class Simulation:
                 "control_dt": self.control_dt, "wheel_radius": r.wheel_radius,
                 "axle_track": r.axle_track, "base_radius": r.base_radius,
                 "solver_iterations": SOLVER_ITERATIONS, "cone_friction": CONE_FRICTION,
-                "version": 2}
+                "version": 3}
 
     # ---- motion --------------------------------------------------------------------------------
     def reset(self, x: float, y: float, theta: float) -> None:
