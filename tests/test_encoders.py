@@ -57,8 +57,8 @@ def test_flyhash_tie_break_uses_the_priority():
 
 
 def test_flyhash_codes_do_not_depend_on_the_batch():
-    """Small uint8 batches take the packed mat-vec path (two images per float64 mat-vec),
-    larger ones the embedding bag."""
+    """Small uint8 batches take the compiled kernel (two images per pass), larger ones the
+    embedding bag."""
     enc = FlyHash(726, 5000, kappa=0.05, seed=6)
     x = images(12, seed=6)
     big = enc(x)
@@ -69,9 +69,10 @@ def test_flyhash_codes_do_not_depend_on_the_batch():
     assert torch.equal(enc.activations(x[:2]), enc.activations(x.astype(np.float32))[:2])
 
 
-@pytest.mark.parametrize("fan_in", [10.0, 200.0])   # 200: fan-ins above 128, no packing
+@pytest.mark.parametrize("fan_in", [10.0, 200.0, 726.0])   # 726: every PN feeds every KC
 def test_packed_sums_are_exact_at_the_largest_pixels(fan_in):
-    """All-255 images give the largest partial sums; packed or not, a = 255·fan-in."""
+    """All-255 images give the largest partial sums; the two-images-per-pass kernel and the
+    embedding bag both give a = W·x exactly."""
     enc = FlyHash(726, 3000, kappa=0.1, fan_in=fan_in, seed=2)
     x = np.full((2, 726), 255, np.uint8)
     x[1, ::2] = 254
@@ -79,7 +80,7 @@ def test_packed_sums_are_exact_at_the_largest_pixels(fan_in):
     expected = torch.from_numpy(x).float() @ w.T
     torch.testing.assert_close(enc.activations(x), expected, rtol=0, atol=0)
     packed = enc.projection.integer_sums(x)
-    assert (packed is None) == (int(enc.projection.fan_in.max()) > 128)
+    np.testing.assert_array_equal(packed, expected.numpy().astype(np.int32))
 
 
 def test_flyhash_activations_equal_dense_product():

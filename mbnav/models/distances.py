@@ -16,8 +16,9 @@ from __future__ import annotations
 import numpy as np
 import torch
 
+from mbnav.models import kernels
+
 METRICS = ("euclidean", "l1", "cosine", "hamming")
-_CHUNK_WORDS = 1 << 22  # bound the (B, M, words) XOR temporary to 32 MiB
 
 
 def pack_bits(codes: np.ndarray) -> np.ndarray:
@@ -35,13 +36,12 @@ def unpack_bits(packed: np.ndarray, n: int) -> np.ndarray:
 
 
 def hamming_packed(q: np.ndarray, m: np.ndarray) -> np.ndarray:
-    """Hamming distances (B, M) between packed codes q (B, W) and m (M, W), both uint64."""
-    b, words = q.shape
-    step = max(1, _CHUNK_WORDS // max(1, m.shape[0] * words))
-    out = np.empty((b, m.shape[0]), dtype=np.float64)
-    for s in range(0, b, step):
-        x = np.bitwise_xor(q[s : s + step, None, :], m[None, :, :])  # (b', M, W)
-        out[s : s + step] = np.bitwise_count(x).sum(axis=2, dtype=np.int64)
+    """Hamming distances (B, M) float64 between packed codes q (B, W) and m (M, W), both uint64:
+    popcount of XOR, summed over the words (a compiled loop, :func:`mbnav.models.kernels.hamming`,
+    with no (B, M, W) temporary)."""
+    out = np.empty((q.shape[0], m.shape[0]), dtype=np.float64)
+    kernels.hamming(np.ascontiguousarray(q, dtype=np.uint64),
+                    np.ascontiguousarray(m, dtype=np.uint64), out)
     return out
 
 

@@ -68,8 +68,8 @@ class FlyHash(nn.Module):
         return self.fan_in / self.n_pn
 
     def _activations(self, arr: np.ndarray) -> np.ndarray:
-        """(B, N_KC) activations of validated pixels: int32 for a few uint8 inputs (packed
-        mat-vecs), else float32 (embedding-bag); both exact for uint8."""
+        """(B, N_KC) activations of validated pixels: int32 for a few uint8 inputs (compiled
+        kernel), else float32 (embedding-bag); both exact for uint8."""
         a = self.projection.integer_sums(arr)
         return a if a is not None else self.projection(_float_tensor(arr)).numpy()
 
@@ -80,10 +80,19 @@ class FlyHash(nn.Module):
 
     def forward(self, x) -> torch.Tensor:
         arr, was_1d = as_pixels(x, self.n_pn)
-        a = self._activations(arr)  # (B, N_KC)
-        y = torch.from_numpy(kwta(a, self.k, self.priority.numpy(),
-                                  integer=arr.dtype == np.uint8))
+        prio = self.priority.numpy()
+        y = self.projection.codes(arr, self.k, prio)  # a few uint8 images: one fused kernel
+        if y is None:
+            y = self.reference_codes(arr)
+        y = torch.from_numpy(y)
         return y[0] if was_1d else y
+
+    def reference_codes(self, arr: np.ndarray) -> np.ndarray:
+        """(B, N_KC) bool codes of validated pixels ``arr`` (B, N_PN) by the plain path:
+        embedding-bag sums, then :func:`mbnav.models.kwta.kwta`. The fused kernel that
+        :meth:`forward` uses for a few uint8 images gives the same bits (tests check it)."""
+        a = self.projection(_float_tensor(arr)).numpy()
+        return kwta(a, self.k, self.priority.numpy(), integer=arr.dtype == np.uint8)
 
     def to_dense(self) -> torch.Tensor:
         """W as a dense (N_KC, N_PN) float32 0/1 matrix (inspection only)."""

@@ -6,12 +6,12 @@ and held in registered buffers (never Parameters). Same seed → bit-identical W
 
 from __future__ import annotations
 
-import warnings
-
 import numpy as np
 import torch
 import torch.nn.functional as F
 from torch import nn
+
+from mbnav.models import kernels
 
 
 def bernoulli_csr(n_rows: int, n_cols: int, theta: float, rng: np.random.Generator
@@ -49,19 +49,15 @@ class SparseBinaryProjection(nn.Module):
 
     - ``F.embedding_bag(mode='sum')`` (:meth:`forward`): each KC's bag sums the pixels of its
       fan-in, for the whole batch in one pass over the indices (its cost hardly grows with B);
-    - for a few uint8 inputs (the closed loop's left/right pair), :meth:`integer_sums`: two
-      images share one float64 sparse mat-vec (``torch.mv`` on a CSR view of the same buffers)
-      of the packed vector x₀ + 2¹⁶·x₁. Every partial sum is an integer below 2³¹ when each
-      fan-in is at most 128 (255·128·(2¹⁶ + 1) < 2³¹), so the low and high 16 bits of the
-      result are the two activations, exactly. About 3× cheaper per image than embedding-bag.
+    - for a few uint8 inputs (the closed loop's left/right pair), the compiled kernels of
+      :mod:`mbnav.models.kernels` (:meth:`integer_sums`, :meth:`codes`): two images per pass
+      over the indices, exact integer sums, and for :meth:`codes` the k-WTA fused in.
 
     Both give exact integer sums for uint8 pixels, so a code never depends on the batch it
     came in. Non-integer inputs always take the embedding-bag path.
     """
 
-    SMALL_BATCH = 4  # at most this many uint8 inputs → packed mat-vecs, two images each
-    PACK = 1 << 16   # x₀ + PACK·x₁
-    MAX_PACKED_FAN_IN = 128
+    SMALL_BATCH = 8  # at most this many uint8 inputs → the compiled kernels, two images a pass
 
     def __init__(self, n_pn: int, n_kc: int, theta: float, rng: np.random.Generator):
         super().__init__()
@@ -69,11 +65,11 @@ class SparseBinaryProjection(nn.Module):
         indptr, indices = bernoulli_csr(n_kc, n_pn, theta, rng)
         self.register_buffer("indptr", torch.from_numpy(indptr))
         self.register_buffer("indices", torch.from_numpy(indices))
-        self._csr_cache: tuple | None = None
+        self._rows_cache: tuple | None = None
 
     def __getstate__(self) -> dict:
         state = self.__dict__.copy()
-        state["_csr_cache"] = None  # a derived view; sparse tensors cannot be deep-copied
+        state["_rows_cache"] = None  # derived arrays: rebuilt on use, never pickled
         return state
 
     @property
@@ -81,39 +77,38 @@ class SparseBinaryProjection(nn.Module):
         """(N_KC,) int number of PNs feeding each KC."""
         return self.indptr[1:] - self.indptr[:-1]
 
-    def _packed_csr(self) -> torch.Tensor | None:
-        """W as a float64 sparse CSR tensor sharing the index buffers, built once per set of
-        buffers; None when the packing would not be exact (or W is empty)."""
+    def kernel_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(rowid, indices, fan) as contiguous numpy arrays for :mod:`mbnav.models.kernels`:
+        the row (KC) of every index (nnz,) int32, the indices (nnz,) int32 and the fan-ins
+        (N_KC,) int32. Derived once per set of buffers (a reloaded state dict rebuilds them)."""
         key = tuple((t.data_ptr(), t.numel(), t._version) for t in (self.indptr, self.indices))
-        if self._csr_cache is None or self._csr_cache[0] != key:
-            w = None
-            if self.indices.numel() > 0 and int(self.fan_in.max()) <= self.MAX_PACKED_FAN_IN:
-                with warnings.catch_warnings():
-                    warnings.simplefilter("ignore", UserWarning)  # "sparse CSR support is beta"
-                    w = torch.sparse_csr_tensor(self.indptr, self.indices,
-                                                torch.ones(self.indices.numel(),
-                                                           dtype=torch.float64),
-                                                size=(self.n_kc, self.n_pn),
-                                                check_invariants=False)
-            self._csr_cache = (key, w)
-        return self._csr_cache[1]
+        if self._rows_cache is None or self._rows_cache[0] != key:
+            fan = np.ascontiguousarray(self.fan_in.numpy(), dtype=np.int32)
+            rowid = np.repeat(np.arange(self.n_kc, dtype=np.int32), fan)
+            indices = np.ascontiguousarray(self.indices.numpy(), dtype=np.int32)
+            self._rows_cache = (key, (rowid, indices, fan))
+        return self._rows_cache[1]
+
+    def _small(self, x: np.ndarray) -> bool:
+        return x.dtype == np.uint8 and x.shape[0] <= self.SMALL_BATCH and x.shape[1] == self.n_pn
 
     def integer_sums(self, x: np.ndarray) -> np.ndarray | None:
         """Exact (B, N_KC) int32 activations of a few uint8 inputs ``x`` (B, N_PN), two images
-        per packed mat-vec; None when B > SMALL_BATCH or the packing is not exact for this W."""
-        if x.dtype != np.uint8 or x.shape[0] > self.SMALL_BATCH:
-            return None
-        w = self._packed_csr()
-        if w is None:
+        per pass; None when B > SMALL_BATCH (or x is not uint8)."""
+        if not self._small(x):
             return None
         out = np.empty((x.shape[0], self.n_kc), np.int32)
-        xd = x.astype(np.float64)
-        for b in range(0, x.shape[0], 2):
-            v = xd[b] if b + 1 == x.shape[0] else xd[b] + self.PACK * xd[b + 1]
-            s = torch.mv(w, torch.from_numpy(v)).numpy().astype(np.int32)  # (N_KC,)
-            out[b] = s & (self.PACK - 1)
-            if b + 1 < x.shape[0]:
-                out[b + 1] = s >> 16
+        kernels.flyhash_sums(np.ascontiguousarray(x), *self.kernel_arrays(), out)
+        return out
+
+    def codes(self, x: np.ndarray, k: int, priority: np.ndarray) -> np.ndarray | None:
+        """(B, N_KC) bool kWTA_k(W·x) of a few uint8 inputs, ties to the higher ``priority``
+        (int32, distinct), in one compiled pass; None when :meth:`integer_sums` would be."""
+        if not self._small(x):
+            return None
+        out = np.empty((x.shape[0], self.n_kc), np.bool_)
+        kernels.flyhash_codes(np.ascontiguousarray(x), *self.kernel_arrays(), k,
+                              np.ascontiguousarray(priority, dtype=np.int32), out)
         return out
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:

@@ -1,0 +1,101 @@
+"""The compiled closed-loop path gives the same bits as the plain path and a naive reference.
+
+Naive reference, as the paper's method reads: a dense float64 weight matrix product, a full sort
+for k-WTA (ties to the higher priority), Hamming distance as the count of differing bits of
+unpacked codes, Euclidean distance on the pixels.
+"""
+
+import numpy as np
+import pytest
+import torch
+
+from mbnav.models import LSH, FlyHash, MushroomBody, PerfectMemory, StoredMemory
+from mbnav.models.distances import hamming_packed, pack_bits
+
+N_PN = 726
+
+
+def naive_codes(enc, x: np.ndarray) -> np.ndarray:
+    if isinstance(enc, PerfectMemory):
+        return x.astype(np.float32)
+    a = x.astype(np.float64) @ enc.to_dense().double().numpy().T  # (B, N_KC), exact integers
+    if isinstance(enc, LSH):
+        return (x.astype(np.float32) @ enc.to_dense().numpy().T) > 0
+    out = np.zeros(a.shape, bool)
+    prio = enc.priority.numpy()
+    for b in range(a.shape[0]):
+        order = np.lexsort((prio, a[b]))  # ascending by (a, priority): the last k win
+        out[b, order[-enc.k:]] = True
+    return out
+
+
+def naive_novelty(stored: np.ndarray, q: np.ndarray) -> np.ndarray:
+    if q.dtype == np.bool_:
+        d = (q[:, None, :] != stored[None, :, :]).sum(axis=2)
+    else:
+        diff = q[:, None, :].astype(np.float64) - stored[None, :, :].astype(np.float64)
+        d = np.sqrt((diff * diff).sum(axis=2))
+    return d.min(axis=1).astype(np.float32)
+
+
+ENCODERS = {
+    "flyhash k=0.05": lambda n: FlyHash(N_PN, n, kappa=0.05, seed=11),
+    "flyhash k=0.1": lambda n: FlyHash(N_PN, n, kappa=0.1, seed=12),
+    "flyhash k=0.5": lambda n: FlyHash(N_PN, n, kappa=0.5, seed=13),
+    "lsh": lambda n: LSH(N_PN, n, seed=14),
+    "perfect memory": lambda n: PerfectMemory(N_PN),
+}
+
+
+def _inputs(seed: int) -> list[np.ndarray]:
+    rng = np.random.default_rng(seed)
+    smooth = np.clip(np.cumsum(rng.integers(-6, 7, (2, N_PN)), axis=1) + 128, 0, 255)
+    return [rng.integers(0, 256, (2, N_PN), dtype=np.uint8),        # the closed loop's pair
+            rng.integers(0, 256, (1, N_PN), dtype=np.uint8),
+            rng.integers(0, 256, (3, N_PN), dtype=np.uint8),        # a pair and an odd one
+            rng.integers(0, 4, (5, N_PN), dtype=np.uint8),          # many ties
+            smooth.astype(np.uint8),                                # view-like rows
+            np.zeros((2, N_PN), np.uint8),                          # everything tied at 0
+            np.full((2, N_PN), 255, np.uint8)]
+
+
+@pytest.mark.parametrize("name, n_kc", [(name, 2000) for name in ENCODERS]
+                         + [("flyhash k=0.05", 32000)])   # the closed loop's size
+def test_codes_and_novelties_are_bit_identical(name, n_kc):
+    enc = ENCODERS[name](n_kc)
+    rng = np.random.default_rng(n_kc)
+    stored = rng.integers(0, 256, (25, N_PN), dtype=np.uint8)
+    mb = MushroomBody(enc, StoredMemory())
+    mb.learn(stored)
+    stored_codes = naive_codes(enc, stored)
+    for x in _inputs(n_kc):
+        codes = enc(x).numpy()
+        expected = naive_codes(enc, x)
+        np.testing.assert_array_equal(codes, expected)
+        if isinstance(enc, FlyHash):  # the plain (embedding-bag + numpy k-WTA) path too
+            np.testing.assert_array_equal(enc.reference_codes(x), expected)
+            assert (codes.sum(axis=1) == enc.k).all()
+        d = mb.novelty(x).numpy()
+        np.testing.assert_array_equal(d, naive_novelty(stored_codes, expected))
+        np.testing.assert_array_equal(mb.novelty(torch.from_numpy(x[0])).numpy(), d[0])
+
+
+def test_fused_kernel_agrees_with_the_plain_path_on_many_random_inputs():
+    """Many random pairs at three κ and fan-ins, including fan-ins far above the pixel packing
+    limits of earlier kernels."""
+    rng = np.random.default_rng(5)
+    for kappa, fan_in in ((0.05, 10.0), (0.1, 3.0), (0.5, 300.0)):
+        enc = FlyHash(N_PN, 3000, kappa=kappa, fan_in=fan_in, seed=int(fan_in))
+        for _ in range(20):
+            x = rng.integers(0, rng.integers(1, 257), (2, N_PN), dtype=np.uint8)
+            np.testing.assert_array_equal(enc(x).numpy(), enc.reference_codes(x))
+            np.testing.assert_array_equal(enc.projection.integer_sums(x),
+                                          enc.activations(x.astype(np.float32)).numpy())
+
+
+def test_packed_hamming_equals_counting_unpacked_bits():
+    rng = np.random.default_rng(3)
+    for n in (1, 63, 64, 65, 32000):
+        q, m = rng.random((3, n)) < 0.3, rng.random((7, n)) < 0.5
+        expected = (q[:, None, :] != m[None, :, :]).sum(axis=2).astype(np.float64)
+        np.testing.assert_array_equal(hamming_packed(pack_bits(q), pack_bits(m)), expected)
