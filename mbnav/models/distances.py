@@ -24,9 +24,10 @@ METRICS = ("euclidean", "l1", "cosine", "hamming")
 def pack_bits(codes: np.ndarray) -> np.ndarray:
     """(B, n) bool → (B, ceil(n/64)) uint64, zero-padded; popcount of XOR = Hamming distance."""
     packed = np.packbits(codes, axis=1)  # (B, ceil(n/8)) uint8
-    pad = (-packed.shape[1]) % 8
-    if pad:
-        packed = np.pad(packed, ((0, 0), (0, pad)))
+    if packed.shape[1] % 8:
+        wide = np.zeros((packed.shape[0], -(-packed.shape[1] // 8) * 8), np.uint8)
+        wide[:, :packed.shape[1]] = packed
+        packed = wide
     return np.ascontiguousarray(packed).view(np.uint64)
 
 

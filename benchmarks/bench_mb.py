@@ -1,0 +1,151 @@
+"""The mushroom-body step against a naive reference written here, and FlyHash against LSH.
+
+    python benchmarks/bench_mb.py [--n-kc 32000] [--kappa 0.05] [--repeats 9] [--number 20]
+
+The MB step of the closed loop: encode the left and right fields (a uint8 batch of 2 views of
+726 pixels) and compute their novelty against 25 stored views. Three ways, timed interleaved in
+one run on one thread:
+
+* naive: the paper's method as it reads, written in this file: a dense float32 weight matrix
+  product, k-WTA by a full ``np.argsort`` (of the keys a·N_KC + priority, so ties go to the
+  higher priority), Hamming novelty as the count of differing bits of unpacked bool codes
+  (Euclidean on the pixels for perfect memory);
+* package: ``MushroomBody.novelty`` (the compiled kernel of mbnav.models.kernels);
+* LSH: the same step with the LSH encoder at equal N_KC.
+
+The naive step's codes and novelties are checked equal to the package's first. Each value is
+the median over ``repeats`` interleaved rounds of the mean of ``number`` calls, as wall time
+and as this thread's CPU time (which leaves out waiting for a core on a shared machine).
+"""
+
+from __future__ import annotations
+
+import os
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")  # one thread for numpy's BLAS too (set before importing it)
+
+import argparse  # noqa: E402
+import time  # noqa: E402
+
+import numpy as np  # noqa: E402
+import torch  # noqa: E402
+
+from mbnav.models import LSH, FlyHash, MushroomBody, PerfectMemory, StoredMemory  # noqa: E402
+
+N_PN = 726
+
+
+class NaiveFlyHash:
+    """y = kWTA_k(W·x) with W dense float32 (N_KC, N_PN) and a full argsort for k-WTA (of the
+    keys a·N_KC + priority, so ties go to the higher priority)."""
+
+    def __init__(self, enc: FlyHash):
+        self.w = enc.to_dense().numpy()  # (N_KC, N_PN) float32 0/1
+        self.k, self.priority = enc.k, enc.priority.numpy()
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        a = x.astype(np.float32) @ self.w.T  # (B, N_KC), exact: integers below 2**24
+        key = a.astype(np.int64) * a.shape[1] + self.priority  # distinct per row
+        order = np.argsort(key, axis=1)  # ascending: the last k win
+        out = np.zeros(a.shape, bool)
+        np.put_along_axis(out, order[:, -self.k:], True, axis=1)
+        return out
+
+
+def naive_hamming(q: np.ndarray, stored: np.ndarray) -> np.ndarray:
+    """min over stored bool codes of the number of differing bits: (B,) float32."""
+    return (q[:, None, :] != stored[None, :, :]).sum(axis=2).min(axis=1).astype(np.float32)
+
+
+def naive_euclidean(q: np.ndarray, stored: np.ndarray) -> np.ndarray:
+    diff = q[:, None, :].astype(np.float64) - stored[None, :, :].astype(np.float64)
+    return np.sqrt((diff * diff).sum(axis=2)).min(axis=1).astype(np.float32)
+
+
+def median_times(fns: dict, repeats: int, number: int) -> dict:
+    """{name: (wall µs, cpu µs)}: medians over interleaved rounds of the mean of number calls."""
+    for fn in fns.values():
+        fn()
+    runs = {name: [] for name in fns}
+    for _ in range(repeats):
+        for name, fn in fns.items():
+            w0, c0 = time.perf_counter(), time.thread_time()
+            for _ in range(number):
+                fn()
+            runs[name].append(((time.perf_counter() - w0) / number * 1e6,
+                               (time.thread_time() - c0) / number * 1e6))
+    return {name: tuple(np.median(np.array(v), axis=0)) for name, v in runs.items()}
+
+
+def setup(n_kc: int, kappa: float, seed: int = 0) -> tuple[dict, dict]:
+    """(functions to time, consistency checks) for one N_KC."""
+    rng = np.random.default_rng(seed)
+    views = rng.integers(0, 256, (25, N_PN), dtype=np.uint8)
+    x = rng.integers(0, 256, (2, N_PN), dtype=np.uint8)
+    fh, lsh = FlyHash(N_PN, n_kc, kappa=kappa, seed=seed), LSH(N_PN, n_kc, seed=seed)
+    mbs = {name: MushroomBody(enc, StoredMemory())
+           for name, enc in (("flyhash", fh), ("lsh", lsh), ("perfect", PerfectMemory(N_PN)))}
+    for mb in mbs.values():
+        mb.learn(views)
+    naive = NaiveFlyHash(fh)
+    stored = naive(views)
+    fns = {
+        "naive encode": lambda: naive(x),
+        "naive step": lambda: naive_hamming(naive(x), stored),
+        "naive step, perfect memory": lambda: naive_euclidean(x, views),
+        "FlyHash encode": lambda: fh(x),
+        "LSH encode": lambda: lsh(x),
+        "FlyHash step": lambda: mbs["flyhash"].novelty(x),
+        "LSH step": lambda: mbs["lsh"].novelty(x),
+        "perfect-memory step": lambda: mbs["perfect"].novelty(x),
+    }
+    checks = {
+        "codes": np.array_equal(naive(x), fh(x).numpy()),
+        "novelty": np.array_equal(naive_hamming(naive(x), stored), fns["FlyHash step"]().numpy()),
+        "perfect": np.array_equal(naive_euclidean(x, views), fns["perfect-memory step"]().numpy()),
+    }
+    return fns, checks
+
+
+def main(argv=None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--n-kc", type=int, default=32000)
+    ap.add_argument("--kappa", type=float, default=0.05)
+    ap.add_argument("--repeats", type=int, default=9)
+    ap.add_argument("--number", type=int, default=20)
+    a = ap.parse_args(argv)
+    torch.set_num_threads(1)
+    load = os.getloadavg()
+    fns, checks = setup(a.n_kc, a.kappa)
+    if not all(checks.values()):
+        raise SystemExit(f"naive and package results differ: {checks}")
+    t = median_times(fns, a.repeats, a.number)
+    print(f"N_KC={a.n_kc}, κ={a.kappa}, batch 2 (left, right), 25 stored views, one thread; "
+          f"median of {a.repeats} interleaved rounds of {a.number} calls; load average "
+          f"{load[0]:.1f} (start) {os.getloadavg()[0]:.1f} (end) on {os.cpu_count()} cores\n")
+    print("| operation | wall µs | CPU µs |")
+    print("|---|---|---|")
+    for name, (wall, cpu) in t.items():
+        print(f"| {name} | {wall:.1f} | {cpu:.1f} |")
+    print("\nnaive and package give identical codes and novelties: yes\n")
+    ratios = {
+        "MB step: naive / package (target >= 100x)": ("naive step", "FlyHash step", 100),
+        "encode: naive / package": ("naive encode", "FlyHash encode", None),
+        "encode: LSH / FlyHash (target >= 10x)": ("LSH encode", "FlyHash encode", 10),
+        "step: LSH / FlyHash": ("LSH step", "FlyHash step", None),
+    }
+    out = {"times": t}
+    for label, (num, den, target) in ratios.items():
+        rw, rc = t[num][0] / t[den][0], t[num][1] / t[den][1]
+        verdict = "" if target is None else f" ({'met' if min(rw, rc) >= target else 'MISSED'})"
+        print(f"{label}: {rw:.1f}x wall, {rc:.1f}x CPU{verdict}")
+        out[label] = (rw, rc)
+    step = t["FlyHash step"]
+    print(f"MB step {step[0]:.0f} µs wall, {step[1]:.0f} µs CPU (target <= 300 µs: "
+          f"{'met' if step[1] <= 300 else 'MISSED'} on CPU time)")
+    return out
+
+
+if __name__ == "__main__":
+    main()
