@@ -3,7 +3,7 @@
     python benchmarks/bench_mb.py [--n-kc 32000] [--kappa 0.05] [--repeats 9] [--number 20]
 
 The MB step of the closed loop: encode the left and right fields (a uint8 batch of 2 views of
-726 pixels) and compute their novelty against 25 stored views. Three ways, timed interleaved in
+726 pixels) and compute their novelty against 25 stored views. Four ways, timed interleaved in
 one run on one thread:
 
 * naive: the paper's method as it reads, written in this file: a dense float32 weight matrix
@@ -11,6 +11,8 @@ one run on one thread:
   higher priority), Hamming novelty as the count of differing bits of unpacked bool codes
   (Euclidean on the pixels for perfect memory);
 * package: ``MushroomBody.novelty`` (the compiled kernel of mbnav.models.kernels);
+* previous: the package's path before the compiled kernel (a float64 sparse mat-vec of two
+  packed images, numpy k-WTA and numpy popcount), written here;
 * LSH: the same step with the LSH encoder at equal N_KC.
 
 The naive step's codes and novelties are checked equal to the package's first. Each value is
@@ -27,11 +29,14 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import argparse  # noqa: E402
 import time  # noqa: E402
+import warnings  # noqa: E402
 
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
 from mbnav.models import LSH, FlyHash, MushroomBody, PerfectMemory, StoredMemory  # noqa: E402
+from mbnav.models.distances import pack_bits  # noqa: E402
+from mbnav.models.kwta import kwta  # noqa: E402
 
 N_PN = 726
 
@@ -51,6 +56,32 @@ class NaiveFlyHash:
         out = np.zeros(a.shape, bool)
         np.put_along_axis(out, order[:, -self.k:], True, axis=1)
         return out
+
+
+class PreviousFlyHash:
+    """The package's path before the compiled kernel, kept here for comparison: two images per
+    float64 sparse CSR mat-vec (torch.mv) of x0 + 2**16 x1, then numpy k-WTA
+    (:func:`mbnav.models.kwta.kwta`); novelty by numpy XOR + bitwise_count."""
+
+    def __init__(self, enc: FlyHash):
+        p = enc.projection
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # "sparse CSR support is beta"
+            self.w = torch.sparse_csr_tensor(p.indptr, p.indices,
+                                             torch.ones(p.indices.numel(), dtype=torch.float64),
+                                             size=(p.n_kc, p.n_pn))
+        self.k, self.priority = enc.k, enc.priority.numpy()
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        xd = x.astype(np.float64)
+        s = torch.mv(self.w, torch.from_numpy(xd[0] + 65536.0 * xd[1])).numpy().astype(np.int32)
+        a = np.stack([s & 0xFFFF, s >> 16])
+        return kwta(a, self.k, self.priority, integer=True)
+
+
+def previous_hamming(q: np.ndarray, stored_packed: np.ndarray) -> np.ndarray:
+    x = np.bitwise_xor(pack_bits(q)[:, None, :], stored_packed[None, :, :])
+    return np.bitwise_count(x).sum(axis=2, dtype=np.int64).min(axis=1).astype(np.float32)
 
 
 def naive_hamming(q: np.ndarray, stored: np.ndarray) -> np.ndarray:
@@ -88,12 +119,15 @@ def setup(n_kc: int, kappa: float, seed: int = 0) -> tuple[dict, dict]:
            for name, enc in (("flyhash", fh), ("lsh", lsh), ("perfect", PerfectMemory(N_PN)))}
     for mb in mbs.values():
         mb.learn(views)
-    naive = NaiveFlyHash(fh)
+    naive, previous = NaiveFlyHash(fh), PreviousFlyHash(fh)
     stored = naive(views)
+    stored_packed = pack_bits(stored)
     fns = {
         "naive encode": lambda: naive(x),
         "naive step": lambda: naive_hamming(naive(x), stored),
         "naive step, perfect memory": lambda: naive_euclidean(x, views),
+        "previous encode": lambda: previous(x),
+        "previous step": lambda: previous_hamming(previous(x), stored_packed),
         "FlyHash encode": lambda: fh(x),
         "LSH encode": lambda: lsh(x),
         "FlyHash step": lambda: mbs["flyhash"].novelty(x),
@@ -103,6 +137,7 @@ def setup(n_kc: int, kappa: float, seed: int = 0) -> tuple[dict, dict]:
     checks = {
         "codes": np.array_equal(naive(x), fh(x).numpy()),
         "novelty": np.array_equal(naive_hamming(naive(x), stored), fns["FlyHash step"]().numpy()),
+        "previous": np.array_equal(previous(x), fh(x).numpy()),
         "perfect": np.array_equal(naive_euclidean(x, views), fns["perfect-memory step"]().numpy()),
     }
     return fns, checks
@@ -132,6 +167,7 @@ def main(argv=None) -> dict:
     ratios = {
         "MB step: naive / package (target >= 100x)": ("naive step", "FlyHash step", 100),
         "encode: naive / package": ("naive encode", "FlyHash encode", None),
+        "MB step: previous path / package": ("previous step", "FlyHash step", None),
         "encode: LSH / FlyHash (target >= 10x)": ("LSH encode", "FlyHash encode", 10),
         "step: LSH / FlyHash": ("LSH step", "FlyHash step", None),
     }

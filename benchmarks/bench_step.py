@@ -6,10 +6,12 @@ One step = render (TinyRenderer at ``render_size``²) + physics (12 substeps of 
 (33², blur, fields) + encode L and R + novelty against the 25 stored codes. Each row times the
 steps of whole :func:`mbnav.nav.run_trial` runs of the paper route (the robot really follows the
 route, so the camera sees what a trial sees), through thin timing wrappers around the simulation,
-the vision pipeline and the model. ``step`` is the wall time from one physics step to the next
-(the phases plus the loop's own bookkeeping), p95 is over the steps of one run. The machine is
-shared and noisy, so every row is timed in ``repeats`` runs, interleaved with the other rows, and
-the table gives the median over runs of each column, with the range of ``step`` over runs.
+the vision pipeline and the model. The phases are timed in this thread's CPU time
+(``time.thread_time``: a shared machine's waits for a core are left out); ``step CPU`` and
+``step wall`` are the CPU and wall time from one physics step to the next (the phases plus the
+loop's own bookkeeping), p95 is over the steps of one run. The machine is shared and noisy, so
+every row is timed in ``repeats`` runs, interleaved with the other rows, and the table gives the
+median over runs of each column, with the range of the wall step over runs.
 
 A second table times the render alone at the paper route's poses with the world's bodies
 created small first (the default, :func:`mbnav.sim.build.build`) and as listed, and checks that
@@ -22,6 +24,7 @@ views, in the same run, so the rows compare like with like.
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
 import cv2
@@ -39,26 +42,28 @@ PHASES = ("render", "physics", "vision", "encode", "novelty")
 
 
 class _Clock:
-    """Seconds per phase, and the wall time of each whole step."""
+    """CPU seconds (this thread) per phase, and the wall and CPU time of each whole step."""
 
     def __init__(self):
         self.total = dict.fromkeys(PHASES, 0.0)
         self.steps: list[float] = []
-        self._last_step_end: float | None = None
+        self.steps_cpu: list[float] = []
+        self._last: tuple[float, float] | None = None
 
     def add(self, phase: str, t0: float) -> float:
-        now = time.perf_counter()
+        now = time.thread_time()
         self.total[phase] += now - t0
         return now
 
     def end_step(self) -> None:
-        now = time.perf_counter()
-        if self._last_step_end is not None:
-            self.steps.append(now - self._last_step_end)
-        self._last_step_end = now
+        now = (time.perf_counter(), time.thread_time())
+        if self._last is not None:
+            self.steps.append(now[0] - self._last[0])
+            self.steps_cpu.append(now[1] - self._last[1])
+        self._last = now
 
     def new_trial(self) -> None:
-        self._last_step_end = None
+        self._last = None
 
 
 class _TimedSim:
@@ -69,13 +74,13 @@ class _TimedSim:
         return getattr(self._sim, name)
 
     def render(self):
-        t0 = time.perf_counter()
+        t0 = time.thread_time()
         rgb = self._sim.render()
         self._clock.add("render", t0)
         return rgb
 
     def step(self, v, omega):
-        t0 = time.perf_counter()
+        t0 = time.thread_time()
         hits = self._sim.step(v, omega)
         self._clock.add("physics", t0)
         self._clock.end_step()
@@ -87,7 +92,7 @@ class _TimedVision:
         self._vision, self._clock = vision, clock
 
     def fields(self, rgb):
-        t0 = time.perf_counter()
+        t0 = time.thread_time()
         f = self._vision.fields(rgb)
         self._clock.add("vision", t0)
         return f
@@ -106,7 +111,7 @@ class _TimedModel:
         self._model.learn(views)
 
     def novelty(self, x):
-        t0 = time.perf_counter()
+        t0 = time.thread_time()
         codes = self._model.encode(x)
         t1 = self._clock.add("encode", t0)
         d = self._model.readout.novelty(codes)
@@ -134,6 +139,7 @@ def time_trial(sim, training, vision, model) -> dict:
     row = {k: v / len(res.v) * 1e3 for k, v in clock.total.items()}
     steps = np.asarray(clock.steps) * 1e3
     row["step"], row["p95"] = float(steps.mean()), float(np.percentile(steps, 95))
+    row["step_cpu"] = float(np.mean(clock.steps_cpu) * 1e3)
     row["final_distance"] = res.summary()["final_distance"]
     return row
 
@@ -165,9 +171,9 @@ def render_order(size: int, poses, rounds: int = 5) -> dict:
     times, images = {True: [], False: []}, {}
     for _ in range(rounds):  # interleaved, so both orders see the same machine load
         for key, (_, cam) in cams.items():
-            t0 = time.perf_counter()
+            t0 = time.thread_time()
             images[key] = np.stack([cam.render(*q) for q in poses])
-            times[key].append((time.perf_counter() - t0) / len(poses) * 1e3)
+            times[key].append((time.thread_time() - t0) / len(poses) * 1e3)
     for client, _ in cams.values():
         p.disconnect(client)
     return {"small_first": float(np.median(times[True])),
@@ -186,19 +192,22 @@ def main() -> None:
     cv2.setNumThreads(1)
     route, vision = get_route("paper"), Vision()
     print(f"ms per closed-loop step in test runs of the paper route, median of {a.repeats} "
-          "interleaved runs (one thread)\n")
-    print("| render size | model | render | physics | vision | encode L+R | novelty | step "
-          "| step range | p95 step | final distance (m) |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+          "interleaved runs (one thread); phases and 'step CPU' in this thread's CPU time, "
+          f"'step wall' in wall time; load average {os.getloadavg()[0]:.1f} on "
+          f"{os.cpu_count()} cores\n")
+    print("| render size | model | render | physics | vision | encode L+R | novelty | step CPU "
+          "| step wall | wall range | p95 wall | final distance (m) |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for size in a.render_sizes:
         with Simulation(0, render_size=size) as sim:
             training = train(sim, route, vision)
             for name, r in time_rows(sim, training, vision, _models(a.n_kc), a.repeats).items():
                 lo, hi = r["range"]
                 print(f"| {size} | {name} | " + " | ".join(f"{r[k]:.3f}" for k in PHASES)
-                      + f" | **{r['step']:.3f}** | {lo:.2f}–{hi:.2f} | {r['p95']:.3f} "
+                      + f" | **{r['step_cpu']:.3f}** | {r['step']:.3f} | {lo:.2f}–{hi:.2f} "
+                      f"| {r['p95']:.3f} "
                       f"| {r['final_distance']:.2f} |")
-    print("\nrender alone at the paper route's poses, ms (median of 5 interleaved rounds)\n")
+    print("\nrender alone at the paper route's poses, CPU ms (median of 5 interleaved rounds)\n")
     print("| render size | small first (default) | as listed | ratio | same pixels |")
     print("|---|---|---|---|---|")
     for size in a.render_sizes:
