@@ -47,6 +47,9 @@ def run(trials: int, duration: float | None, n_kc: int, warmup: int) -> list[flo
             run_trial(sim, model, training, vision=vision, v_test=0.4 * route.speed(), alpha=1.0,
                       duration=duration, noise=noise, rng=np.random.default_rng([0, i]))
             rss.append(rss_mib())
+            if (i + 1) % max(1, trials // 10) == 0:
+                print(f"  {i + 1} trials: {rss[-1]:.1f} MiB, {time.perf_counter() - t0:.0f} s",
+                      flush=True)
     wall = time.perf_counter() - t0
     marks = sorted({1, warmup, *range(0, trials + 1, max(1, trials // 10))} - {0})
     print(f"RSS (MiB) after n trials, one worker, FlyHash N_KC={n_kc} + stored memory; "
