@@ -28,5 +28,5 @@ def test_integrate_is_exact_on_circles_and_lines():
     assert math.isclose(th, 2 * math.pi) and abs(x) < 1e-12 and abs(y) < 1e-12
     x, y, th = integrate(1.0, 2.0, math.pi / 2, 0.4, 0.0, 2.5)         # straight north, 1 m
     assert math.isclose(x, 1.0, abs_tol=1e-12) and y == 3.0 and th == math.pi / 2
-    x, y, th = get_route("paper").end_pose()           # the documented end of the paper route
+    x, y, th = get_route("kitchen_bedroom").end_pose()  # the documented end of that route
     assert math.isclose(math.hypot(x - -2.85, y - -1.60), 0.0, abs_tol=0.02)
