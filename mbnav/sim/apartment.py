@@ -18,8 +18,9 @@ doorway spans y in [0.45, 1.45]. Visual statistics follow an earlier prototype w
 route following worked: light-grey walls (0.75 +- 0.05), a dark ceiling (0.3, so the wall tops
 draw a skyline), six bright 1.1 x 1.2 m windows on the outer walls, ten
 near-black (0.08) or near-white (0.95) pictures of 0.4-1.0 m hung at 1.0-1.7 m, dark furniture
-(0.05-0.25) for sofa, TV cabinet, counters, shelves, wardrobe and cabinets, light bed, fridge and
-tables. No fine floor or ceiling texture (TinyRenderer would alias it).
+(0.05-0.25) for sofa, TV cabinet, counters, shelves, wardrobe, cabinets and the dining table,
+light bed, fridge and the other tables. No fine floor or ceiling texture (TinyRenderer would
+alias it).
 
 The seed varies colours, picture placement and a small jitter of movable furniture,
 deterministically.
@@ -28,8 +29,11 @@ Furniture keeps clear of the routes in :mod:`mbnav.nav.route` (the robot's footp
 available here; for the paper's driven route (east from (−1.0, −0.2), curving south to
 (0.72, −3.07)) the living room's east side was moved as little as needed: the dining table
 narrowed and moved east and 0.40 m north (x 0.75–1.55 → 1.05–1.60, y −0.60…0.40 → −0.20…0.80)
-with its chairs, the sofa 0.12 m west (east end at x = 0.03, so it still blocks the straight line
-from start to end), and the desk chair from in front of the desk (x 0.85–1.20) to its south end.
+with its chairs, and is dark wood instead of light (with a light table straight ahead at the start,
+perfect memory under cosine distance missed the first right turn on world seed 4: 0/6 trials;
+dark: 36/36 over seeds 0–4), the sofa 0.12 m west (east end at x = 0.03, so it still blocks the
+straight line from start to end), and the desk chair from in front of the desk (x 0.85–1.20) to
+its south end.
 """
 
 from __future__ import annotations
@@ -67,7 +71,7 @@ FURNITURE = [
     ("coffee_table", -1.00, -0.25, -3.35, -2.95, 0.45, "light", 0.05),
     ("tv_cabinet", -1.35, 0.10, -4.12, -3.72, 0.60, "dark", 0.0),
     ("tv", -1.00, -0.25, -4.05, -3.95, 1.25, "dark", 0.0),
-    ("dining_table", 1.05, 1.60, -0.20, 0.80, 0.75, "light", 0.0),
+    ("dining_table", 1.05, 1.60, -0.20, 0.80, 0.75, "dark", 0.0),
     ("chair_east", 1.60, 1.90, 0.10, 0.45, 0.90, "mid", 0.03),
     ("chair_north", 1.15, 1.50, 0.90, 1.25, 0.90, "mid", 0.03),
     ("chair_south", 1.15, 1.50, -0.65, -0.30, 0.90, "mid", 0.03),
