@@ -51,12 +51,13 @@ class Rule:
     unit: str = ""
     none: str | None = None
 
-    def allowed(self) -> str:
+    def allowed(self, name: str = ".") -> str:
+        """What is allowed, as words; "or null" only for config keys (``name`` with a dot)."""
         left, right = ("(" if self.low_open else "["), (")" if self.high_open else "]")
         kind = "an integer" if self.integer else "a finite number"
         text = f"{kind} in {left}{_fmt(self.low)}, {_fmt(self.high)}{right}"
         text += f" ({self.unit})" if self.unit else ""
-        return text + (f", or null for {self.none}" if self.none else "")
+        return text + (f", or null for {self.none}" if self.none and "." in name else "")
 
     def check(self, name: str, value):
         if value is None and self.none is not None:
@@ -64,13 +65,13 @@ class Rule:
         integral = isinstance(value, numbers.Integral) and not isinstance(value, bool)
         if not (integral or (not self.integer and isinstance(value, numbers.Real)
                              and not isinstance(value, bool))):
-            raise fail(name, value, self.allowed())
+            raise fail(name, value, self.allowed(name))
         v = int(value) if self.integer else float(value)
         if not math.isfinite(v):
-            raise fail(name, value, self.allowed())
+            raise fail(name, value, self.allowed(name))
         if (v <= self.low if self.low_open else v < self.low) or \
                 (v >= self.high if self.high_open else v > self.high):
-            raise fail(name, value, self.allowed())
+            raise fail(name, value, self.allowed(name))
         return v
 
 

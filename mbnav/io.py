@@ -102,7 +102,9 @@ def load_npz(path: str | os.PathLike) -> dict[str, np.ndarray]:
     except FileNotFoundError:
         raise
     except Exception as err:   # zipfile.BadZipFile, zlib.error, EOFError, ValueError, OSError
-        raise ValueError(f"{path} is corrupt ({type(err).__name__}: {err})") from None
+        reason = f"{type(err).__name__}: {err}".splitlines()[0]
+        raise ValueError(f"file={str(path)!r} is invalid: must be a whole .npz, it is corrupt "
+                         f"({reason})") from None
 
 
 def _alive(pid: int) -> bool:

@@ -22,10 +22,12 @@ import argparse
 import re
 import shlex
 import sys
+import tempfile
 from pathlib import Path
 
 from mbnav import analysis as an
 from mbnav.analysis.summary import config_table, to_markdown
+from mbnav.checks import check_int
 
 CAPACITY_KCS = [25, 50, 100, 200, 400]
 
@@ -138,6 +140,16 @@ def write_report(results_dir: str | Path, out: str | Path | None = None,
     return [out / "summary.md", *(out / n for n in captions)]
 
 
+def _writable_folder(folder: Path) -> None:
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=folder, prefix=".write_test.", suffix=".tmp"):
+            pass
+    except OSError as err:
+        raise ValueError(f"--out={folder} is invalid: must be a folder that can be written "
+                         f"({err.strerror or err})") from None
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m mbnav.report",
                                 description="Figures and a markdown summary of mbnav results.")
@@ -147,13 +159,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--no-capacity", action="store_true",
                    help="skip the false-familiar measurement (the one part that builds models)")
     a = p.parse_args(argv)
-    if a.n_per_group < 1:
-        print(f"error: --n-per-group={a.n_per_group} is invalid: must be >= 1", file=sys.stderr)
-        return 2
     try:
+        check_int("--n-per-group", a.n_per_group, 1)
+        if a.out is not None:
+            _writable_folder(Path(a.out))
         paths = write_report(a.results_dir, a.out, a.n_per_group, capacity=not a.no_capacity)
     except ValueError as e:
-        print(f"error: {e}", file=sys.stderr)
+        print(f"error: {str(e).splitlines()[0]}", file=sys.stderr)
         return 2
     for path in paths:
         print(path)

@@ -109,10 +109,14 @@ class TrialStore:
             missing = [k for k in (*ROW_KEYS, *keys) if k not in row]
             if missing:
                 raise ValueError(f"{js} is corrupt (no key {missing[0]!r})")
-            load_npz(npz)
         except (OSError, ValueError) as err:   # UnicodeDecodeError is a ValueError
-            text = str(err) if str(err).startswith(str(self.dir)) else f"{js}: {err}"
+            text = str(err) if str(err).startswith(str(js)) else f"{js} is corrupt ({err})"
             log.warning("trial %d will be recomputed: %s", i, text.splitlines()[0])
+            return None
+        try:
+            load_npz(npz)
+        except (OSError, ValueError) as err:
+            log.warning("trial %d will be recomputed: %s", i, str(err).splitlines()[0])
             return None
         return row
 

@@ -69,7 +69,8 @@ def test_corrupt_member_data_and_missing_keys_are_corrupt_files(tmp_path, caplog
     caplog.clear()
     assert store.done(lambda i: {"seed": 2}, 2) == {}
     said = [r.getMessage() for r in caplog.records]
-    assert any("000000.npz is corrupt" in m for m in said), said
+    assert any("000000.npz' is invalid: must be a whole .npz, it is corrupt" in m
+               for m in said), said
     assert any("000001.json is corrupt (no key 'success')" in m for m in said), said
 
 

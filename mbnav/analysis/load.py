@@ -7,12 +7,16 @@ at any depth (Hydra numbers them 0, 1, 2 …). Nothing here imports torch or PyB
 
 from __future__ import annotations
 
-import json
+import logging
 import re
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
+
+from mbnav.io import load_npz, loads
+
+log = logging.getLogger(__name__)
 
 RUN_COLUMN = "run_dir"
 TRIAL_COLUMN = "trial"
@@ -41,10 +45,20 @@ def find_run_dirs(path: str | Path) -> list[Path]:
     return sorted(runs, key=_natural_key)
 
 
+def _bad_file(f: Path, what: str, err: Exception) -> ValueError:
+    reason = str(err).splitlines()[0] if str(err) else type(err).__name__
+    return ValueError(f"file={str(f)!r} is invalid: must be {what} ({reason})")
+
+
 def _trials_from_json(run: Path) -> pd.DataFrame:
     rows = []
     for f in sorted((run / "trials").glob("*.json")):
-        row = json.loads(f.read_text())
+        try:
+            row = loads(f.read_text())
+        except (OSError, ValueError) as err:
+            raise _bad_file(f, "a trial row written by mbnav.run (strict JSON)", err) from None
+        if not isinstance(row, dict) or "success" not in row:
+            raise _bad_file(f, "a trial row written by mbnav.run", KeyError("no key 'success'"))
         if TRIAL_COLUMN not in row and f.stem.isdigit():
             row[TRIAL_COLUMN] = int(f.stem)
         rows.append(row)
@@ -55,7 +69,20 @@ def load_run(run_dir: str | Path) -> pd.DataFrame:
     """Trials of one run: ``trials.csv`` if present, else ``trials/*.json`` (interrupted run)."""
     run = Path(run_dir)
     csv = run / "trials.csv"
-    df = pd.read_csv(csv) if csv.is_file() and csv.stat().st_size > 0 else _trials_from_json(run)
+    if csv.is_file() and csv.stat().st_size > 0:
+        try:
+            df = pd.read_csv(csv)
+            if "success" not in df.columns:
+                raise KeyError("no column 'success'")
+        except (ValueError, KeyError, UnicodeDecodeError, pd.errors.ParserError) as err:
+            raise _bad_file(csv, "a trials table written by mbnav.run", err) from None
+        on_disk = len(list((run / "trials").glob("[0-9]*.json")))
+        if on_disk > len(df):
+            log.warning("%s holds %d trials, %s only %d: the other %d are left out (rerun "
+                        "mbnav.run there with trials=%d to include them)", run / "trials",
+                        on_disk, csv.name, len(df), on_disk - len(df), on_disk)
+    else:
+        df = _trials_from_json(run)
     if TRIAL_COLUMN not in df.columns:
         df[TRIAL_COLUMN] = np.arange(len(df))
     df[RUN_COLUMN] = str(run.resolve())
@@ -113,8 +140,7 @@ def trial_arrays(run_dir: str | Path, trial: int) -> dict[str, np.ndarray]:
     f = Path(run_dir) / "trials" / f"{int(trial):06d}.npz"
     if not f.is_file():
         raise ValueError(f"trial={trial} is invalid: no file {f}")
-    with np.load(f) as z:
-        return {k: z[k] for k in z.files}
+    return load_npz(f)
 
 
 def load_world(run_dir: str | Path) -> dict:
@@ -122,7 +148,7 @@ def load_world(run_dir: str | Path) -> dict:
     f = Path(run_dir) / "world.json"
     if not f.is_file():
         raise ValueError(f"run_dir={str(run_dir)!r} is invalid: it has no world.json")
-    return json.loads(f.read_text())
+    return loads(f.read_text())
 
 
 def load_training(run_dir: str | Path) -> dict[str, np.ndarray]:
@@ -130,8 +156,7 @@ def load_training(run_dir: str | Path) -> dict[str, np.ndarray]:
     f = Path(run_dir) / "training.npz"
     if not f.is_file():
         raise ValueError(f"run_dir={str(run_dir)!r} is invalid: it has no training.npz")
-    with np.load(f) as z:
-        out = {k: z[k] for k in z.files}
+    out = load_npz(f)
     if "x" not in out and "path" in out and out["path"].ndim == 2 and out["path"].shape[1] >= 3:
         out["t"], out["x"], out["y"] = out["path"][:, 0], out["path"][:, 1], out["path"][:, 2]
     return out
@@ -140,7 +165,7 @@ def load_training(run_dir: str | Path) -> dict[str, np.ndarray]:
 def load_summary(run_dir: str | Path) -> dict:
     """``summary.json`` of a run, or ``{}`` if the run has none yet."""
     f = Path(run_dir) / "summary.json"
-    return json.loads(f.read_text()) if f.is_file() else {}
+    return loads(f.read_text()) if f.is_file() else {}
 
 
 def select_model(df: pd.DataFrame, model: str, with_perfect: bool = False) -> pd.DataFrame:

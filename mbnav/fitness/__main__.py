@@ -5,17 +5,51 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 
 import pandas as pd
 
+from mbnav.checks import Int, Rule, check_kappa, fence
 from mbnav.fitness import __doc__ as _DOC
 from mbnav.fitness.cells import CONTROLLERS
 from mbnav.fitness.check import fitness
 from mbnav.fitness.routes import check_routes
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with errors in one line (no usage block): ``<prog>: error: <message>``."""
+
+    def error(self, message: str):
+        print(f"{self.prog}: error: {message}", file=sys.stderr)
+        raise SystemExit(2)
+
+
+#: option -> (fence key, attribute): each numeric option is checked against mbnav.checks.FENCE.
+_FENCED = {"--trials": ("trials", "trials"), "--alpha": ("steering.alpha", "alpha"),
+           "--v-test": ("trial.v_test", "v_test"), "--seed": ("seed", "seed"),
+           "--success-radius": ("trial.success_radius", "success_radius"),
+           "--familiarity-poses": ("familiarity_poses", "familiarity_poses"),
+           "--n-kc": ("encoder.n_kc", "n_kc")}
+
+
+_DEGREES = Rule(0.0, 180.0, unit="degrees")
+
+
+def check_args(a: argparse.Namespace) -> None:
+    """ValueError naming the option (``--v-test=0 is invalid: ...``) for the first bad value."""
+    for option, (key, attr) in _FENCED.items():
+        fence(key, getattr(a, attr), option)
+    check_kappa(a.kappa, a.n_kc, "--kappa", "--n-kc")
+    for ws in a.world_seeds:
+        fence("world.seed", ws, "--world-seeds")
+    metres, degrees = a.start_noise
+    fence("noise.start_pose", metres, "--start-noise")
+    _DEGREES.check("--start-noise", degrees)
+    Int(1, 2).check("--workers", a.workers)
+
+
 def main(argv=None) -> pd.DataFrame:
-    ap = argparse.ArgumentParser(prog="python -m mbnav.fitness", description=_DOC.split("\n")[0])
+    ap = _Parser(prog="python -m mbnav.fitness", description=_DOC.split("\n")[0])
     ap.add_argument("--world-seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
     ap.add_argument("--routes", nargs="+", default=["paper", "dining_sofa"],
                     help="scripted (mbnav.nav.ROUTES) or planned (mbnav.nav.planner."
@@ -36,8 +70,7 @@ def main(argv=None) -> pd.DataFrame:
     ap.add_argument("--out", default=None, help="folder for tables and figures")
     a = ap.parse_args(argv)
     try:  # bad input gets one line; errors in the run itself keep their traceback
-        if not 1 <= a.workers <= 2:
-            raise ValueError(f"--workers={a.workers} is invalid: must be 1 or 2")
+        check_args(a)
         check_routes(a.routes, a.world, a.world_seeds)
     except ValueError as e:
         ap.error(str(e))

@@ -16,13 +16,26 @@ steer toward the lower novelty. |ω| <= α because novelties are non-negative.
 
 from __future__ import annotations
 
+import math
+
+from mbnav.checks import fail, fence
+
+
+def _novelty(name: str, d) -> float:
+    d = float(d)
+    if not (math.isfinite(d) and d >= 0.0):
+        raise fail(name, d, "a finite novelty >= 0")
+    return d
+
 
 def steer(d_left: float, d_right: float, alpha: float) -> float:
-    d_left, d_right = float(d_left), float(d_right)
+    """ω (rad/s) from the two novelties; ValueError for a negative or non-finite input."""
+    d_left, d_right = _novelty("d_left", d_left), _novelty("d_right", d_right)
+    alpha = fence("steering.alpha", alpha, "alpha")
     total = d_left + d_right
     if total == 0.0:
         return 0.0
-    return float(alpha) * (d_right - d_left) / total
+    return alpha * (d_right - d_left) / total
 
 
 def familiarity_signal(d_left: float, d_right: float) -> float:

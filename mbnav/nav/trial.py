@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from mbnav.checks import fail, fence
 from mbnav.nav.metrics import path_metrics
 from mbnav.nav.steering import steer
 from mbnav.nav.training import Training
@@ -40,9 +41,8 @@ class Noise:
     start_heading: float = 0.0
 
     def __post_init__(self):
-        for k in ("motor", "image", "start_pose", "start_heading"):
-            if getattr(self, k) < 0:
-                raise ValueError(f"noise.{k}={getattr(self, k)} is invalid: must be >= 0")
+        for k in ("motor", "image", "start_pose", "start_heading"):   # finite, in range
+            object.__setattr__(self, k, fence(f"noise.{k}", getattr(self, k)))
 
 
 @dataclass
@@ -81,6 +81,9 @@ def _start(sim, training: Training, noise: Noise, rng) -> None:
             dx, dy = rng.normal(0.0, noise.start_pose, size=2)
             if sim.world.is_free(x + dx, y + dy, sim.robot.base_radius):
                 break
+        else:
+            raise fail("noise.start_pose", noise.start_pose, "small enough that a start pose "
+                       f"drawn around {training.start[:2]} lands on free floor (none of 100 did)")
         x, y, th = x + dx, y + dy, th + rng.normal(0.0, noise.start_heading)
     sim.reset(x, y, th)
 
@@ -89,18 +92,17 @@ def run_trial(sim, model, training: Training, *, vision: Vision, v_test: float, 
               duration: float | None = None, success_radius: float = 2.0, noise: Noise = Noise(),
               rng: np.random.Generator | None = None, learn: bool = True) -> TrialResult:
     """Run one closed-loop test of ``model`` on ``training``'s route; see the module docstring."""
-    if not v_test > 0:
-        raise ValueError(f"v_test={v_test} is invalid: must be > 0")
-    if alpha < 0:
-        raise ValueError(f"alpha={alpha} is invalid: must be >= 0")
-    if not success_radius > 0:
-        raise ValueError(f"success_radius={success_radius} is invalid: must be > 0")
+    v_test = fence("trial.v_test", v_test, "v_test")
+    alpha = fence("steering.alpha", alpha, "alpha")
+    success_radius = fence("trial.success_radius", success_radius, "success_radius")
+    duration = training.length / v_test if duration is None else duration
+    n = int(round(fence("trial.duration", duration, "duration") / sim.control_dt))
+    if n < 1:
+        raise fail("duration", duration, f">= control_dt={sim.control_dt} (one control period)")
     rng = np.random.default_rng(0) if rng is None else rng
     if learn:
         model.reset()
         model.learn(training.views)
-    duration = training.length / v_test if duration is None else duration
-    n = int(round(duration / sim.control_dt))
     _start(sim, training, noise, rng)
     poses = np.empty((n + 1, 3))
     cmds = np.empty((n, 4))  # v, ω, d_L, d_R

@@ -22,6 +22,7 @@ import math
 
 import pybullet as p
 
+from mbnav.checks import check_finite
 from mbnav.sim.apartment import make_world
 from mbnav.sim.build import build
 from mbnav.sim.camera import Camera
@@ -99,6 +100,7 @@ class Simulation:
     # ---- motion --------------------------------------------------------------------------------
     def reset(self, x: float, y: float, theta: float) -> None:
         """Put the robot at rest at (x, y, θ); ValueError if its footprint is not free."""
+        x, y, theta = (check_finite(n, v) for n, v in (("x", x), ("y", y), ("theta", theta)))
         rad = self.robot.base_radius
         if not self.world.inside(x, y, rad):
             raise ValueError(f"start pose=({x:.3f}, {y:.3f}) is invalid: the robot (radius {rad}) "
