@@ -8,6 +8,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -158,3 +159,103 @@ def test_sigkill_of_a_sweep_loses_only_trials_in_flight(tmp_path):
         df = pd.read_csv(run_dir / "trials.csv")
         assert list(df["trial"]) == list(range(n))
         assert len(list((run_dir / "trials").glob("*.json"))) == n
+
+
+def test_resume_recomputes_a_corrupt_trial_and_a_corrupt_cache(tmp_path, caplog):
+    cache = tmp_path / "cache"
+    run_dir = tmp_path / "run"
+    first = run(make([*SMALL, f"cache_dir={cache}", "trials=2"]), run_dir)
+    assert first["computed"] == [0, 1]
+    js, npz = res.TrialStore(run_dir).paths(1)
+    row, data = json.loads(js.read_text()), bytearray(npz.read_bytes())
+    mid = len(data) // 2
+    data[mid:mid + 8] = bytes(b ^ 0xFF for b in data[mid:mid + 8])     # member data, not the dir
+    npz.write_bytes(bytes(data))
+    (cached,) = cache.glob("training_*.npz")
+    cached.write_bytes(cached.read_bytes()[: cached.stat().st_size // 2])   # truncated cache
+    caplog.clear()
+    again = run(make([*SMALL, f"cache_dir={cache}", "trials=2"]), run_dir)
+    said = " ".join(r.getMessage() for r in caplog.records)
+    assert again["computed"] == [1] and "000001.npz" in said and "rebuilding" in said
+    timing = "time_per_step_s"
+    assert {k: v for k, v in json.loads(js.read_text()).items() if k != timing} == \
+        {k: v for k, v in row.items() if k != timing}                     # the same trial again
+    res.load_npz(npz) and res.load_npz(cached)                            # both whole again
+
+
+def test_smaller_trials_on_a_finished_folder_keeps_every_trial(tmp_path, caplog):
+    run_dir = tmp_path / "run"
+    run(make([*SMALL, f"cache_dir={tmp_path / 'cache'}", "trials=3"]), run_dir)
+    caplog.clear()
+    out = run(make([*SMALL, f"cache_dir={tmp_path / 'cache'}", "trials=2"]), run_dir)
+    assert out["computed"] == [] and len(out["rows"]) == 3
+    assert list(pd.read_csv(run_dir / "trials.csv")["trial"]) == [0, 1, 2]
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert summary["n_trials"] == 3 and "trials=2" in summary["note"]
+    assert any("also holds 1 finished trial" in r.getMessage() for r in caplog.records)
+
+
+_RUN_ONE = """
+import json, sys
+from hydra import compose, initialize_config_dir
+from mbnav.run import CONF_DIR, run
+with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
+    cfg = compose("config", overrides=sys.argv[2:])
+print(json.dumps(run(cfg, sys.argv[1])["computed"]))
+"""
+
+
+def test_two_processes_on_one_folder_lose_nothing_and_compute_nothing_twice(tmp_path):
+    run_dir = tmp_path / "run"
+    cache = tmp_path / "cache"
+    run(make([*SMALL, f"cache_dir={cache}", "trials=1"]), tmp_path / "warm")   # warm the cache
+    args = [sys.executable, "-c", _RUN_ONE, str(run_dir), *SMALL, f"cache_dir={cache}",
+            "trials=3"]
+    procs = [subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True) for _ in range(2)]
+    outs = [p.communicate(timeout=600) for p in procs]
+    assert [p.returncode for p in procs] == [0, 0], [e[-2000:] for _, e in outs]
+    computed = [json.loads(o.strip().splitlines()[-1]) for o, _ in outs]
+    assert sorted(computed[0] + computed[1]) == [0, 1, 2], computed      # each trial once
+    assert any("in use by another process" in e for _, e in outs)
+    assert list(pd.read_csv(run_dir / "trials.csv")["trial"]) == [0, 1, 2]
+    assert not list((run_dir / "trials").glob(".*.tmp"))
+
+
+def _session_pids(sid: int) -> list[int]:
+    """Live processes of session ``sid`` (zombies excluded), from /proc."""
+    pids = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[3]) == sid and fields[0] != "Z":
+            pids.append(int(stat.parent.name))
+    return pids
+
+
+@pytest.mark.slow
+def test_sigkill_of_the_sweep_process_leaves_no_worker(tmp_path):
+    """SIGKILL only the main process of a joblib sweep: its workers see their parent die and
+    exit; after 5 s no process of the sweep is alive."""
+    sweep = tmp_path / "sweep"
+    args = [sys.executable, "-m", "mbnav.run", "-m", "encoder=flyhash,lsh", *SMALL, "trials=20",
+            f"hydra.sweep.dir={sweep}", f"cache_dir={tmp_path / 'cache'}"]
+    env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"}
+    proc = subprocess.Popen(args, cwd=tmp_path, env=env, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 180
+        while len(list(sweep.glob("*/trials/*.json"))) < 2:
+            assert proc.poll() is None and time.monotonic() < deadline
+            time.sleep(0.05)
+        assert len(_session_pids(proc.pid)) >= 3              # main + two workers at least
+        proc.kill()                                          # the main process only
+        proc.wait(timeout=30)
+        time.sleep(5)
+        left = _session_pids(proc.pid)
+        assert left == [], [Path(f"/proc/{p}/cmdline").read_bytes()[:200] for p in left]
+    finally:
+        for pid in _session_pids(proc.pid):
+            os.kill(pid, signal.SIGKILL)
