@@ -20,6 +20,9 @@ CASES = [
     (["encoder.n_kc=abc"], "encoder.n_kc=abc is invalid: must be an integer"),
     (["trials=1.5"], "trials=1.5 is invalid: must be an integer"),
     (["encoder=lsh", "encoder.kappa=0.1"], "encoder.kappa=0.1 is invalid: encoder has no key"),
+    (["+foo=1"], "foo=1 is invalid: the config has no key 'foo'"),
+    (["encoder.n_kc=1000000000"], "encoder.n_kc=1000000000 is invalid: must be small enough for "
+                                  "memory: the model would need about"),
     (["-m", "encoder=flyhash,foo"], "encoder=foo is invalid: must be one of"),
     (["-m", "encoder.kappa=0.1,2"], "encoder.kappa=2.0 is invalid: must be a finite number in "
                                     "(0, 1)"),

@@ -173,3 +173,63 @@ def test_launchers_compose(launcher, target):
     assert cfg.hydra.launcher._target_.endswith(target)
     assert cfg.hydra.sweeper._target_.endswith("GridsSweeper")
     assert cfg.hydra.job.chdir is False
+
+
+@pytest.mark.parametrize("overrides,start", [
+    (["+foo=1"], "foo=1 is invalid: the config has no key 'foo'"),
+    (["+encoder.bar=2"], "encoder.bar=2 is invalid: encoder has no key 'bar'"),
+    (["encoder.n_pn=5"], "encoder.n_pn=5 is invalid: must be left unset"),
+    (["steering.alpha=inf"], "steering.alpha=inf is invalid: must be a finite number"),
+    (["noise.motor=inf"], "noise.motor=inf is invalid"),
+    (["trial.success_radius=inf"], "trial.success_radius=inf is invalid"),
+    (["trial.v_test=inf"], "trial.v_test=inf is invalid"),
+    (["trial.duration=0.01"], "trial.duration=0.01 is invalid: must be >= physics.control_dt"),
+    (["encoder.kappa=0.999", "encoder.n_kc=500"],
+     "encoder.kappa=0.999 is invalid: must be such that 1 <= k = round(kappa*n_kc) <= n_kc - 1"),
+    (["trial.v_train=100"], "trial.v_train=100.0 is invalid"),
+    (["noise.start_pose=100"], "noise.start_pose=100.0 is invalid"),
+    (["vision.size=1000"], "vision.size=1000 is invalid"),
+    (["vision.size=60"], "vision.size=60 is invalid: must be <= camera.render_size=48"),
+    (["vision.right=20"], "vision.right=20 is invalid: must be in [0, 11]"),
+    (["physics.physics_dt=0.03"], "physics.physics_dt=0.03 is invalid: must be a whole "
+                                  "fraction of physics.control_dt=0.1"),
+    (["trial.snapshot_interval=0.55"], "trial.snapshot_interval=0.55 is invalid: must be a "
+                                       "positive multiple of physics.control_dt"),
+    (["encoder.n_kc=1000000000"], "encoder.n_kc=1000000000 is invalid: must be small enough "
+                                  "for memory: the model would need about"),
+    (["encoder=lsh", "encoder.n_kc=100000000"], "encoder.n_kc=100000000 is invalid: must be "
+                                                "small enough for memory"),
+    (["camera.render_size=2000"], "camera.render_size=2000 is invalid: must be an integer in "
+                                  "[33, 512]"),
+    (["encoder.fan_in=1000"], "encoder.fan_in=1000.0 is invalid: must be <= N_PN"),
+])
+def test_fence_refuses_what_ran_silently_or_crashed(overrides, start):
+    with pytest.raises(ValueError) as err:
+        mbconfig.validate(make(overrides))
+    assert str(err.value).startswith(start), str(err.value)
+    assert "\n" not in str(err.value)
+
+
+def test_defaults_live_only_in_the_yaml():
+    """Every schema field is MISSING (types only); the YAML files give every value."""
+    import dataclasses
+
+    for cls in [mbconfig.Config, *(c for _, _, c in mbconfig.OPTIONS)]:
+        for f in dataclasses.fields(cls):
+            if f.name == "_target_" or f.default_factory is not dataclasses.MISSING:
+                continue
+            assert f.default == "???", (cls.__name__, f.name, f.default)
+    cfg = make()
+    missing = [k for k in ("encoder.n_pn", "encoder.seed")]
+    flat = OmegaConf.to_container(cfg, throw_on_missing=False)
+    assert all(OmegaConf.is_missing(cfg.encoder, k.split(".")[1]) for k in missing)
+    assert flat["noise"]["motor"] == 0.02 and flat["trials"] == 20   # from conf/config.yaml
+
+
+def test_v_train_too_fast_for_the_route_is_one_line():
+    from mbnav.run import _scaled_route
+
+    with pytest.raises(ValueError, match=r"^trial.v_train=1.9 is invalid: must be <= .* m/s, so "
+                                         r"that route=living lasts"):
+        _scaled_route(make(["route=living", "trial.v_train=1.9", "physics.control_dt=1.0",
+                            "physics.physics_dt=0.1"]), 1.0)
