@@ -80,10 +80,20 @@ def _one_line(cmd, cwd):
                                                      "--kappa=0.999"),
     (["--trials", "x"], "--trials"),
 ])
-def test_fitness_options_are_fenced(tmp_path, args, option):
-    line = _one_line(["mbnav.fitness", *args], tmp_path)
-    assert line.startswith("python -m mbnav.fitness: error: ") and option in line, line
-    assert "pybullet build time" not in line
+def test_fitness_options_are_fenced(capsys, args, option):
+    from mbnav.fitness.__main__ import main
+
+    with pytest.raises(SystemExit) as exit_:
+        main(args)
+    lines = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
+    assert exit_.value.code == 2 and len(lines) == 1, lines
+    assert lines[0].startswith("python -m mbnav.fitness: error: ") and option in lines[0]
+
+
+def test_fitness_error_is_one_line_without_the_pybullet_banner(tmp_path):
+    line = _one_line(["mbnav.fitness", "--v-test", "0"], tmp_path)
+    assert line == ("python -m mbnav.fitness: error: --v-test=0.0 is invalid: must be a finite "
+                    "number in (0, 2] (m/s)")
 
 
 def test_report_out_under_a_file_and_garbage_files(tmp_path, tiny_results):

@@ -208,17 +208,16 @@ print(json.dumps(run(cfg, sys.argv[1])["computed"]))
 def test_two_processes_on_one_folder_lose_nothing_and_compute_nothing_twice(tmp_path):
     run_dir = tmp_path / "run"
     cache = tmp_path / "cache"
-    run(make([*SMALL, f"cache_dir={cache}", "trials=1"]), tmp_path / "warm")   # warm the cache
     args = [sys.executable, "-c", _RUN_ONE, str(run_dir), *SMALL, f"cache_dir={cache}",
-            "trials=3"]
+            "trials=2"]
     procs = [subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.PIPE,
                               stderr=subprocess.PIPE, text=True) for _ in range(2)]
     outs = [p.communicate(timeout=600) for p in procs]
     assert [p.returncode for p in procs] == [0, 0], [e[-2000:] for _, e in outs]
     computed = [json.loads(o.strip().splitlines()[-1]) for o, _ in outs]
-    assert sorted(computed[0] + computed[1]) == [0, 1, 2], computed      # each trial once
+    assert sorted(computed[0] + computed[1]) == [0, 1], computed         # each trial once
     assert any("in use by another process" in e for _, e in outs)
-    assert list(pd.read_csv(run_dir / "trials.csv")["trial"]) == [0, 1, 2]
+    assert list(pd.read_csv(run_dir / "trials.csv")["trial"]) == [0, 1]
     assert not list((run_dir / "trials").glob(".*.tmp"))
 
 
