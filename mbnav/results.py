@@ -139,6 +139,20 @@ class TrialStore:
             rows[i] = row
         return rows
 
+    def done_and_beyond(self, params_of: Callable[[int], Mapping[str, Any]], n: int
+                        ) -> tuple[dict[int, dict], str | None]:
+        """Done rows of trials 0..n-1, plus those finished beyond n by an earlier, longer run
+        (they stay in the table; the note, also logged, says so)."""
+        rows = self.done(params_of, [*range(n), *(i for i in self.on_disk() if i >= n)])
+        beyond = sorted(i for i in rows if i >= n)
+        if not beyond:
+            return rows, None
+        note = (f"trials={n}, but the folder also holds {len(beyond)} finished trial(s) "
+                f"{beyond[0]}..{beyond[-1]} of the same config: the table and summary include "
+                "them")
+        log.warning(note)
+        return rows, note
+
     def write(self, i: int, row: Mapping[str, Any], arrays: Mapping[str, np.ndarray]) -> None:
         """Arrays first, row last: the ``.json`` marks the trial done. Refuses non-finite rows."""
         bad = next((k for k, v in row.items() if isinstance(v, float) and not math.isfinite(v)),

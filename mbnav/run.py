@@ -18,8 +18,6 @@ import logging
 import os
 import sys
 import tempfile
-import threading
-import time
 from pathlib import Path
 from typing import Any
 
@@ -34,6 +32,7 @@ from tqdm import tqdm
 from mbnav import config as _config
 from mbnav import results as res
 from mbnav.cli_errors import is_bad_input, one_line
+from mbnav.workers import LAUNCHER_PID, exit_with_parent
 
 CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
 log = logging.getLogger(__name__)
@@ -153,21 +152,6 @@ def _scaled_route(cfg: DictConfig, control_dt: float):
     return scaled, v_train
 
 
-def _rows_on_disk(store: res.TrialStore, params_of, n: int) -> tuple[dict, str | None]:
-    """Done rows of trials 0..n-1, plus those finished beyond n by an earlier, longer run (they
-    stay in the table; the note says so)."""
-    extra = [i for i in store.on_disk() if i >= n]
-    rows = store.done(params_of, [*range(n), *extra])
-    beyond = sorted(i for i in rows if i >= n)
-    note = None
-    if beyond:
-        note = (f"trials={n}, but the folder also holds {len(beyond)} finished trial(s) "
-                f"{beyond[0]}..{beyond[-1]} of the same config: the table and summary include "
-                "them")
-        log.warning(note)
-    return rows, note
-
-
 def run(cfg: DictConfig, run_dir: str | Path | None = None) -> dict:
     """Run (or resume) ``cfg.trials`` trials into ``run_dir`` (default: Hydra's output folder).
 
@@ -196,7 +180,7 @@ def run(cfg: DictConfig, run_dir: str | Path | None = None) -> dict:
     noise = Noise(**cfg.noise)
     with res.RunLock(run_dir):       # a second process on this folder waits here
         store = res.TrialStore(run_dir)
-        rows, note = _rows_on_disk(store, params_of, cfg.trials)
+        rows, note = store.done_and_beyond(params_of, cfg.trials)
         todo = [i for i in range(cfg.trials) if i not in rows]
         sim = build_sim(cfg)
         try:
@@ -275,7 +259,7 @@ class SweepTable(Callback):
 @hydra.main(config_path=CONF_DIR, config_name="config", version_base="1.3")
 def main(cfg: DictConfig) -> dict:
     """Hydra entry point: :func:`run` on the composed config, then the summary table."""
-    _exit_with_parent()
+    exit_with_parent()
     try:
         out = run(cfg)
     except ValueError as err:
@@ -288,35 +272,12 @@ def main(cfg: DictConfig) -> dict:
 
 
 _FULL_ERROR = False   # set by cli() when the user asked for tracebacks (HYDRA_FULL_ERROR=1)
-_LAUNCHER = "MBNAV_LAUNCHER_PID"   # set by cli(); a job in another process is a worker
-_WATCHING = False
-
-
-def _exit_with_parent(poll_s: float = 0.2) -> None:
-    """In a launcher's worker process (joblib, submitit): a daemon thread ends the process when
-    its parent dies, so a SIGKILLed sweep leaves no orphan computing and writing on. Files stay
-    whole (atomic writes); the next run removes the dead writer's temporaries."""
-    global _WATCHING
-    launcher = os.environ.get(_LAUNCHER)
-    if _WATCHING or launcher is None or launcher == str(os.getpid()):
-        return
-    _WATCHING = True
-    parent = os.getppid()
-
-    def watch() -> None:
-        while os.getppid() == parent and parent != 1:
-            time.sleep(poll_s)
-        os._exit(1)
-
-    threading.Thread(target=watch, name="mbnav-exit-with-parent", daemon=True).start()
-
-
 def cli(argv: list[str] | None = None) -> int:
     """``python -m mbnav.run`` with bad input reported as one line (HYDRA_FULL_ERROR=1: raw)."""
     global _FULL_ERROR
     _FULL_ERROR = os.environ.get("HYDRA_FULL_ERROR") == "1"
     os.environ["HYDRA_FULL_ERROR"] = "1"       # Hydra re-raises; we print the short form
-    os.environ[_LAUNCHER] = str(os.getpid())
+    os.environ[LAUNCHER_PID] = str(os.getpid())
     if argv is not None:
         sys.argv = [sys.argv[0], *argv]
     try:
