@@ -26,12 +26,19 @@ import numbers
 from dataclasses import dataclass
 
 
-def fail(name: str, value, allowed: str) -> ValueError:
-    """Build the project's one-line ValueError for ``name=value``."""
-    text = repr(value)
-    if len(text) > 80:
+def invalid(name: str, value, reason: str, *, as_typed: bool = False) -> ValueError:
+    """The project's one-line ValueError ``<name>=<value> is invalid: <reason>``: the one helper
+    every error goes through. ``as_typed`` shows ``value`` as typed (``str``), else its ``repr``
+    (cut to 80 characters)."""
+    text = str(value) if as_typed else repr(value)
+    if len(text) > 80 and not as_typed:
         text = text[:77] + "..."
-    return ValueError(f"{name}={text} is invalid: must be {allowed}")
+    return ValueError(f"{name}={text} is invalid: {reason}".splitlines()[0])
+
+
+def fail(name: str, value, allowed: str, *, as_typed: bool = False) -> ValueError:
+    """``invalid(name, value, "must be " + allowed)``."""
+    return invalid(name, value, f"must be {allowed}", as_typed=as_typed)
 
 
 def _fmt(x: float) -> str:

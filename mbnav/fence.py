@@ -21,7 +21,7 @@ import typing
 
 from omegaconf import DictConfig, OmegaConf
 
-from mbnav.checks import FENCE, check_kappa, fail
+from mbnav.checks import FENCE, check_kappa, fail, invalid
 
 #: Keys that :func:`mbnav.run.build_model` fills in; a user value would be silently wrong.
 RUNTIME = ("encoder.n_pn", "encoder.seed", "readout.n_kc")
@@ -61,8 +61,8 @@ def check_known_keys(cfg: DictConfig) -> None:
         if name == "hydra":
             continue
         if name not in top:
-            raise ValueError(f"{name}={OmegaConf.select(cfg, name)} is invalid: the config has "
-                             f"no key {name!r} (keys: {', '.join(sorted(top))})")
+            raise invalid(name, OmegaConf.select(cfg, name), f"the config has no key {name!r} "
+                          f"(keys: {', '.join(sorted(top))})", as_typed=True)
         node = cfg[name] if isinstance(cfg[name], DictConfig) else None
         if node is None:
             continue
@@ -74,8 +74,8 @@ def check_known_keys(cfg: DictConfig) -> None:
         for key in node.keys():
             if key not in known:
                 value = OmegaConf.select(node, str(key), throw_on_missing=False)
-                raise ValueError(f"{name}.{key}={value} is invalid: {name} has no key {key!r} "
-                                 f"(keys: {', '.join(k for k in known if k != '_target_')})")
+                raise invalid(f"{name}.{key}", value, f"{name} has no key {key!r} (keys: "
+                              f"{', '.join(k for k in known if k != '_target_')})", as_typed=True)
 
 
 def _leaves(cfg: DictConfig) -> dict[str, object]:

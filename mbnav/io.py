@@ -29,6 +29,8 @@ from typing import Any
 
 import numpy as np
 
+from mbnav.checks import fail
+
 
 def _jsonable(x: Any) -> Any:
     if isinstance(x, np.generic):
@@ -102,9 +104,8 @@ def load_npz(path: str | os.PathLike) -> dict[str, np.ndarray]:
     except FileNotFoundError:
         raise
     except Exception as err:   # zipfile.BadZipFile, zlib.error, EOFError, ValueError, OSError
-        reason = f"{type(err).__name__}: {err}".splitlines()[0]
-        raise ValueError(f"file={str(path)!r} is invalid: must be a whole .npz, it is corrupt "
-                         f"({reason})") from None
+        raise fail("file", repr(str(path)), f"a whole .npz, it is corrupt "
+                   f"({type(err).__name__}: {err})", as_typed=True) from None
 
 
 def _alive(pid: int) -> bool:

@@ -27,7 +27,7 @@ from pathlib import Path
 
 from mbnav import analysis as an
 from mbnav.analysis.summary import config_table, to_markdown
-from mbnav.checks import check_int
+from mbnav.checks import check_int, fail
 
 CAPACITY_KCS = [25, 50, 100, 200, 400]
 
@@ -146,8 +146,8 @@ def _writable_folder(folder: Path) -> None:
         with tempfile.NamedTemporaryFile(dir=folder, prefix=".write_test.", suffix=".tmp"):
             pass
     except OSError as err:
-        raise ValueError(f"--out={folder} is invalid: must be a folder that can be written "
-                         f"({err.strerror or err})") from None
+        raise fail("--out", folder, f"a folder that can be written ({err.strerror or err})",
+                   as_typed=True) from None
 
 
 def main(argv: list[str] | None = None) -> int:

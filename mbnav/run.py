@@ -31,6 +31,7 @@ from tqdm import tqdm
 
 from mbnav import config as _config
 from mbnav import results as res
+from mbnav.checks import fail
 from mbnav.cli_errors import is_bad_input, one_line
 from mbnav.workers import LAUNCHER_PID, exit_with_parent
 
@@ -120,8 +121,7 @@ def _write_world_and_training(run_dir: Path, sim, route, training) -> None:
 
 def _output_dir() -> Path:
     if not HydraConfig.initialized():
-        raise ValueError("run_dir=None is invalid: must be a folder when run() is called "
-                         "outside a Hydra job")
+        raise fail("run_dir", None, "a folder when run() is called outside a Hydra job")
     return Path(HydraConfig.get().runtime.output_dir)
 
 
@@ -132,8 +132,8 @@ def _writable(folder: Path, key: str = "hydra.run.dir") -> Path:
         with tempfile.NamedTemporaryFile(dir=folder, prefix=".write_test.", suffix=".tmp"):
             pass
     except OSError as err:
-        raise ValueError(f"{key}={folder} is invalid: must be a writable folder "
-                         f"({err.strerror or err})") from None
+        raise fail(key, folder, f"a writable folder ({err.strerror or err})",
+                   as_typed=True) from None
     return folder
 
 
@@ -146,9 +146,8 @@ def _scaled_route(cfg: DictConfig, control_dt: float):
     scaled = route.scaled(v_train)
     if scaled.duration() < 2 * control_dt:
         fastest = route.speed() * route.duration() / (2 * control_dt)
-        raise ValueError(f"trial.v_train={cfg.trial.v_train} is invalid: must be <= "
-                         f"{fastest:.3g} m/s, so that route={cfg.route.name} lasts at least two "
-                         f"control periods")
+        raise fail("trial.v_train", cfg.trial.v_train, f"<= {fastest:.3g} m/s, so that "
+                   f"route={cfg.route.name} lasts at least two control periods")
     return scaled, v_train
 
 

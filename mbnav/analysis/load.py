@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from mbnav.checks import fail
 from mbnav.io import load_npz, loads
 
 log = logging.getLogger(__name__)
@@ -46,8 +47,8 @@ def find_run_dirs(path: str | Path) -> list[Path]:
 
 
 def _bad_file(f: Path, what: str, err: Exception) -> ValueError:
-    reason = str(err).splitlines()[0] if str(err) else type(err).__name__
-    return ValueError(f"file={str(f)!r} is invalid: must be {what} ({reason})")
+    return fail("file", repr(str(f)), f"{what} ({str(err) or type(err).__name__})",
+                as_typed=True)
 
 
 def _trials_from_json(run: Path) -> pd.DataFrame:
