@@ -3,7 +3,8 @@
 #   python -m mbnav.run encoder=flyhash                  # ~1 min, prints a table
 #   python -m mbnav.run encoder=lsh encoder.n_kc=4000 trials=100
 #   python -m mbnav.run -m experiment=paper_fig3         # the paper's grid (joblib, all cores)
-# Types come from mbnav/config.py (structured configs); ranges are checked by mbnav.config.validate.
+# Values live here; mbnav/config.py holds only the types, mbnav/checks.py (FENCE) the ranges, checked
+# with the relations between keys by mbnav.fence.validate before anything is built.
 defaults:
   - schema
   - _self_
