@@ -26,12 +26,19 @@ import numbers
 from dataclasses import dataclass
 
 
-def fail(name: str, value, allowed: str) -> ValueError:
-    """Build the project's one-line ValueError for ``name=value``."""
-    text = repr(value)
-    if len(text) > 80:
+def invalid(name: str, value, reason: str, *, as_typed: bool = False) -> ValueError:
+    """The project's one-line ValueError ``<name>=<value> is invalid: <reason>``: the one helper
+    every error goes through. ``as_typed`` shows ``value`` as typed (``str``), else its ``repr``
+    (cut to 80 characters)."""
+    text = str(value) if as_typed else repr(value)
+    if len(text) > 80 and not as_typed:
         text = text[:77] + "..."
-    return ValueError(f"{name}={text} is invalid: must be {allowed}")
+    return ValueError(f"{name}={text} is invalid: {reason}".splitlines()[0])
+
+
+def fail(name: str, value, allowed: str, *, as_typed: bool = False) -> ValueError:
+    """``invalid(name, value, "must be " + allowed)``."""
+    return invalid(name, value, f"must be {allowed}", as_typed=as_typed)
 
 
 def _fmt(x: float) -> str:
@@ -51,12 +58,13 @@ class Rule:
     unit: str = ""
     none: str | None = None
 
-    def allowed(self) -> str:
+    def allowed(self, name: str = ".") -> str:
+        """What is allowed, as words; "or null" only for config keys (``name`` with a dot)."""
         left, right = ("(" if self.low_open else "["), (")" if self.high_open else "]")
         kind = "an integer" if self.integer else "a finite number"
         text = f"{kind} in {left}{_fmt(self.low)}, {_fmt(self.high)}{right}"
         text += f" ({self.unit})" if self.unit else ""
-        return text + (f", or null for {self.none}" if self.none else "")
+        return text + (f", or null for {self.none}" if self.none and "." in name else "")
 
     def check(self, name: str, value):
         if value is None and self.none is not None:
@@ -64,13 +72,13 @@ class Rule:
         integral = isinstance(value, numbers.Integral) and not isinstance(value, bool)
         if not (integral or (not self.integer and isinstance(value, numbers.Real)
                              and not isinstance(value, bool))):
-            raise fail(name, value, self.allowed())
+            raise fail(name, value, self.allowed(name))
         v = int(value) if self.integer else float(value)
         if not math.isfinite(v):
-            raise fail(name, value, self.allowed())
+            raise fail(name, value, self.allowed(name))
         if (v <= self.low if self.low_open else v < self.low) or \
                 (v >= self.high if self.high_open else v > self.high):
-            raise fail(name, value, self.allowed())
+            raise fail(name, value, self.allowed(name))
         return v
 
 

@@ -71,7 +71,7 @@ class WorldConfig:
 @dataclass
 class RouteConfig:
     name: str = MISSING
-    train_name: str | None = None  # route whose views are learned; None: ``name`` (run.py)
+    train_name: str | None = MISSING  # route whose views are learned; None: ``name`` (run.py)
 
 
 # --- plain sections (keys = constructor / function arguments) ---------------------------------

@@ -110,10 +110,14 @@ class TrialStore:
             missing = [k for k in (*ROW_KEYS, *keys) if k not in row]
             if missing:
                 raise ValueError(f"{js} is corrupt (no key {missing[0]!r})")
-            load_npz(npz)
         except (OSError, ValueError) as err:   # UnicodeDecodeError is a ValueError
-            text = str(err) if str(err).startswith(str(self.dir)) else f"{js}: {err}"
+            text = str(err) if str(err).startswith(str(js)) else f"{js} is corrupt ({err})"
             log.warning("trial %d will be recomputed: %s", i, text.splitlines()[0])
+            return None
+        try:
+            load_npz(npz)
+        except (OSError, ValueError) as err:
+            log.warning("trial %d will be recomputed: %s", i, str(err).splitlines()[0])
             return None
         return row
 
@@ -135,6 +139,20 @@ class TrialStore:
                     "use another folder or delete it")
             rows[i] = row
         return rows
+
+    def done_and_beyond(self, params_of: Callable[[int], Mapping[str, Any]], n: int
+                        ) -> tuple[dict[int, dict], str | None]:
+        """Done rows of trials 0..n-1, plus those finished beyond n by an earlier, longer run
+        (they stay in the table; the note, also logged, says so)."""
+        rows = self.done(params_of, [*range(n), *(i for i in self.on_disk() if i >= n)])
+        beyond = sorted(i for i in rows if i >= n)
+        if not beyond:
+            return rows, None
+        note = (f"trials={n}, but the folder also holds {len(beyond)} finished trial(s) "
+                f"{beyond[0]}..{beyond[-1]} of the same config: the table and summary include "
+                "them")
+        log.warning(note)
+        return rows, note
 
     def write(self, i: int, row: Mapping[str, Any], arrays: Mapping[str, np.ndarray]) -> None:
         """Arrays first, row last: the ``.json`` marks the trial done. Refuses non-finite rows."""

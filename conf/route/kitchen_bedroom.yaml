@@ -6,3 +6,4 @@ defaults:
   - _self_
 
 name: kitchen_bedroom
+train_name: null   # null: learn this route's views; a route name: learn that route's instead

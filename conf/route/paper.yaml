@@ -7,3 +7,4 @@ defaults:
   - _self_
 
 name: paper
+train_name: null   # null: learn this route's views; a route name: learn that route's instead
