@@ -34,6 +34,7 @@ import torch
 
 from mbnav.models import MushroomBody
 from mbnav.nav import Vision, get_route, run_trial, train
+from mbnav.nav.route import PAPER_ALPHA
 from mbnav.run import build_model, compose
 from mbnav.sim import Simulation, make_world
 from mbnav.sim.build import build
@@ -136,7 +137,7 @@ def time_trial(sim, training, vision, model) -> dict:
     tsim, tvis, tmodel = _TimedSim(sim, clock), _TimedVision(vision, clock), _TimedModel(model,
                                                                                         clock)
     res = run_trial(tsim, tmodel, training, vision=tvis, v_test=0.4 * training.route.speed(),
-                    alpha=1.0)
+                    alpha=PAPER_ALPHA)
     row = {k: v / len(res.v) * 1e3 for k, v in clock.total.items()}
     steps = np.asarray(clock.steps) * 1e3
     row["step"], row["p95"] = float(steps.mean()), float(np.percentile(steps, 95))
@@ -150,7 +151,7 @@ def time_rows(sim, training, vision, models: dict, repeats: int) -> dict:
     range over runs}."""
     for model in models.values():  # warm-up: caches, the CSR view, allocator
         run_trial(sim, model, training, vision=vision, v_test=0.4 * training.route.speed(),
-                  alpha=1.0)
+                  alpha=PAPER_ALPHA)
     runs = {name: [] for name in models}
     for _ in range(repeats):
         for name, model in models.items():
@@ -218,7 +219,7 @@ def main() -> None:
     with Simulation(0) as sim:
         training = train(sim, route, vision)
         model = _models(a.n_kc)["perfect memory"]
-        kw = dict(vision=vision, v_test=0.4 * route.speed(), alpha=1.0)
+        kw = dict(vision=vision, v_test=0.4 * route.speed(), alpha=PAPER_ALPHA)
         run_trial(sim, model, training, **kw)  # warm-up
         t0 = time.perf_counter()
         s = run_trial(sim, model, training, **kw).summary()

@@ -50,7 +50,7 @@ def signal_slope(offsets_deg, signal, max_offset: float = 20.0) -> float:
 
     With ω = −α·s ≈ −α·slope·δ the heading error decays at rate α·slope, and on a turn of radius R
     at speed v the robot lags the route heading by about δ ≈ v / (R·α·slope) rad: a slope ≥ 1
-    keeps that lag under ~17° for the paper's v_test ≈ 0.17 m/s and R = 0.55 m at α = 1."""
+    keeps that lag under ~17° at v_test ≈ 0.17 m/s and R = 0.55 m at α = 1 rad/s."""
     off = np.radians(np.asarray(offsets_deg, float))
     sig = np.atleast_2d(np.asarray(signal, float))
     m = np.abs(off) <= np.radians(max_offset) + 1e-9
