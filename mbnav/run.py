@@ -160,8 +160,8 @@ def run(cfg: DictConfig, run_dir: str | Path | None = None) -> dict:
     rows = store.done(params_of, cfg.trials)
     sim = build_sim(cfg)
     try:
-        training = train(sim, route, vision, snapshot_interval=cfg.trial.snapshot_interval,
-                         cache_dir=_cache_dir(cfg))
+        training = _keyed(cfg, ("trial",), train, sim, route, vision,
+                          snapshot_interval=cfg.trial.snapshot_interval, cache_dir=_cache_dir(cfg))
         _write_world_and_training(run_dir, sim, route, training)
         todo = [i for i in range(cfg.trials) if i not in rows]
         if rows:
@@ -186,6 +186,7 @@ def run(cfg: DictConfig, run_dir: str | Path | None = None) -> dict:
 
 def _one_trial(cfg, i, n_pn, sim, training, vision, noise, v_test, params) -> dict:
     """Trial ``i``: a fresh model (encoder seed ``seed + i``) learns the route, then drives."""
+    from mbnav.models.readout_capacity import capacity_stats
     from mbnav.nav import run_trial
 
     model = build_model(cfg, n_pn, cfg.seed + i)        # run_trial resets it and learns the views
@@ -194,7 +195,7 @@ def _one_trial(cfg, i, n_pn, sim, training, vision, noise, v_test, params) -> di
                        success_radius=cfg.trial.success_radius, noise=noise,
                        rng=np.random.default_rng([cfg.seed, i]))
     bits = model.size_bits()
-    row = {res.TRIAL: i, **params, **result.summary(),
+    row = {res.TRIAL: i, **params, **result.summary(), **capacity_stats(model, seed=cfg.seed + i),
            "weights_bits": bits["weights"], "memory_bits": bits["memory"],
            "entropy_bound_bits": bits["entropy_bound"],
            "success_radius": cfg.trial.success_radius}

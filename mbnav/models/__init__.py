@@ -1,13 +1,18 @@
 """Mushroom-body models (torch only; no Hydra, no PyBullet).
 
-Encoders ``FlyHash``, ``LSH``, ``PerfectMemory``; readouts ``StoredMemory``, ``MBON``; the model
+Encoders ``FlyHash``, ``LSH``, ``PerfectMemory``; readouts ``StoredMemory``, ``MBON`` and its
+variants ``BilateralMBON``, ``OpponentMBON``, ``ScanningMBON``; the model
 ``MushroomBody(encoder, readout)``. See docs/architecture.md (## mbnav.models).
 """
 
+from mbnav.models.bilateral import BilateralMBON
 from mbnav.models.encoders import LSH, FlyHash, PerfectMemory
 from mbnav.models.kwta import kwta
 from mbnav.models.mbon import MBON
 from mbnav.models.memory import StoredMemory
 from mbnav.models.mushroom_body import MushroomBody
+from mbnav.models.opponent import OpponentMBON
+from mbnav.models.scanning import ScanningMBON
 
-__all__ = ["FlyHash", "LSH", "PerfectMemory", "StoredMemory", "MBON", "MushroomBody", "kwta"]
+__all__ = ["FlyHash", "LSH", "PerfectMemory", "StoredMemory", "MBON", "MushroomBody", "kwta",
+           "BilateralMBON", "OpponentMBON", "ScanningMBON"]

@@ -69,6 +69,14 @@ class MBON(nn.Module):
         d = torch.from_numpy(arr).to(torch.float32) @ self.weights  # (B,)
         return d[0] if was_1d else d
 
+    def memories(self) -> list[MBON]:
+        """The MBONs whose zero novelty means "familiar": this one."""
+        return [self]
+
+    def silenced_fraction(self, below: float = 0.5) -> float:
+        """Fraction of KC→MBON weights depressed below ``below`` (at η = 1: the weights at 0)."""
+        return float((self.weights < below).float().mean())
+
     def size_bits(self) -> int:
         """N_KC bits at η = 1 (binary weights), else 32·N_KC (float32 weights)."""
         return self.n_kc * (1 if self.learning_rate == 1.0 else 32)

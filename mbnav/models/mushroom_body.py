@@ -20,9 +20,13 @@ from torch import nn
 
 from mbnav import theory
 from mbnav.checks import fail
+from mbnav.models.bilateral import BilateralMBON
 from mbnav.models.encoders import check_encoder
 from mbnav.models.mbon import MBON
 from mbnav.models.memory import StoredMemory
+from mbnav.models.opponent import OpponentMBON
+
+MBON_READOUTS = (MBON, BilateralMBON, OpponentMBON)  # readouts of KC weights: binary codes only
 
 
 class MushroomBody(nn.Module):
@@ -34,12 +38,12 @@ class MushroomBody(nn.Module):
     def __init__(self, encoder: nn.Module, readout: nn.Module):
         super().__init__()
         check_encoder(encoder)
-        if not isinstance(readout, (StoredMemory, MBON)):
-            raise fail("readout", type(readout).__name__, "a StoredMemory or an MBON")
-        if isinstance(readout, MBON):
+        if not isinstance(readout, (StoredMemory, *MBON_READOUTS)):
+            raise fail("readout", type(readout).__name__, "a StoredMemory or an MBON readout")
+        if isinstance(readout, MBON_READOUTS):
             if not encoder.binary:
-                raise fail("encoder", type(encoder).__name__,
-                           "a binary encoder (FlyHash or LSH) when readout is an MBON")
+                raise fail("encoder", type(encoder).__name__, "a binary encoder (FlyHash or "
+                           f"LSH) when readout is {type(readout).__name__}")
             if readout.n_kc != encoder.n_out:
                 raise fail("readout.n_kc", readout.n_kc, f"equal to encoder.n_out={encoder.n_out}")
         if isinstance(readout, StoredMemory) and readout.metric == "hamming" and not encoder.binary:
@@ -81,7 +85,9 @@ class MushroomBody(nn.Module):
         enc, ro = self.encoder, self.readout
         memory = ro.size_bits()
         weights = enc.weight_bits() if hasattr(enc, "weight_bits") else 0
-        if isinstance(ro, MBON):
+        if hasattr(ro, "entropy_bound_bits"):
+            bound = ro.entropy_bound_bits(enc.kappa)
+        elif isinstance(ro, MBON):
             bound = theory.mbon_entropy_bits(ro.n_kc, enc.kappa, ro.n_learned, ro.learning_rate)
         elif enc.binary:
             bound = ro.n_learned * enc.n_out * theory.entropy(enc.kappa)

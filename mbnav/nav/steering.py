@@ -1,12 +1,13 @@
 """Lateralised steering: turn toward the less novel (more familiar) side.
 
-    ω = α · (d_R − d_L) / (d_L + d_R),      ω = 0 when d_L + d_R = 0,
+    ω = α · (d_R − d_L) / (|d_L| + |d_R|),      ω = 0 when |d_L| + |d_R| = 0,
 
 with ω counter-clockwise positive (ω > 0 turns left). If the left view is the more familiar one
 (d_L < d_R) the robot turns left. The paper writes ω = α·(d_L − d_R)/(d_L + d_R) with a clockwise-
 positive ω (its iGibson convention, and the authors' code writes the same law with familiarities
 f = −d: ω ∝ (f_R − f_L)/(f_R + f_L) in the opposite sign convention); all three are the same law:
-steer toward the lower novelty. |ω| <= α because novelties are non-negative.
+steer toward the lower novelty. |ω| <= α. Novelties are non-negative, except an opponent
+readout's signed d_att − d_rep (:class:`mbnav.models.OpponentMBON`), hence the absolute values.
 
 >>> steer(1.0, 3.0, alpha=1.0)   # left more familiar -> turn left (CCW, positive)
 0.5
@@ -19,7 +20,7 @@ from __future__ import annotations
 
 def steer(d_left: float, d_right: float, alpha: float) -> float:
     d_left, d_right = float(d_left), float(d_right)
-    total = d_left + d_right
+    total = abs(d_left) + abs(d_right)
     if total == 0.0:
         return 0.0
     return float(alpha) * (d_right - d_left) / total

@@ -1,14 +1,19 @@
-"""Training: drive a route once under manual commands and store the middle field every 0.5 s.
+"""Training: drive a route once under manual commands and store the fields of a view every 0.5 s.
 
 The robot starts at ``route.start`` and runs ``round(route.duration() / control_dt)`` control
 periods; at step k (t_k = k·control_dt) it applies the command active at t_k + control_dt/2.
 Snapshots are the middle fields at t = 0, Δ, 2Δ, ... (Δ = ``snapshot_interval``, a multiple of
-control_dt) up to the end, so a 12.0 s route gives 25 views. A route that touches anything but the
+control_dt) up to the end, so a 12.0 s route gives 25 views; the left and right fields of the
+same snapshots are kept too (``views_left``, ``views_right``). A route that touches anything but the
 floor, or whose footprint leaves the world, raises ValueError.
 
 Training is deterministic, so with ``cache_dir`` the result is stored in
 ``cache_dir/training_<key>.npz`` keyed by a SHA-256 of the simulation settings, the route, the
 vision settings and Δ; the file is written atomically (temporary file + ``os.replace``).
+
+:func:`teach` resets a model and teaches it the view sets its readout names in ``inputs``
+(default: the middle fields), e.g. lateral fields or middle fields rendered turned by ±δ at the
+snapshot poses (:meth:`Training.view_set`; turned renders are made once per Training).
 """
 
 from __future__ import annotations
@@ -16,7 +21,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -24,7 +29,7 @@ import numpy as np
 from mbnav.nav.route import Route
 from mbnav.nav.vision import Vision
 
-CACHE_VERSION = 1
+CACHE_VERSION = 2
 
 
 @dataclass
@@ -33,6 +38,28 @@ class Training:
     views: np.ndarray           # (N, n_pn) uint8 middle fields
     snapshot_poses: np.ndarray  # (N, 3) x, y, θ
     path: np.ndarray            # (T + 1, 4) t, x, y, θ every control period
+    views_left: np.ndarray | None = None   # (N, n_pn) uint8 left fields of the same snapshots
+    views_right: np.ndarray | None = None  # (N, n_pn) uint8 right fields
+    _turned: dict = field(default_factory=dict, repr=False)  # (field, δ) -> rendered views
+
+    def view_set(self, name: str, offset_deg: float = 0.0, sim=None, vision=None) -> np.ndarray:
+        """Field ``name`` ("left", "middle", "right") of each snapshot, the camera turned by
+        ``offset_deg`` (counter-clockwise positive); turned views need ``sim`` and ``vision``."""
+        if name not in ("left", "middle", "right"):
+            raise ValueError(f"field={name!r} is invalid: must be left, middle or right")
+        if offset_deg == 0.0:
+            out = {"middle": self.views, "left": self.views_left, "right": self.views_right}[name]
+            if out is not None:
+                return out
+        key = (name, float(offset_deg))
+        if key not in self._turned:
+            if sim is None or vision is None:
+                raise ValueError(f"sim={sim} is invalid: must be a Simulation (with vision) to "
+                                 f"render the {name} fields turned by {offset_deg} deg")
+            th = np.radians(offset_deg)
+            self._turned[key] = np.array([vision.fields(sim.render_at(x, y, t + th))[name]
+                                          for x, y, t in self.snapshot_poses], np.uint8)
+        return self._turned[key]
 
     @property
     def length(self) -> float:
@@ -59,7 +86,7 @@ def _drive(sim, route: Route, vision: Vision, every: int):
     n_steps = int(round(route.duration() / sim.control_dt))
     sim.reset(*route.start)
     dt, rad = sim.control_dt, sim.robot.base_radius
-    path, views, poses = [], [], []
+    path, views, poses = [], {"left": [], "middle": [], "right": []}, []
     for k in range(n_steps + 1):
         x, y, th = sim.pose()
         path.append((k * dt, x, y, th))
@@ -68,7 +95,8 @@ def _drive(sim, route: Route, vision: Vision, every: int):
                              f"t={k * dt:.1f}"
                              f" s, pose ({x:.2f}, {y:.2f}); must stay inside {sim.world.bounds}")
         if k % every == 0:
-            views.append(vision.fields(sim.render())["middle"])
+            for name, f in vision.fields(sim.render()).items():
+                views[name].append(f)
             poses.append((x, y, th))
         if k == n_steps:
             break
@@ -77,7 +105,7 @@ def _drive(sim, route: Route, vision: Vision, every: int):
             raise ValueError(f"route={route.name!r} is invalid: it collides with "
                              f"{', '.join(hit)} at "
                              f"t={(k + 1) * dt:.1f} s; must be collision-free")
-    return np.array(views, np.uint8), np.array(poses), np.array(path)
+    return {k: np.array(v, np.uint8) for k, v in views.items()}, np.array(poses), np.array(path)
 
 
 def train(sim, route: Route, vision: Vision, snapshot_interval: float = 0.5,
@@ -92,12 +120,27 @@ def train(sim, route: Route, vision: Vision, snapshot_interval: float = 0.5,
         path = Path(cache_dir) / f"training_{cache_key(sim, route, vision, snapshot_interval)}.npz"
         if path.exists():
             with np.load(path) as f:
-                return Training(route, f["views"], f["snapshot_poses"], f["path"])
+                return Training(route, f["views"], f["snapshot_poses"], f["path"],
+                                f["views_left"], f["views_right"])
     views, poses, trail = _drive(sim, route, vision, int(round(every)))
     if path is not None:
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp")
         with open(tmp, "wb") as f:
-            np.savez(f, views=views, snapshot_poses=poses, path=trail)
+            np.savez(f, views=views["middle"], views_left=views["left"],
+                     views_right=views["right"], snapshot_poses=poses, path=trail)
         os.replace(tmp, path)
-    return Training(route, views, poses, trail)
+    return Training(route, views["middle"], poses, trail, views["left"], views["right"])
+
+
+def teach(model, training: Training, sim=None, vision=None) -> None:
+    """``model.reset()``, then teach it: the middle fields by default, or for a readout with
+    ``inputs = ((field, offset_deg), ...)`` one encoded view set per entry,
+    ``readout.learn(encode(set_1), encode(set_2), ...)``."""
+    model.reset()
+    inputs = getattr(model.readout, "inputs", None)
+    if inputs is None:
+        model.learn(training.views)
+        return
+    model.readout.learn(*[model.encode(training.view_set(name, off, sim, vision))
+                          for name, off in inputs])

@@ -7,8 +7,11 @@ Each control period k (t_k = k·control_dt):
     ω_k   = steer(d_L, d_R, α) (+ motor noise σ_motor rad/s);  v_k = v_test
     sim.step(v_k, ω_k)
 
-The model is reset and taught the training views first (``model.reset(); model.learn(views)``),
-so a trial is self-contained. The test lasts ``duration`` (default: training path length / v_test).
+The model is reset and taught the training views first (:func:`mbnav.nav.training.teach`: the
+middle fields, or the view sets its readout names), so a trial is self-contained. A readout with
+a ``scan`` policy (:class:`mbnav.models.ScanningMBON`) steers by :mod:`mbnav.nav.scanning`
+instead of the lateral law, at ``extra_renders`` extra renders.
+The test lasts ``duration`` (default: training path length / v_test).
 Noise is drawn from ``rng`` (a ``numpy.random.Generator``); with all noise zero a trial is
 deterministic. ``alpha = 0`` gives the blind controller (ω = 0).
 
@@ -24,8 +27,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mbnav.nav.metrics import path_metrics
+from mbnav.nav.scanning import Scan
 from mbnav.nav.steering import steer
-from mbnav.nav.training import Training
+from mbnav.nav.training import Training, teach
 from mbnav.nav.vision import Vision
 
 
@@ -58,10 +62,11 @@ class TrialResult:
     collisions: list = field(default_factory=list)  # (t, body name) of each new contact
     metrics: dict = field(default_factory=dict)
     time_per_step_s: float = 0.0
+    extra_renders: int = 0  # renders beyond one per period (scanning)
 
     def summary(self) -> dict:
         return {**self.metrics, "n_collisions": len(self.collisions), "steps": len(self.v),
-                "time_per_step_s": self.time_per_step_s}
+                "time_per_step_s": self.time_per_step_s, "extra_renders": self.extra_renders}
 
     def arrays(self) -> dict:
         return {k: getattr(self, k) for k in
@@ -97,8 +102,10 @@ def run_trial(sim, model, training: Training, *, vision: Vision, v_test: float, 
         raise ValueError(f"success_radius={success_radius} is invalid: must be > 0")
     rng = np.random.default_rng(0) if rng is None else rng
     if learn:
-        model.reset()
-        model.learn(training.views)
+        teach(model, training, sim, vision)
+    scan = getattr(getattr(model, "readout", None), "scan", None)
+    scan = Scan(*scan) if scan is not None else None
+    extra, scan_w = 0, 0.0
     duration = training.length / v_test if duration is None else duration
     n = int(round(duration / sim.control_dt))
     _start(sim, training, noise, rng)
@@ -113,13 +120,20 @@ def run_trial(sim, model, training: Training, *, vision: Vision, v_test: float, 
             rgb = np.clip(rgb + rng.normal(0.0, noise.image, rgb.shape), 0, 255).astype(np.uint8)
         f = vision.fields(rgb)
         dl, dr = _novelty(model, f["left"], f["right"])
-        w = steer(dl, dr, alpha) + (rng.normal(0.0, noise.motor) if noise.motor > 0 else 0.0)
+        if scan is None:
+            w = steer(dl, dr, alpha)
+        else:
+            if k % scan.every == 0:
+                scan_w = scan.omega(scan.best_offset(sim, model, vision), sim.control_dt)
+                extra += scan.samples
+            w = scan_w
+        w += rng.normal(0.0, noise.motor) if noise.motor > 0 else 0.0
         hits += [((k + 1) * sim.control_dt, h) for h in sim.step(v_test, w)]
         cmds[k] = (v_test, w, dl, dr)
         poses[k + 1] = sim.pose()
     elapsed = time.perf_counter() - t0
     res = TrialResult(np.arange(n + 1) * sim.control_dt, poses[:, 0], poses[:, 1], poses[:, 2],
                       cmds[:, 0], cmds[:, 1], cmds[:, 2], cmds[:, 3], hits,
-                      time_per_step_s=elapsed / max(n, 1))
+                      time_per_step_s=elapsed / max(n, 1), extra_renders=extra)
     res.metrics = path_metrics(poses[:, :2], training.path[:, 1:3], training.end, success_radius)
     return res

@@ -1,0 +1,189 @@
+"""MBON readout variants: bilateral, opponent and scanning MBONs, denser views, their capacity
+statistics, and the start-up checks of their settings."""
+
+import numpy as np
+import pytest
+import torch
+from hydra import compose, initialize_config_dir
+
+from mbnav import theory
+from mbnav.models import (
+    MBON,
+    BilateralMBON,
+    FlyHash,
+    MushroomBody,
+    OpponentMBON,
+    PerfectMemory,
+    ScanningMBON,
+)
+from mbnav.models.readout_capacity import capacity_stats
+from mbnav.nav import Noise, Vision, get_route, run_trial, train
+from mbnav.nav.scanning import Scan
+from mbnav.nav.training import teach
+from mbnav.run import CONF_DIR, build_model, run
+from mbnav.sim import Simulation
+
+torch.set_num_threads(1)
+
+
+def codes(rng, b, n, k):
+    out = np.zeros((b, n), bool)
+    for row in out:
+        row[rng.choice(n, k, replace=False)] = True
+    return out
+
+
+def test_bilateral_each_eye_its_own_mbon():
+    rng = np.random.default_rng(0)
+    left, right = codes(rng, 3, 200, 20), codes(rng, 3, 200, 20)
+    b = BilateralMBON(200)
+    b.learn(left, right)
+    ml, mr = MBON(200), MBON(200)
+    ml.learn(left)
+    mr.learn(right)
+    q = codes(rng, 4, 200, 20)
+    q[0], q[1] = left[1], right[2]
+    d = b.novelty(q).numpy()
+    np.testing.assert_array_equal(d[0::2], ml.novelty(q[0::2]).numpy())
+    np.testing.assert_array_equal(d[1::2], mr.novelty(q[1::2]).numpy())
+    assert d[0] == 0 and d[1] == 0
+    assert b.size_bits() == 400 and b.n_learned == 3
+    with pytest.raises(ValueError, match=r"^codes\.shape=\(3, 200\) is invalid"):
+        b.novelty(q[:3])
+
+
+def test_opponent_is_the_shifted_difference():
+    rng = np.random.default_rng(1)
+    att, rep = codes(rng, 4, 300, 30), codes(rng, 6, 300, 30)
+    o = OpponentMBON(300, learning_rate=0.5)
+    o.learn(att, rep[:3], rep[3:])
+    a, r = MBON(300, 0.5), MBON(300, 0.5)
+    a.learn(att)
+    r.learn(rep)
+    q = codes(rng, 5, 300, 30)
+    q[0], q[1] = att[0], rep[4]
+    want = a.novelty(q).numpy() - r.novelty(q).numpy()
+    d = o.novelty(q).numpy()
+    np.testing.assert_allclose(d, want, rtol=1e-6)
+    assert (d >= -30).all() and (d <= 30).all() and d[0] < d[1]
+    assert o.size_bits() == 2 * 32 * 300 and o.inputs[1] == ("middle", 30.0)
+
+
+@pytest.mark.parametrize("make, match", [
+    (lambda: BilateralMBON(10, learning_rate=0.0), r"^learning_rate=0\.0 is invalid"),
+    (lambda: OpponentMBON(10, learning_rate=1.5), r"^learning_rate=1\.5 is invalid"),
+    (lambda: OpponentMBON(10, turn_deg=0.0), r"^turn_deg=0\.0 is invalid"),
+    (lambda: ScanningMBON(10, arc_deg=0.0), r"^arc_deg=0\.0 is invalid"),
+    (lambda: ScanningMBON(10, arc_deg=180.0), r"^arc_deg=180\.0 is invalid"),
+    (lambda: ScanningMBON(10, samples=0), r"^samples=0 is invalid"),
+    (lambda: ScanningMBON(10, every=0), r"^every=0 is invalid"),
+])
+def test_variant_bad_settings(make, match):
+    with pytest.raises(ValueError, match=match):
+        make()
+
+
+def test_signed_novelties_steer_toward_the_lower():
+    from mbnav.nav import steer
+    assert steer(-3.0, 1.0, alpha=2.0) == pytest.approx(2.0 * 4.0 / 4.0)   # left repulsive-free
+    assert steer(1.0, -1.0, alpha=1.0) == pytest.approx(-1.0)
+    assert steer(2.0, 6.0, alpha=1.0) == pytest.approx(0.5)               # unchanged for d >= 0
+
+
+def make_cfg(overrides):
+    with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
+        return compose("config", overrides=list(overrides))
+
+
+@pytest.mark.parametrize("overrides, match", [
+    (["readout=mbon_scan", "readout.arc_deg=180"],
+     r"^readout\.arc_deg=180 is invalid: must be a finite number in \(0\.0, 180\.0\)"),
+    (["readout=mbon_scan", "readout.samples=0"], r"^readout\.samples=0 is invalid"),
+    (["readout=mbon_opponent", "readout.turn_deg=-5"], r"^readout\.turn_deg=-5 is invalid"),
+    (["readout=mbon_bilateral", "readout.learning_rate=2"],
+     r"^readout\.learning_rate=2 is invalid"),
+])
+def test_config_errors_name_the_key(overrides, match):
+    cfg = make_cfg(["encoder.n_kc=100", *overrides])
+    with pytest.raises(ValueError, match=match):
+        build_model(cfg, 726, 0)
+
+
+@pytest.mark.parametrize("readout", ["mbon", "mbon_bilateral", "mbon_opponent", "mbon_scan"])
+def test_mbon_on_perfect_memory_refused_at_start(readout, tmp_path):
+    cfg = make_cfg(["encoder=perfect", f"readout={readout}", "cache_dir=null"])
+    with pytest.raises(ValueError, match=r"^encoder='PerfectMemory' is invalid: must be a binary"):
+        run(cfg, run_dir=tmp_path)
+    assert not (tmp_path / "training.npz").exists()   # refused before the route was driven
+
+
+def test_view_interval_must_be_a_multiple_of_the_control_period(tmp_path):
+    cfg = make_cfg(["trial.snapshot_interval=0.15", "encoder.n_kc=100", "cache_dir=null"])
+    with pytest.raises(ValueError, match=r"^trial\.snapshot_interval=0\.15 is invalid: must be "
+                                         r"a positive multiple of control_dt=0\.1$"):
+        run(cfg, run_dir=tmp_path)
+
+
+def test_capacity_stats_match_the_weights_and_formula():
+    mb = MushroomBody(FlyHash(726, 2000, kappa=0.05, seed=3), MBON(2000))
+    views = np.random.default_rng(2).integers(0, 256, (5, 726), dtype=np.uint8)
+    mb.learn(views)
+    s = capacity_stats(mb, n_queries=50)
+    assert s["silenced_fraction"] == pytest.approx(float((mb.readout.weights == 0).float().mean()))
+    assert s["false_familiar_theory"] == pytest.approx(theory.p_err(5, 2000, 0.05))
+    assert 0.0 <= s["false_familiar"] <= 1.0
+
+
+@pytest.fixture(scope="module")
+def setup(tmp_path_factory):
+    sim = Simulation(0)
+    vision = Vision()
+    training = train(sim, get_route("paper"), vision, cache_dir=tmp_path_factory.mktemp("c"))
+    yield sim, vision, training
+    sim.close()
+
+
+def test_training_keeps_lateral_fields_and_renders_turned_views(setup):
+    sim, vision, training = setup
+    assert training.views_left.shape == training.views.shape == training.views_right.shape
+    x, y, th = training.snapshot_poses[3]
+    f = vision.fields(sim.render_at(x, y, th))
+    np.testing.assert_array_equal(training.views_left[3], f["left"])
+    turned = training.view_set("middle", 20.0, sim, vision)
+    np.testing.assert_array_equal(
+        turned[3], vision.fields(sim.render_at(x, y, th + np.radians(20.0)))["middle"])
+    assert not np.array_equal(turned[3], training.views[3])
+
+
+def test_teach_gives_each_memory_its_views(setup):
+    sim, vision, training = setup
+    enc = FlyHash(726, 1000, kappa=0.1, seed=0)
+    opp = MushroomBody(enc, OpponentMBON(1000, turn_deg=25.0))
+    teach(opp, training, sim, vision)
+    n = len(training.views)
+    assert opp.readout.attractive.n_learned == n and opp.readout.repulsive.n_learned == 2 * n
+    bil = MushroomBody(enc, BilateralMBON(1000))
+    teach(bil, training, sim, vision)
+    ref = MBON(1000)
+    ref.learn(enc(training.views_right))
+    assert torch.equal(bil.readout.right.weights, ref.weights)
+
+
+def test_scan_turns_toward_the_route_heading(setup):
+    sim, vision, training = setup
+    mb = MushroomBody(PerfectMemory(726), __import__("mbnav.models", fromlist=["x"]).StoredMemory())
+    mb.learn(training.views)
+    x, y, th = training.snapshot_poses[4]
+    sim.reset(x, y, th + np.radians(20.0))
+    best = Scan(every=5, arc_deg=80.0, samples=9).best_offset(sim, mb, vision)
+    assert best == pytest.approx(np.radians(-20.0))
+
+
+def test_scanning_trial_counts_its_extra_renders(setup):
+    sim, vision, training = setup
+    mb = MushroomBody(FlyHash(726, 1000, kappa=0.1, seed=0), ScanningMBON(1000, every=4,
+                                                                          samples=3))
+    res = run_trial(sim, mb, training, vision=vision, v_test=0.16, alpha=1.0, duration=1.0,
+                    noise=Noise())
+    assert len(res.v) == 10 and res.extra_renders == 3 * 3   # scans at k = 0, 4, 8
+    assert res.summary()["extra_renders"] == 9
