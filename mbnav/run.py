@@ -196,6 +196,7 @@ def _one_trial(cfg, i, n_pn, sim, training, vision, noise, v_test, params) -> di
                        rng=np.random.default_rng([cfg.seed, i]))
     bits = model.size_bits()
     row = {res.TRIAL: i, **params, **result.summary(), **capacity_stats(model, seed=cfg.seed + i),
+           "n_views": len(training.views),
            "weights_bits": bits["weights"], "memory_bits": bits["memory"],
            "entropy_bound_bits": bits["entropy_bound"],
            "success_radius": cfg.trial.success_radius}

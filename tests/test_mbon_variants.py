@@ -187,3 +187,16 @@ def test_scanning_trial_counts_its_extra_renders(setup):
                     noise=Noise())
     assert len(res.v) == 10 and res.extra_renders == 3 * 3   # scans at k = 0, 4, 8
     assert res.summary()["extra_renders"] == 9
+
+
+def test_graded_mbon_saturates_at_its_levels():
+    rng = np.random.default_rng(4)
+    views = codes(rng, 9, 100, 30)
+    m = MBON(100, learning_rate=0.5, weight_bits=2)
+    for v in views:                       # one view at a time: levels accumulate across calls
+        m.learn(v[None])
+    c = np.minimum(views.sum(0), 3)
+    np.testing.assert_allclose(m.weights.numpy(), 0.5 ** c, rtol=1e-6)
+    assert m.size_bits() == 200 and set(np.unique(m.weights.numpy())) <= {1.0, 0.5, 0.25, 0.125}
+    with pytest.raises(ValueError, match=r"^weight_bits=0 is invalid"):
+        MBON(10, 0.5, weight_bits=0)

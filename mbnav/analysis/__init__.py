@@ -38,6 +38,7 @@ from .performance import (
     plot_success_vs_memory,
     plot_success_vs_nkc,
 )
+from .readouts import plot_readouts, readout_table, variant_label
 from .stats import success_table, wilson_interval
 from .summary import config_table, to_markdown
 from .tables import (
@@ -86,6 +87,9 @@ __all__ = [
     "plot_trajectories",
     "save_run_figures",
     "success_table",
+    "plot_readouts",
+    "readout_table",
+    "variant_label",
     "trial_arrays",
     "wilson_interval",
 ]

@@ -4,6 +4,11 @@
     w_j ← w_j·(1 − η)  for every KC j active in a learned view   (anti-Hebbian depression)
     d(y) = Σ_j w_j·y_j           novelty
 
+With ``weight_bits = b`` the depression saturates after L − 1 = 2^b − 1 views, so a weight is one
+of L levels and costs b bits (graded depression at a fixed memory):
+
+    w_j = (1 − η)^{min(c_j, L − 1)},   c_j = number of learned views in which KC j was active
+
 With η = 1 a learned KC is silenced for good, and d(y) is the number of active KCs never active in
 training. For m independent views with bits ~ Bernoulli(κ), E[d] = N_KC·κ·(1 − κ)^m and
 P(d = 0) = (1 − κ(1 − κ)^m)^N_KC (see :mod:`mbnav.theory`).
@@ -29,15 +34,18 @@ from mbnav.models._validate import as_codes
 class MBON(nn.Module):
     """One output neuron; ``weights`` is a float32 (N_KC,) buffer.
 
-    ``size_bits()``: at η = 1 each weight is 0 or 1, so N_KC bits; for η < 1 the weights are real,
-    stored as float32: 32·N_KC bits. The count does not depend on how many views were learned.
+    ``size_bits()``: at η = 1 each weight is 0 or 1, so N_KC bits; with ``weight_bits = b``,
+    b·N_KC bits; else (η < 1) the weights are real, stored as float32: 32·N_KC bits. The count
+    does not depend on how many views were learned.
     """
 
-    def __init__(self, n_kc: int, learning_rate: float = 1.0):
+    def __init__(self, n_kc: int, learning_rate: float = 1.0, weight_bits: int | None = None):
         super().__init__()
         self.n_kc = check_int("n_kc", n_kc, 1)
         self.learning_rate = check_real("learning_rate", learning_rate, 0.0, 1.0,
                                         high_open=False)
+        self.weight_bits = None if weight_bits is None else check_int("weight_bits", weight_bits,
+                                                                       1, 16)
         self.register_buffer("weights", torch.ones(self.n_kc))
         self.n_learned = 0
 
@@ -56,6 +64,11 @@ class MBON(nn.Module):
         counts = torch.from_numpy(arr.sum(axis=0, dtype=np.int64))  # (N_KC,)
         if self.learning_rate == 1.0:
             self.weights[counts > 0] = 0.0
+        elif self.weight_bits is not None:
+            step = np.log(1.0 - self.learning_rate)
+            old = torch.round(torch.log(self.weights.double()) / step).to(torch.int64)
+            level = torch.clamp(old + counts, max=2 ** self.weight_bits - 1)
+            self.weights.copy_(torch.exp(level.double() * step).float())
         else:
             factor = torch.pow(torch.tensor(1.0 - self.learning_rate, dtype=torch.float64), counts)
             self.weights.copy_((self.weights.double() * factor).float())
@@ -78,8 +91,12 @@ class MBON(nn.Module):
         return float((self.weights < below).float().mean())
 
     def size_bits(self) -> int:
-        """N_KC bits at η = 1 (binary weights), else 32·N_KC (float32 weights)."""
-        return self.n_kc * (1 if self.learning_rate == 1.0 else 32)
+        """N_KC bits at η = 1 (binary weights), b·N_KC with weight_bits = b, else 32·N_KC."""
+        if self.learning_rate == 1.0:
+            return self.n_kc
+        return self.n_kc * (32 if self.weight_bits is None else self.weight_bits)
 
     def extra_repr(self) -> str:
-        return f"n_kc={self.n_kc}, learning_rate={self.learning_rate}, n_learned={self.n_learned}"
+        bits = "" if self.weight_bits is None else f", weight_bits={self.weight_bits}"
+        return (f"n_kc={self.n_kc}, learning_rate={self.learning_rate}{bits}, "
+                f"n_learned={self.n_learned}")
