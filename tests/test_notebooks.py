@@ -37,7 +37,7 @@ def test_notebook_runs_on_real_results(name, tiny_results, monkeypatch):
     assert not [o for o in outputs if o.output_type == "error"]
     images = [o for o in outputs if "image/png" in o.get("data", {})]
     tables = [o for o in outputs if "text/html" in o.get("data", {})]
-    expected_images = {"paper_figures.ipynb": 4, "tables.ipynb": 0, "memory_vs_mbon.ipynb": 3}
+    expected_images = {"paper_figures.ipynb": 4, "tables.ipynb": 0, "memory_vs_mbon.ipynb": 4}
     assert len(images) == expected_images[name]
     assert tables, "no table shown"
     if name != "tables.ipynb":   # the figure notebooks say which folder they read
