@@ -66,7 +66,7 @@ def test_opponent_is_the_shifted_difference():
     d = o.novelty(q).numpy()
     np.testing.assert_allclose(d, want, rtol=1e-6)
     assert (d >= -30).all() and (d <= 30).all() and d[0] < d[1]
-    assert o.size_bits() == 2 * 32 * 300 and o.inputs[1] == ("middle", 30.0)
+    assert o.size_bits() == 2 * 32 * 300 and o.inputs[1] == ("middle", 45.0)
 
 
 @pytest.mark.parametrize("make, match", [

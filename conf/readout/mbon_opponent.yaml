@@ -4,5 +4,5 @@
 _target_: mbnav.models.OpponentMBON
 n_kc: ???
 learning_rate: 1.0
-turn_deg: 30.0
+turn_deg: 45.0
 repulsive_learning_rate: null   # null = learning_rate

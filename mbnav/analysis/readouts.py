@@ -9,7 +9,7 @@ Each configuration (readout variant × κ × N_KC) is one row of :func:`readout_
     (1 − κ(1 − κ)^m)^N_KC (:mod:`mbnav.models.readout_capacity`), extra renders per period.
 
 The variant label names the readout and what differs from its default: ``memory Δ=0.1 s``
-(views every 0.1 s), ``MBON η=0.5 Δ=0.1 s``, ``bilateral``, ``opponent ±30°``, ``scan 7×60°/5``.
+(views every 0.1 s), ``MBON η=0.5 Δ=0.1 s``, ``bilateral``, ``opponent ±45°``, ``scan 7×60°/5``.
 """
 
 from __future__ import annotations

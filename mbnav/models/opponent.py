@@ -35,7 +35,7 @@ from mbnav.models.mbon import MBON
 class OpponentMBON(nn.Module):
     """``attractive`` and ``repulsive`` :class:`MBON` s; memory 2·N_KC bits at η = 1."""
 
-    def __init__(self, n_kc: int, learning_rate: float = 1.0, turn_deg: float = 30.0,
+    def __init__(self, n_kc: int, learning_rate: float = 1.0, turn_deg: float = 45.0,
                  repulsive_learning_rate: float | None = None):
         super().__init__()
         self.turn_deg = check_real("turn_deg", turn_deg, 0.0, 180.0)

@@ -3,7 +3,9 @@
 Every ``every`` control periods (k = 0, every, 2·every, ...) the robot renders the camera at its
 position with headings θ + δ_i, i = 1 … n, δ_i evenly spaced in [−arc/2, +arc/2] (δ = 0 when
 n = 1), without moving, and scores each middle field's novelty d_i. It then turns toward the most
-familiar heading δ* = δ_argmin(d) at the constant rate that reaches it by the next scan:
+familiar headings, δ* = mean{δ_i : d_i = min d} (ties are common for an MBON, whose novelty is 0
+over a whole arc of familiar headings; their centre is taken), at the constant rate that reaches
+it by the next scan:
 
     ω_k = δ* / (every · control_dt)      for the ``every`` periods after a scan
 
@@ -42,13 +44,13 @@ class Scan:
         return np.linspace(-self.arc_deg / 2, self.arc_deg / 2, self.samples)
 
     def best_offset(self, sim, model, vision) -> float:
-        """δ* (radians): the sampled heading offset whose middle field is least novel."""
+        """δ* (radians): the mean of the sampled offsets whose middle field is least novel."""
         x, y, th = sim.pose()
         offs = np.radians(self.offsets_deg())
         views = np.stack([vision.fields(sim.render_at(x, y, th + o))["middle"] for o in offs])
         d = model.novelty(views)
         d = d.detach().cpu().numpy() if hasattr(d, "detach") else np.asarray(d)
-        return float(offs[int(np.argmin(d))])
+        return float(offs[d == d.min()].mean())
 
     def omega(self, delta: float, control_dt: float) -> float:
         """The turn rate that reaches ``delta`` (rad) by the next scan."""
