@@ -10,9 +10,10 @@ import pytest
 
 CASES = [
     (["encoder=foo"], "encoder=foo is invalid: must be one of flyhash, lsh, perfect"),
-    (["readout=bar"], "readout=bar is invalid: must be one of mbon, memory"),
+    (["readout=bar"], "readout=bar is invalid: must be one of mbon, mbon_bilateral, mbon_graded, "
+                      "mbon_opponent, mbon_scan, memory"),
     (["experiment=nope"], "experiment=nope is invalid: must be one of memory_vs_mbon, "
-                          "paper_fig3, smoke"),
+                          "paper_fig3, readouts, smoke"),
     (["encoder.kappa=1.5"], "encoder.kappa=1.5 is invalid: must be in (0, 1)"),
     (["encoder.kappa=0"], "encoder.kappa=0.0 is invalid: must be in (0, 1)"),
     (["encoder.n_kc=0"], "encoder.n_kc=0 is invalid: must be >= 1"),

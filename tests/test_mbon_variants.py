@@ -200,3 +200,25 @@ def test_graded_mbon_saturates_at_its_levels():
     assert m.size_bits() == 200 and set(np.unique(m.weights.numpy())) <= {1.0, 0.5, 0.25, 0.125}
     with pytest.raises(ValueError, match=r"^weight_bits=0 is invalid"):
         MBON(10, 0.5, weight_bits=0)
+
+
+def test_variant_labels_and_table(tmp_path):
+    import pandas as pd
+
+    from mbnav.analysis import readout_table, variant_label
+
+    base = {"encoder.kappa": 0.05, "encoder.n_kc": 1000, "trial.snapshot_interval": 0.5,
+            "steps": 10, "extra_renders": 0, "final_distance": 0.1, "success": True,
+            "memory_bits": 1000, "n_views": 25}
+    rows = [{**base, "readout": "MBON", "readout.learning_rate": 1.0},
+            {**base, "readout": "MBON", "readout.learning_rate": 0.5, "readout.weight_bits": 2,
+             "trial.snapshot_interval": 0.1, "memory_bits": 2000, "success": False},
+            {**base, "readout": "ScanningMBON", "readout.samples": 7, "readout.arc_deg": 60.0,
+             "readout.every": 5, "extra_renders": 14}]
+    df = pd.DataFrame(rows)
+    assert [variant_label(r) for _, r in df.iterrows()] == [
+        "MBON", "MBON η=0.5 2-bit Δ=0.1 s", "scan 7×60°/5"]
+    t = readout_table(df).set_index("variant")
+    assert t.loc["scan 7×60°/5", "extra_renders_per_period"] == pytest.approx(1.4)
+    assert t.loc["MBON η=0.5 2-bit Δ=0.1 s", "successes"] == 0
+    assert t.loc["MBON", "memory_bits"] == 1000

@@ -9,7 +9,8 @@ Each configuration (readout variant × κ × N_KC) is one row of :func:`readout_
     (1 − κ(1 − κ)^m)^N_KC (:mod:`mbnav.models.readout_capacity`), extra renders per period.
 
 The variant label names the readout and what differs from its default: ``memory Δ=0.1 s``
-(views every 0.1 s), ``MBON η=0.5 Δ=0.1 s``, ``bilateral``, ``opponent ±45°``, ``scan 7×60°/5``.
+(views every 0.1 s), ``MBON η=0.5 2-bit Δ=0.1 s``, ``bilateral``, ``opponent ±45°``,
+``scan 7×60°/5``.
 """
 
 from __future__ import annotations
@@ -38,6 +39,8 @@ def variant_label(row: pd.Series) -> str:
     lr = _get(row, "readout.learning_rate")
     if lr is not None and float(lr) != 1.0:
         name += f" η={float(lr):g}"
+    if _get(row, "readout.weight_bits") is not None:
+        name += f" {int(row['readout.weight_bits'])}-bit"
     if ro == "OpponentMBON" and _get(row, "readout.turn_deg") is not None:
         name += f" ±{float(row['readout.turn_deg']):g}°"
     if ro == "ScanningMBON":
