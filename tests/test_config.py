@@ -31,9 +31,11 @@ def make(overrides=(), hydra=False):
 def test_group_options_are_the_documented_ones():
     opts = {g: sorted(p.stem for p in (Path(CONF_DIR) / g).glob("*.yaml"))
             for g in ("encoder", "readout", "world", "experiment")}
-    assert opts == {"encoder": ["flyhash", "lsh", "perfect"], "readout": ["mbon", "memory"],
+    assert opts == {"encoder": ["flyhash", "lsh", "perfect"],
+                    "readout": ["mbon", "mbon_bilateral", "mbon_graded", "mbon_opponent",
+                                "mbon_scan", "memory"],
                     "world": ["apartment"],
-                    "experiment": ["memory_vs_mbon", "paper_fig3", "smoke"]}
+                    "experiment": ["memory_vs_mbon", "paper_fig3", "readouts", "smoke"]}
     assert "paper" in ROUTE_OPTIONS and len(ROUTE_OPTIONS) >= 2
     for name in ROUTE_OPTIONS:                  # every route option names a real route
         assert make([f"route={name}"]).route.name in ROUTES
