@@ -242,6 +242,7 @@ def run(cfg: DictConfig, run_dir: str | Path | None = None) -> dict:
 
 def _one_trial(cfg, i, n_pn, sim, training, vision, noise, v_test, params) -> dict:
     """Trial ``i``: a fresh model (encoder seed ``seed + i``) learns the route, then drives."""
+    from mbnav.models.readout_capacity import capacity_stats
     from mbnav.nav import run_trial
 
     model = build_model(cfg, n_pn, cfg.seed + i)        # run_trial resets it and learns the views
@@ -250,7 +251,8 @@ def _one_trial(cfg, i, n_pn, sim, training, vision, noise, v_test, params) -> di
                        success_radius=cfg.trial.success_radius, noise=noise,
                        rng=np.random.default_rng([cfg.seed, i]))
     bits = model.size_bits()
-    row = {res.TRIAL: i, **params, **result.summary(),
+    row = {res.TRIAL: i, **params, **result.summary(), **capacity_stats(model, seed=cfg.seed + i),
+           "n_views": len(training.views),
            "weights_bits": bits["weights"], "memory_bits": bits["memory"],
            "entropy_bound_bits": bits["entropy_bound"],
            "memory_compressed_bits": getattr(model.readout, "compressed_bits", lambda: None)(),

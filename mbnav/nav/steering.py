@@ -1,12 +1,13 @@
 """Lateralised steering: turn toward the less novel (more familiar) side.
 
-    ω = α · (d_R − d_L) / (d_L + d_R),      ω = 0 when d_L + d_R = 0,
+    ω = α · (d_R − d_L) / (|d_L| + |d_R|),      ω = 0 when |d_L| + |d_R| = 0,
 
 with ω counter-clockwise positive (ω > 0 turns left). If the left view is the more familiar one
 (d_L < d_R) the robot turns left. The paper writes ω = α·(d_L − d_R)/(d_L + d_R) with a clockwise-
 positive ω (its iGibson convention, and the authors' code writes the same law with familiarities
 f = −d: ω ∝ (f_R − f_L)/(f_R + f_L) in the opposite sign convention); all three are the same law:
-steer toward the lower novelty. |ω| <= α because novelties are non-negative.
+steer toward the lower novelty. |ω| <= α. Novelties are non-negative, except an opponent
+readout's signed d_att − d_rep (:class:`mbnav.models.OpponentMBON`), hence the absolute values.
 
 >>> steer(1.0, 3.0, alpha=1.0)   # left more familiar -> turn left (CCW, positive)
 0.5
@@ -23,16 +24,16 @@ from mbnav.checks import fail, fence
 
 def _novelty(name: str, d) -> float:
     d = float(d)
-    if not (math.isfinite(d) and d >= 0.0):
-        raise fail(name, d, "a finite novelty >= 0")
+    if not math.isfinite(d):
+        raise fail(name, d, "a finite novelty (>= 0, or signed for an opponent readout)")
     return d
 
 
 def steer(d_left: float, d_right: float, alpha: float) -> float:
-    """ω (rad/s) from the two novelties; ValueError for a negative or non-finite input."""
+    """ω (rad/s) from the two novelties; ValueError for a non-finite input."""
     d_left, d_right = _novelty("d_left", d_left), _novelty("d_right", d_right)
     alpha = fence("steering.alpha", alpha, "alpha")
-    total = d_left + d_right
+    total = abs(d_left) + abs(d_right)
     if total == 0.0:
         return 0.0
     return alpha * (d_right - d_left) / total
