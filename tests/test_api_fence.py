@@ -27,10 +27,11 @@ def test_noise_refuses_non_finite_and_out_of_range(key, value):
 
 @pytest.mark.parametrize("args,name", [((math.nan, 1.0, 1.0), "d_left"),
                                        ((1.0, math.inf, 1.0), "d_right"),
-                                       ((1.0, -1.0, 1.0), "d_right"),
                                        ((1.0, 2.0, math.inf), "alpha"),
                                        ((1.0, 2.0, math.nan), "alpha")])
 def test_steer_refuses_non_finite_input(args, name):
+    """Non-finite novelties and gains are refused; signed ones (an opponent readout's
+    d_att - d_rep) are steered by, with |d_L| + |d_R| in the denominator."""
     with pytest.raises(ValueError, match=rf"^{name}=.* is invalid"):
         steer(*args)
     assert steer(1.0, 3.0, 1.0) == 0.5 and steer(0.0, 0.0, 2.0) == 0.0
@@ -118,3 +119,8 @@ def test_cache_dir_under_a_file_is_one_line(tmp_path):
     line = _one_line(["mbnav.run", f"cache_dir={blocker / 'cache'}", "trials=1",
                       f"hydra.run.dir={tmp_path / 'run'}"], tmp_path)
     assert line.startswith(f"mbnav.run: error: cache_dir={blocker / 'cache'} is invalid"), line
+
+
+def test_steer_takes_signed_novelties():
+    assert steer(-1.0, 1.0, 2.0) == pytest.approx(2.0)      # left attractive: turn left
+    assert steer(1.0, -3.0, 1.0) == pytest.approx(-1.0)
