@@ -32,7 +32,11 @@ from mbnav import config as _config
 from mbnav import results as res
 from mbnav.cli_errors import is_bad_input, one_line
 
-CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
+# conf/: the wheel installs it as the package mbnav.conf (mbnav/conf/); a checkout or an
+# editable install has it beside the package, at the top of the repository.
+CONF_DIR = str(next(d for d in (Path(__file__).resolve().parent / "conf",
+                                Path(__file__).resolve().parent.parent / "conf")
+                    if (d / "config.yaml").is_file()))
 log = logging.getLogger(__name__)
 
 
