@@ -114,7 +114,7 @@ def test_wheel_runs_the_main_command_from_another_folder(tmp_path):
     hydra_cfg = (work / "sweep" / "encoder.n_kc=500,trial.duration=3" / ".hydra" / "hydra.yaml")
     assert "hydra_plugins.mbnav_sweeper.GridsSweeper" in hydra_cfg.read_text()
 
-    for script in ("mbnav-report", "mbnav-fitness"):
+    for script in ("mbnav-report", "mbnav-fitness", "mbnav-replay"):
         help_ = subprocess.run([tmp_path / "venv" / "bin" / script, "--help"], cwd=work,
                                env=_clean_env(), capture_output=True, text=True)
         assert help_.returncode == 0 and "usage" in help_.stdout, script

@@ -1,0 +1,88 @@
+"""mbnav-replay: the video of a trial has one frame per kept control period, and its views are
+the ones the robot saw (the model's novelty of the re-rendered fields equals the stored one)."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+from conftest import TINY_COMMON, TINY_GRID
+from PIL import Image
+
+from mbnav import replay
+
+
+def _count_frames(path) -> tuple[int, int, tuple[int, int]]:
+    cap = cv2.VideoCapture(str(path))
+    assert cap.isOpened()
+    declared, read, shape = int(cap.get(cv2.CAP_PROP_FRAME_COUNT)), 0, None
+    while True:
+        ok, frame = cap.read()
+        if not ok:
+            break
+        read, shape = read + 1, frame.shape[:2]
+    cap.release()
+    return declared, read, shape
+
+
+def test_mp4_has_one_frame_per_kept_period(tiny_results, tmp_path, capsys):
+    run = tiny_results / "1"
+    n = len(replay.load_trial(run, 2)[1]["d_left"])
+    out = tmp_path / "t2.mp4"
+    assert replay.main([str(run), "--trial", "2", "--every", "10", "--out", str(out)]) == 0
+    expected = len(range(0, n, 10))
+    assert f"({expected} frames)" in capsys.readouterr().out
+    declared, read, shape = _count_frames(out)
+    assert declared == read == expected
+    first = next(replay.frames(run, 2, every=10))
+    assert shape == first.shape[:2] and shape[0] % 2 == 0 == shape[1] % 2
+
+
+def test_gif_and_still(tiny_results, tmp_path):
+    run = tiny_results / "0"
+    n = len(replay.load_trial(run, 0)[1]["d_left"])
+    assert replay.main([str(run), "--trial", "0", "--every", "40", "--out",
+                        str(tmp_path / "t.gif")]) == 0
+    with Image.open(tmp_path / "t.gif") as gif:
+        assert gif.n_frames == len(range(0, n, 40))
+    assert replay.main([str(run), "--trial", "0", "--every", "40", "--out",
+                        str(tmp_path / "t.png")]) == 0
+    still = cv2.imread(str(tmp_path / "t.png"))
+    assert still is not None and still.std() > 10        # a drawn frame, not a blank one
+
+
+def test_rerendered_views_give_the_stored_novelty(tiny_results):
+    """The perfect-memory run: novelty of the replayed fields = d_L, d_R recorded by the trial."""
+    from hydra import compose, initialize_config_dir
+
+    from mbnav.analysis.load import load_training
+    from mbnav.run import CONF_DIR, build_model
+
+    run = tiny_results / "0"
+    params, a = replay.load_trial(run, 1)
+    steps = np.arange(0, len(a["d_left"]), 17)
+    poses = np.column_stack([a["x"], a["y"], a["theta"]])[steps]
+    views, vision = replay.render_views(params, poses)
+    with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
+        cfg = compose("config", overrides=[*TINY_GRID[0][0], *TINY_COMMON])
+    model = build_model(cfg, vision.n_pn, cfg.seed + 1)
+    model.learn(load_training(run)["views"])
+    for view, k in zip(views, steps, strict=True):
+        f = vision.split(view)
+        d = model.novelty(np.stack([f["left"], f["right"]])).numpy()
+        np.testing.assert_allclose(d, [a["d_left"][k], a["d_right"][k]], rtol=1e-6)
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["{missing}", "--trial", "0"], "RUN_DIR='{missing}' is invalid: no such folder"),
+    (["{run}", "--trial", "7"], "--trial=7 is invalid: {run} holds trials 0..2 (3 done)"),
+    (["{run}", "--trial", "0", "--every", "0"], "--every=0 is invalid: must be >= 1"),
+    (["{run}", "--trial", "0", "--out", "x.avi"], "--out=x.avi is invalid: must end in"),
+])
+def test_bad_input_is_one_line(tiny_results, tmp_path, capsys, args, message):
+    names = {"missing": str(tmp_path / "nope"), "run": str(tiny_results / "0")}
+    with pytest.raises(SystemExit) as exc:
+        replay.main([a.format(**names) for a in args])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert message.format(**names) in err[-1]
