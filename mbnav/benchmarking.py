@@ -3,8 +3,8 @@
 ``measure(n_kc)`` returns one row per (operation, model) with the median time of a call; the script
 ``benchmarks/bench_models.py`` prints them as a table, and a notebook can import the function:
 
-    >>> rows = measure(1000, repeats=3, number=2)  # doctest: +SKIP
-    >>> sorted({r["operation"] for r in rows})  # doctest: +SKIP
+    >>> rows = measure(1000, repeats=3, number=2)
+    >>> sorted({r["operation"] for r in rows})
     ['encode', 'novelty', 'step']
 
 Each row: operation ("encode": encoder on a batch; "novelty": readout on precomputed codes;

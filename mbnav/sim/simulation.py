@@ -8,10 +8,12 @@ names of bodies newly in contact. The client is ``p.DIRECT`` unless ``gui=True``
 call names its client, so many simulations can live in one process. No ``resetSimulation`` (it
 leaks): :meth:`reset` teleports the robot.
 
->>> with Simulation(0) as sim:            # doctest: +SKIP
+>>> with Simulation(0) as sim:
 ...     sim.reset(-0.2, 0.9, 3.14159)
-...     sim.step(0.3, 0.0)
-...     img = sim.render()                # (48, 48, 3) uint8
+...     hits = sim.step(0.3, 0.0)         # names of bodies newly touched
+...     img = sim.render()
+>>> hits, img.shape, img.dtype
+([], (48, 48, 3), dtype('uint8'))
 """
 
 from __future__ import annotations
