@@ -1,6 +1,6 @@
 """Speed of the mushroom-body models on one thread (a benchmark, not a test).
 
-    python benchmarks/bench_models.py [--n-kc 1000 32000] [--repeats 7]
+    python benchmarks/bench_models.py [--n-kc 1000 32000] [--repeats 7] [--smoke]
 
 Prints encode / novelty / step times for FlyHash, LSH and perfect memory, then the two targets of
 issue 2, measured in the same run: FlyHash encoding of a batch of 2 at N_KC = 32,000, κ = 0.05 at
@@ -26,7 +26,10 @@ def main(argv=None) -> list[dict]:
     parser.add_argument("--n-kc", type=int, nargs="+", default=[1000, 32000])
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--number", type=int, default=20)
+    parser.add_argument("--smoke", action="store_true", help="tiny sizes: checks that it runs")
     args = parser.parse_args(argv)
+    if args.smoke:
+        args.n_kc, args.repeats, args.number = [32000], 1, 1
     torch.set_num_threads(1)
     rows = []
     for n_kc in args.n_kc:

@@ -1,6 +1,6 @@
 """Closed-loop step timing per phase, measured inside real test runs of the paper route.
 
-    python benchmarks/bench_step.py [--n-kc 32000] [--render-sizes 48 64] [--repeats 5]
+    python benchmarks/bench_step.py [--n-kc 32000] [--render-sizes 48 64] [--repeats 5] [--smoke]
 
 One step = render (TinyRenderer at ``render_size``²) + physics (24 substeps of 1/240 s) + vision
 (33², blur, fields) + encode L and R + novelty against the 25 stored codes. Each row times the
@@ -181,7 +181,10 @@ def main() -> None:
     ap.add_argument("--render-sizes", type=int, nargs="+", default=[48, 64],
                     help="TinyRenderer sizes to compare (the default camera renders 48²)")
     ap.add_argument("--repeats", type=int, default=5, help="timed test runs per row")
+    ap.add_argument("--smoke", action="store_true", help="tiny sizes: checks that it runs")
     a = ap.parse_args()
+    if a.smoke:
+        a.n_kc, a.render_sizes, a.repeats = 500, [48], 1
     torch.set_num_threads(1)
     cv2.setNumThreads(1)
     route, vision = get_route("paper"), Vision()

@@ -142,7 +142,10 @@ def main() -> None:
     ap.add_argument("--trials-hash", type=int, default=10)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", default="outputs/issue3")
+    ap.add_argument("--smoke", action="store_true", help="one trial per control: checks it runs")
     a = ap.parse_args()
+    if a.smoke:
+        a.trials_control, a.trials_hash, a.workers = 1, 0, 1
     if not 1 <= a.workers <= 2:
         raise SystemExit(f"workers={a.workers} is invalid: must be 1 or 2")
     out = Path(a.out)
