@@ -71,6 +71,7 @@ def test_rerun_skips_done_trials_and_extends(tmp_path):
         run(make([*SMALL, cache, "trials=3", "seed=7"]), run_dir)
 
 
+@pytest.mark.slow
 def test_sigkill_of_a_sweep_loses_only_trials_in_flight(tmp_path):
     """SIGKILL a 2-job joblib sweep (its whole process group) once trials are on disk; the same
     command again completes both tables, keeps the finished trials and duplicates none."""

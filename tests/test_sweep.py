@@ -7,6 +7,7 @@ import subprocess
 import sys
 
 import pandas as pd
+import pytest
 
 from mbnav.analysis import load_results
 
@@ -19,6 +20,7 @@ def _multirun(args, cwd):
     return p
 
 
+@pytest.mark.slow
 def test_joblib_two_jobs(tmp_path):
     sweep = tmp_path / "sweep"
     p = _multirun(["experiment=smoke", f"hydra.sweep.dir={sweep}"], tmp_path)
@@ -33,6 +35,7 @@ def test_joblib_two_jobs(tmp_path):
     assert "2 configurations, 4 trials in" in p.stdout          # the sweep's table (callback)
 
 
+@pytest.mark.slow
 def test_submitit_local_one_job(tmp_path):
     sweep = tmp_path / "sweep"
     _multirun(["hydra/launcher=submitit_local", "route=living", "encoder.n_kc=300", "trials=1",
