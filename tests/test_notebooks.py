@@ -8,7 +8,8 @@ from pathlib import Path
 import nbformat
 import pytest
 
-NOTEBOOKS = Path(__file__).resolve().parent.parent / "notebooks"
+NOTEBOOKS = next(p for p in Path(__file__).resolve().parents
+                 if (p / "pyproject.toml").is_file()) / "notebooks"
 NAMES = ["paper_figures.ipynb", "tables.ipynb", "memory_vs_mbon.ipynb"]
 
 
