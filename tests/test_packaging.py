@@ -28,7 +28,7 @@ def _expected_packages() -> set[str]:
     """Every folder that must ship: mbnav/**, hydra_plugins/*, and conf/** as mbnav.conf.**."""
     found = {".".join(p.relative_to(ROOT).parts) for p in (ROOT / "mbnav").rglob("*")
              if p.is_dir() and p.name != "__pycache__" and any(p.iterdir())}
-    found.add("mbnav")
+    found |= {"mbnav", "hydra_plugins"}
     found |= {f"hydra_plugins.{p.parent.name}"
               for p in (ROOT / "hydra_plugins").glob("*/__init__.py")}
     found |= {".".join(("mbnav", "conf", *p.relative_to(ROOT / "conf").parts))
@@ -77,9 +77,38 @@ def _clean_env() -> dict:
     return {**env, "MPLBACKEND": "Agg"}
 
 
+SMALL = ["encoder.n_kc=500", "trials=1", "trial.duration=3", "figures=false"]
+
+
+def _check_sweep(command: list, work: Path) -> None:
+    """A 1-job multirun from ``work``: Hydra must find the grids sweeper and the callback."""
+    sweep = subprocess.run([*command, "-m", *SMALL, "hydra/launcher=basic",
+                            "hydra.sweep.dir=sweep"], cwd=work, env=_clean_env(),
+                           capture_output=True, text=True, timeout=300)
+    assert sweep.returncode == 0, sweep.stderr[-2000:]
+    assert "1 configurations, 1 trials" in sweep.stdout
+    hydra_cfg = (work / "sweep" / "encoder.n_kc=500,trial.duration=3" / ".hydra" / "hydra.yaml")
+    assert "hydra_plugins.mbnav_sweeper.GridsSweeper" in hydra_cfg.read_text()
+
+
+@pytest.mark.slow
+def test_editable_install_runs_a_sweep_from_another_folder(tmp_path):
+    """``pip install -e .``: the package and the sweeper plugin are found outside the checkout."""
+    py = _venv(tmp_path / "venv")
+    _pip(py, "--no-build-isolation", "-e", str(ROOT))
+    work = tmp_path / "elsewhere"
+    work.mkdir()
+    where = subprocess.run([py, "-c", "import mbnav.run as r; print(r.__file__, r.CONF_DIR)"],
+                           cwd=work, env=_clean_env(), capture_output=True, text=True, check=True)
+    module, conf = where.stdout.split()
+    assert Path(module) == ROOT / "mbnav" / "run.py" and Path(conf) == ROOT / "conf"
+    _check_sweep([py, "-m", "mbnav.run"], work)
+
+
 @pytest.mark.slow
 def test_wheel_runs_the_main_command_from_another_folder(tmp_path):
-    """Build the wheel, install it in a fresh venv, run a 1-trial job and a 1-job sweep."""
+    """Build the wheel, install it in a fresh venv, run a 1-trial job and a 1-job sweep from
+    another folder, and ask each console script for its help."""
     subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps",
                     "--no-build-isolation", "-w", str(tmp_path / "dist"), str(ROOT)],
                    check=True, cwd=tmp_path)
@@ -94,8 +123,7 @@ def test_wheel_runs_the_main_command_from_another_folder(tmp_path):
     assert Path(module).is_relative_to(tmp_path / "venv")
     assert Path(conf) == Path(module).parent / "conf"
 
-    args = ["encoder.n_kc=500", "trials=1", "trial.duration=3", "figures=false"]
-    out = subprocess.run([tmp_path / "venv" / "bin" / "mbnav-run", *args], cwd=work,
+    out = subprocess.run([tmp_path / "venv" / "bin" / "mbnav-run", *SMALL], cwd=work,
                          env=_clean_env(), capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr[-2000:]
     run_dir = work / "outputs" / "runs" / "encoder.n_kc=500,trial.duration=3"
@@ -106,13 +134,7 @@ def test_wheel_runs_the_main_command_from_another_folder(tmp_path):
     assert sorted(p.name for p in (run_dir / "trials").iterdir()) == ["000000.json", "000000.npz"]
     assert (run_dir / ".hydra" / "config.yaml").is_file()
 
-    sweep = subprocess.run([tmp_path / "venv" / "bin" / "mbnav-run", "-m", *args,
-                            "hydra/launcher=basic", "hydra.sweep.dir=sweep"], cwd=work,
-                           env=_clean_env(), capture_output=True, text=True, timeout=300)
-    assert sweep.returncode == 0, sweep.stderr[-2000:]
-    assert "1 configurations, 1 trials" in sweep.stdout
-    hydra_cfg = (work / "sweep" / "encoder.n_kc=500,trial.duration=3" / ".hydra" / "hydra.yaml")
-    assert "hydra_plugins.mbnav_sweeper.GridsSweeper" in hydra_cfg.read_text()
+    _check_sweep([tmp_path / "venv" / "bin" / "mbnav-run"], work)
 
     for script in ("mbnav-report", "mbnav-fitness", "mbnav-replay"):
         help_ = subprocess.run([tmp_path / "venv" / "bin" / script, "--help"], cwd=work,
