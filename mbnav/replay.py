@@ -41,6 +41,9 @@ def load_trial(run_dir: str | Path, trial: int) -> tuple[dict, dict[str, np.ndar
     run = Path(run_dir)
     if not run.is_dir():
         raise ValueError(f"RUN_DIR={str(run_dir)!r} is invalid: no such folder")
+    if not (run / "trials").is_dir() or not (run / "world.json").is_file():
+        raise ValueError(f"RUN_DIR={str(run_dir)!r} is invalid: not a run folder (no trials/ or "
+                         "world.json; for a multirun, name one of its run folders)")
     done = sorted(int(p.stem) for p in (run / "trials").glob("[0-9]*.json") if p.stem.isdigit())
     js, npz = run / "trials" / f"{trial:06d}.json", run / "trials" / f"{trial:06d}.npz"
     if not (js.is_file() and npz.is_file()):

@@ -75,12 +75,14 @@ def test_rerendered_views_give_the_stored_novelty(tiny_results):
 
 @pytest.mark.parametrize(("args", "message"), [
     (["{missing}", "--trial", "0"], "RUN_DIR='{missing}' is invalid: no such folder"),
+    (["{multi}", "--trial", "0"], "RUN_DIR='{multi}' is invalid: not a run folder"),
     (["{run}", "--trial", "7"], "--trial=7 is invalid: {run} holds trials 0..2 (3 done)"),
     (["{run}", "--trial", "0", "--every", "0"], "--every=0 is invalid: must be >= 1"),
     (["{run}", "--trial", "0", "--out", "x.avi"], "--out=x.avi is invalid: must end in"),
 ])
 def test_bad_input_is_one_line(tiny_results, tmp_path, capsys, args, message):
-    names = {"missing": str(tmp_path / "nope"), "run": str(tiny_results / "0")}
+    names = {"missing": str(tmp_path / "nope"), "run": str(tiny_results / "0"),
+             "multi": str(tiny_results)}
     with pytest.raises(SystemExit) as exc:
         replay.main([a.format(**names) for a in args])
     assert exc.value.code == 2
