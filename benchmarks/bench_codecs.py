@@ -124,7 +124,8 @@ def main(argv=None) -> list[dict]:
     parser.add_argument("--cache-dir", default=None, help="training cache for a fresh drive")
     parser.add_argument("--sources", nargs="+", default=["random", "route", "noisy"])
     parser.add_argument("--repeats", type=int, default=20)
-    parser.add_argument("--smoke", action="store_true", help="tiny sizes (a quick check that it runs)")
+    parser.add_argument("--smoke", action="store_true",
+                        help="tiny sizes: a quick check that it runs")
     args = parser.parse_args(argv)
     if args.smoke:
         args.n_kc, args.sources, args.repeats = [1000], ["random"], 2

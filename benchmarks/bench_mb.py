@@ -149,7 +149,7 @@ def main(argv=None) -> dict:
     ap.add_argument("--kappa", type=float, default=0.05)
     ap.add_argument("--repeats", type=int, default=9)
     ap.add_argument("--number", type=int, default=20)
-    ap.add_argument("--smoke", action="store_true", help="tiny sizes (a quick check that it runs)")
+    ap.add_argument("--smoke", action="store_true", help="tiny sizes: a quick check that it runs")
     a = ap.parse_args(argv)
     if a.smoke:
         a.n_kc, a.repeats, a.number = 2000, 2, 2

@@ -69,7 +69,7 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--periods", type=int, default=100)
-    ap.add_argument("--smoke", action="store_true", help="tiny sizes (a quick check that it runs)")
+    ap.add_argument("--smoke", action="store_true", help="tiny sizes: a quick check that it runs")
     a = ap.parse_args(argv)
     if a.smoke:
         a.repeats, a.periods = 1, 5

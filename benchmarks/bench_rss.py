@@ -75,7 +75,7 @@ def main(argv=None) -> list[float]:
                     help="seconds of driving per trial (default: the whole route)")
     ap.add_argument("--n-kc", type=int, default=32000)
     ap.add_argument("--warmup", type=int, default=10)
-    ap.add_argument("--smoke", action="store_true", help="tiny sizes (a quick check that it runs)")
+    ap.add_argument("--smoke", action="store_true", help="tiny sizes: a quick check that it runs")
     a = ap.parse_args(argv)
     if a.smoke:
         a.trials, a.duration, a.n_kc, a.warmup = 3, 1.0, 500, 1
