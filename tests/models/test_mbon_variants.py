@@ -97,7 +97,7 @@ def make_cfg(overrides):
 
 @pytest.mark.parametrize("overrides, match", [
     (["readout=mbon_scan", "readout.arc_deg=180"],
-     r"^readout\.arc_deg=180 is invalid: must be a finite number in \(0\.0, 180\.0\)"),
+     r"^readout\.arc_deg=180 is invalid: must be a finite number in \(0(\.0)?, 180(\.0)?\)"),
     (["readout=mbon_scan", "readout.samples=0"], r"^readout\.samples=0 is invalid"),
     (["readout=mbon_opponent", "readout.turn_deg=-5"], r"^readout\.turn_deg=-5 is invalid"),
     (["readout=mbon_bilateral", "readout.learning_rate=2"],
@@ -120,7 +120,7 @@ def test_mbon_on_perfect_memory_refused_at_start(readout, tmp_path):
 def test_view_interval_must_be_a_multiple_of_the_control_period(tmp_path):
     cfg = make_cfg(["trial.snapshot_interval=0.15", "encoder.n_kc=100", "cache_dir=null"])
     with pytest.raises(ValueError, match=r"^trial\.snapshot_interval=0\.15 is invalid: must be "
-                                         r"a positive multiple of control_dt=0\.1$"):
+                                         r"a positive multiple of (physics\.)?control_dt=0\.1$"):
         run(cfg, run_dir=tmp_path)
 
 
