@@ -60,6 +60,7 @@ class MBONConfig:
     _target_: str = "mbnav.models.MBON"
     n_kc: int = MISSING
     learning_rate: float = MISSING
+    weight_bits: int | None = MISSING
 
 
 @dataclass

@@ -7,3 +7,4 @@ defaults:
 _target_: mbnav.models.MBON
 n_kc: ???
 learning_rate: 1.0
+weight_bits: null   # bits a weight: null = binary at learning_rate 1, else 32-bit floats
