@@ -51,7 +51,7 @@ class Route:
     name: str
     start: tuple[float, float, float]
     commands: list[tuple[float, float, float]] = field(default_factory=list)
-    views: int | None = None  # snapshots taken; None: one every interval up to and incl. the end
+    last_view: float | None = None  # s: the last snapshot time; None: up to and incl. the end
 
     def __post_init__(self):
         if len(self.start) != 3:
@@ -62,8 +62,9 @@ class Route:
         for c in self.commands:
             if len(c) != 3 or not c[2] > 0:
                 raise ValueError(f"command={c} is invalid: must be (v, omega, duration > 0)")
-        if self.views is not None and (int(self.views) != self.views or self.views < 1):
-            raise ValueError(f"views={self.views} is invalid: must be a positive integer or None")
+        if self.last_view is not None and not 0 <= self.last_view <= self.duration():
+            raise ValueError(f"last_view={self.last_view} is invalid: must be in [0, "
+                             f"{self.duration():g}] (s), or None for the route's end")
         object.__setattr__(self, "start", tuple(float(s) for s in self.start))
         object.__setattr__(self, "commands", [tuple(float(x) for x in c) for c in self.commands])
 
@@ -84,7 +85,7 @@ class Route:
             raise ValueError(f"v={v} is invalid: must be > 0")
         k = v / self.speed()
         return Route(self.name, self.start, [(c[0] * k, c[1] * k, c[2] / k) for c in self.commands],
-                     self.views)
+                     None if self.last_view is None else self.last_view / k)
 
     def command_at(self, t: float) -> tuple[float, float]:
         """(v, ω) active at time t (the last command after the end)."""
@@ -105,8 +106,8 @@ class Route:
     def to_dict(self) -> dict:
         d = {"name": self.name, "start": list(self.start),
              "commands": [list(c) for c in self.commands]}
-        if self.views is not None:
-            d["views"] = int(self.views)
+        if self.last_view is not None:
+            d["last_view"] = float(self.last_view)
         return d
 
 
@@ -130,12 +131,12 @@ PAPER_ALPHA = PAPER_W_UNIT  # the paper's steering gain α = 1, in rad/s
 
 
 def from_actions(name: str, start, linear: float, angular: list[tuple[float, int]],
-                 views: int | None = None, period: float = PAPER_PERIOD,
+                 last_view: float | None = None, period: float = PAPER_PERIOD,
                  v_unit: float = PAPER_V_UNIT, w_unit: float = PAPER_W_UNIT) -> Route:
     """Route from the authors' action units: ``linear`` (constant) and ``angular`` as
     (command, periods) pairs, clockwise positive; converted to m/s and CCW rad/s."""
     cmds = [(linear * v_unit, -a * w_unit, n * period) for a, n in angular]
-    return Route(name, start, cmds, views)
+    return Route(name, start, cmds, last_view)
 
 
 _PAPER_ACTIONS = [(-0.05, 15), (0.1, 60), (-0.1, 25), (0.05, 25)]
@@ -146,7 +147,7 @@ _KB_LEGS = [("straight", 1.75), ("turn", 90, 0.90), ("straight", 1.60)]
 _KB_SPEED = (1.75 + 1.60 + (math.pi / 2) * 0.90) / 12.0  # 0.397 m/s: 12.0 s, 25 views
 
 ROUTES: dict[str, Route] = {
-    "paper": from_actions("paper", (-1.0, -0.2, 0.0), 0.5, _PAPER_ACTIONS, views=25),
+    "paper": from_actions("paper", (-1.0, -0.2, 0.0), 0.5, _PAPER_ACTIONS, last_view=12.0),
     "kitchen_bedroom": from_legs("kitchen_bedroom", (-0.20, 0.90, math.pi), _KB_LEGS, _KB_SPEED),
     "living": from_legs("living", (-1.10, 0.30, -math.pi / 2),
                         [("straight", 1.20), ("turn", 90, 0.50), ("straight", 1.20)], _KB_SPEED),

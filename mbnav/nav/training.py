@@ -3,10 +3,11 @@
 The robot starts at ``route.start`` and runs ``round(route.duration() / control_dt)`` control
 periods; at step k (t_k = k·control_dt) it applies the command active at t_k + control_dt/2.
 Snapshots are the middle fields at t = 0, Δ, 2Δ, ... (Δ = ``snapshot_interval``, a multiple of
-control_dt) up to the end, so a 12.0 s route gives 25 views; a route with ``views`` set keeps the
-first ``views`` of them (the paper's 12.5 s route: 25 views, t = 0 ... 12.0 s). The left and right
-fields of the same snapshots are kept too (``views_left``, ``views_right``). A route that touches
-anything but the floor, or whose footprint leaves the world, raises ValueError.
+control_dt) up to the end, so a 12.0 s route gives 25 views; a route with ``last_view`` set stops
+there (the paper's 12.5 s route: t = 0 ... 12.0 s, 25 views at Δ = 0.5 s, 121 at Δ = 0.1 s).
+The left and right fields of the same snapshots are kept too (``views_left``, ``views_right``).
+A route that touches anything but the floor, or whose footprint leaves the world, raises
+ValueError.
 
 Training is deterministic, so with ``cache_dir`` the result is stored in
 ``cache_dir/training_<key>.npz`` keyed by a SHA-256 of the simulation settings, the route, the
@@ -100,7 +101,7 @@ def _drive(sim, route: Route, vision: Vision, every: int):
             raise ValueError(f"route={route.name!r} is invalid: it leaves the world at "
                              f"t={k * dt:.1f}"
                              f" s, pose ({x:.2f}, {y:.2f}); must stay inside {sim.world.bounds}")
-        if k % every == 0 and (route.views is None or len(views["middle"]) < route.views):
+        if k % every == 0 and (route.last_view is None or k * dt <= route.last_view + 1e-9):
             for name, f in vision.fields(sim.render()).items():
                 views[name].append(f)
             poses.append((x, y, th))

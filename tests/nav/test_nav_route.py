@@ -18,7 +18,7 @@ def test_paper_route_is_the_authors_driven_route():
     assert r.duration() == pytest.approx(12.5)
     assert r.speed() == pytest.approx(V_TRAIN) and V_TRAIN == pytest.approx(0.348)
     assert V_TEST == pytest.approx(0.4 * V_TRAIN) and V_TEST == pytest.approx(0.2 * PAPER_V_UNIT)
-    assert r.views == 25
+    assert r.last_view == pytest.approx(12.0)
     assert r.length() == pytest.approx(4.35)
     x, y, th = r.end_pose()
     assert math.hypot(x - 0.72, y + 3.07) < 0.01
@@ -32,7 +32,7 @@ def test_paper_route_is_the_authors_driven_route():
 
 def test_kitchen_bedroom_keeps_the_earlier_stand_in_route():
     r = get_route("kitchen_bedroom")
-    assert r.duration() == pytest.approx(12.0) and r.views is None
+    assert r.duration() == pytest.approx(12.0) and r.last_view is None
     assert r.end_pose()[:2] == pytest.approx((-2.85, -1.60), abs=1e-6)
 
 
@@ -54,7 +54,7 @@ def test_scaled_keeps_geometry():
     ({"start": (0, 0), "commands": [(0.1, 0, 1)]}, "start"),
     ({"start": (0, 0, 0), "commands": []}, "commands"),
     ({"start": (0, 0, 0), "commands": [(0.1, 0, -1)]}, "command"),
-    ({"start": (0, 0, 0), "commands": [(0.1, 0, 1)], "views": 0}, "views"),
+    ({"start": (0, 0, 0), "commands": [(0.1, 0, 1)], "last_view": 2.0}, "last_view"),
 ])
 def test_bad_routes(kwargs, match):
     with pytest.raises(ValueError, match=match):

@@ -58,6 +58,14 @@ def test_driven_paper_route_ends_where_the_authors_did(world_seed):
         assert "sofa" in hits, hits
 
 
+def test_denser_views_span_the_same_stretch(setup):
+    """The paper's last view is at 12.0 s: 25 views every 0.5 s, 121 every 0.1 s."""
+    sim, vision, tr = setup
+    dense = train(sim, get_route("paper"), vision, snapshot_interval=0.1)
+    assert dense.views.shape == (121, 726)
+    np.testing.assert_array_equal(dense.views[::5], tr.views)
+
+
 def test_training_cache_roundtrip(setup, tmp_path):
     sim, vision, tr = setup
     a = train(sim, get_route("paper"), vision, cache_dir=tmp_path)
