@@ -107,7 +107,7 @@ FENCE: dict[str, Rule] = {
     "encoder.kappa": Rule(0.0, 1.0, low_open=True, high_open=True),
     "encoder.fan_in": Rule(1.0, 100_000.0),
     "readout.learning_rate": Pos(1.0),
-    "readout.weight_bits": Int(1, 32, "bits", none="binary weights at learning_rate 1"),
+    "readout.weight_bits": Int(1, 16, "bits", none="binary weights at learning_rate 1"),
     "robot.wheel_radius": Pos(0.5, "m"),
     "robot.axle_track": Pos(2.0, "m"),
     "robot.base_radius": Pos(1.0, "m"),
