@@ -147,7 +147,7 @@ def teach(model, training: Training, sim=None, vision=None) -> None:
     ``inputs = ((field, offset_deg), ...)`` one encoded view set per entry,
     ``readout.learn(encode(set_1), encode(set_2), ...)``."""
     model.reset()
-    inputs = getattr(model.readout, "inputs", None)
+    inputs = getattr(getattr(model, "readout", None), "inputs", None)
     if inputs is None:
         model.learn(training.views)
         return
