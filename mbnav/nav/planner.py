@@ -50,10 +50,11 @@ CANDIDATES = ((1.0, 1.1), (0.75, 1.1), (1.0, 1.4), (0.75, 1.4),
 PREFERRED_CLEARANCE = 0.18
 DETOUR_LIMIT = 1.2  # ... unless the wide-margin path is more than 20 % longer
 
-# Named waypoint routes for the apartment, planned per world by ``plan_route`` (numbers for the
-# nav layer's v_train = 0.397 m/s on world seed 0). Each ends > 3 m from its start and from where
-# a blind robot (ω = 0) stops, so that neither staying put nor driving blind passes a 2 m radius.
-# * living_bedroom: the paper's direction of travel, from the living room's south-east (0.3, -1.3)
+# Named waypoint routes for the apartment, planned per world by ``plan_route`` (numbers measured
+# at 0.397 m/s on world seed 0 before the dining table moved). Each ends > 3 m from its start and
+# from where a blind robot (ω = 0) stops, so that neither staying put nor driving blind passes
+# a 2 m radius.
+# * living_bedroom: from the living room's south-east (0.3, -1.3)
 #   north past the dining table, west under the counter, through the bedroom doorway (x = -2.08,
 #   y 0.45-1.45), then south into the bedroom; 5.8 m, 14.5 s, 30 views, turns of r >= 0.9 m.
 #   Blind: north into the kitchen gap, ~4 m from the end.
