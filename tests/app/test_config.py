@@ -159,7 +159,7 @@ def test_authors_pipeline_grid_renders_256_and_resizes_bilinear():
     assert len(jobs) == 4 + 4 + 1
     cfg = make(["experiment=authors_pipeline", "encoder=lsh", "encoder.n_kc=250"])
     assert cfg.camera.render_size == 256 and cfg.vision.interpolation == "linear"
-    assert cfg.trials == 10
+    assert cfg.trials == 20
 
 
 def test_memory_vs_mbon_and_smoke_grids():
