@@ -103,6 +103,8 @@ FENCE: dict[str, Rule] = {
     "trials": Int(1, 100_000),
     "threads": Int(1, 1024),
     "world.seed": Int(0, SEED_MAX),
+    "world.texture_contrast": Rule(0.0, 3.0, none="the world's default (flat worlds: null)"),
+    "world.texel_size": Rule(0.005, 0.2, unit="m", none="the world's default"),
     "encoder.n_kc": Int(1, 2**31 - 1),       # and the memory estimate (mbnav.fence)
     "encoder.kappa": Rule(0.0, 1.0, low_open=True, high_open=True),
     "encoder.fan_in": Rule(1.0, 100_000.0),

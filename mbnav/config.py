@@ -67,6 +67,8 @@ class MBONConfig:
 class WorldConfig:
     name: str = MISSING
     seed: int = MISSING
+    texture_contrast: float | None = MISSING  # textured worlds only; null: flat or the default
+    texel_size: float | None = MISSING
 
 
 @dataclass

@@ -7,9 +7,10 @@
    (:mod:`mbnav.config`);
 2. run-time sizes (``encoder.n_pn``, ``encoder.seed``, ``readout.n_kc``) must stay ``???``;
 3. each numeric key against its rule in :data:`mbnav.checks.FENCE` (type, finite, range);
-4. relations: 1 <= k = round(κ·N_KC) <= N_KC − 1, fan_in <= N_PN, physics_dt divides
-   control_dt, a trial lasts at least one control period, snapshot_interval is a multiple of
-   control_dt, the fields fit in the view, and the view in the render;
+4. relations: a known world, texture keys only for textured worlds,
+   1 <= k = round(κ·N_KC) <= N_KC − 1, fan_in <= N_PN, physics_dt divides control_dt, a trial
+   lasts at least one control period, snapshot_interval is a multiple of control_dt, the fields
+   fit in the view, and the view in the render;
 5. the model's memory, estimated from its sizes, against :data:`MAX_MODEL_BYTES`.
 """
 
@@ -134,6 +135,16 @@ def _whole(ratio: float) -> bool:
 
 def check_relations(f: dict[str, object]) -> None:
     """Relations between keys of the flat config ``f`` (each key already in its own range)."""
+    from mbnav.sim.apartment import WORLD_OPTIONS, WORLDS
+
+    world = f.get("world.name")
+    if world not in WORLDS:
+        raise fail("world.name", world, f"one of {', '.join(sorted(WORLDS))}")
+    for key in ("texture_contrast", "texel_size"):
+        value = f.get(f"world.{key}")
+        if value is not None and key not in WORLD_OPTIONS.get(world, ()):
+            raise fail(f"world.{key}", value, f"null for world.name={world} (flat colours; the "
+                       "textured apartment is world=apartment_textured)")
     if isinstance(f.get("encoder.kappa"), float) and isinstance(f.get("encoder.n_kc"), int):
         check_kappa(f["encoder.kappa"], f["encoder.n_kc"], "encoder.kappa", "encoder.n_kc")
     size, width = f["vision.size"], f["vision.field_width"]

@@ -65,7 +65,9 @@ def render_views(params: dict, poses: np.ndarray) -> tuple[np.ndarray, object]:
     vision = Vision(**_section(params, "vision"))
     kwargs = {**_section(params, "robot"), **_section(params, "camera"),
               **_section(params, "physics")}
-    with Simulation(int(params["world.seed"]), world=params["world.name"], **kwargs) as sim:
+    options = {k: v for k, v in _section(params, "world").items() if k not in ("name", "seed")}
+    with Simulation(int(params["world.seed"]), world=params["world.name"],
+                    world_options=options, **kwargs) as sim:
         views = np.stack([vision.process(sim.render_at(*pose)) for pose in poses])
     return views, vision
 

@@ -97,7 +97,13 @@ def build_sim(cfg: DictConfig):
     from mbnav.sim import Simulation
 
     return _keyed(cfg, ("robot", "camera", "physics"), Simulation, cfg.world.seed,
-                  world=cfg.world.name, **cfg.robot, **cfg.camera, **cfg.physics)
+                  world=cfg.world.name, world_options=world_options(cfg), **cfg.robot,
+                  **cfg.camera, **cfg.physics)
+
+
+def world_options(cfg) -> dict:
+    """The world's knobs beyond name and seed that are set (null keys keep the world's default)."""
+    return {k: v for k, v in cfg.world.items() if k not in ("name", "seed") and v is not None}
 
 
 def _cache_dir(cfg: DictConfig) -> str | None:

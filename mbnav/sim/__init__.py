@@ -22,8 +22,15 @@ def _import_pybullet_quietly() -> None:
 
 _import_pybullet_quietly()
 
-from mbnav.sim.apartment import apartment, empty_room, make_world  # noqa: E402
+from mbnav.sim import textures  # noqa: E402
+from mbnav.sim.apartment import (  # noqa: E402
+    apartment,
+    apartment_textured,
+    empty_room,
+    make_world,
+)
 from mbnav.sim.simulation import Simulation  # noqa: E402
 from mbnav.sim.world import Box, World  # noqa: E402
 
-__all__ = ["Box", "Simulation", "World", "apartment", "empty_room", "make_world"]
+__all__ = ["Box", "Simulation", "World", "apartment", "apartment_textured", "empty_room",
+           "make_world", "textures"]

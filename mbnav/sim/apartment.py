@@ -38,6 +38,8 @@ its south end.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from mbnav.sim.world import Box, World
@@ -231,10 +233,60 @@ def empty_room(seed: int = 0, half: float = 5.0) -> World:
     return World("empty", seed, (-h, h, -h, h), HEIGHT, walls, [], ceiling_rgb=CEILING)
 
 
-WORLDS = {"apartment": apartment, "empty": empty_room}
+#: Surface of each piece of furniture in the textured apartment (mbnav.sim.textures).
+MATERIAL = {"counter": "wood", "fridge": "enamel", "kitchen_cabinet": "wood", "sofa": "fabric",
+            "coffee_table": "wood", "tv_cabinet": "wood", "tv": "enamel", "dining_table": "wood",
+            "chair_east": "wood", "chair_north": "wood", "chair_south": "wood", "desk": "wood",
+            "desk_chair": "fabric", "shelf_west": "books", "shelf_east": "books",
+            "shelf_south": "books", "floor_lamp": "fabric", "plant_entry": "foliage",
+            "plant_corner": "foliage", "bed": "fabric", "wardrobe": "wood", "nightstand": "wood",
+            "bathtub": "enamel", "sink_cabinet": "wood", "study_desk": "wood",
+            "study_cabinet": "wood", "shoe_cabinet": "wood"}
+#: Defaults of the textured apartment's knobs (conf/world/apartment_textured.yaml).
+TEXTURE_CONTRAST, TEXEL_SIZE = 1.0, 0.02
 
 
-def make_world(name: str, seed: int = 0) -> World:
+def _material(b: Box) -> str:
+    if b.name.startswith("wall_"):
+        return "plaster"
+    if b.name.startswith("window_"):
+        return "window"
+    if b.name.startswith("picture_"):
+        return "photo"
+    return MATERIAL[b.name]
+
+
+def apartment_textured(seed: int = 0, texture_contrast: float = TEXTURE_CONTRAST,
+                       texel_size: float = TEXEL_SIZE) -> World:
+    """The apartment of ``seed`` with every surface textured (same layout and mean colours).
+
+    Walls are plaster, the floor wooden boards, shelves full of books, pictures photographs
+    (:mod:`mbnav.sim.textures`). ``texture_contrast`` scales every pattern (0: flat colours,
+    drawn through the texture atlas); ``texel_size`` is the atlas' resolution in metres."""
+    for name, val, lo, hi in (("texture_contrast", texture_contrast, 0.0, 3.0),
+                              ("texel_size", texel_size, 0.005, 0.2)):
+        if not lo <= val <= hi:  # also refuses NaN
+            raise ValueError(f"{name}={val} is invalid: must be in [{lo}, {hi}]")
+    w = apartment(seed)
+    w.name = "apartment_textured"
+    w.obstacles = [replace(b, material=_material(b)) for b in w.obstacles]
+    w.decor = [replace(b, material=_material(b)) for b in w.decor]
+    w.texture = {"contrast": float(texture_contrast), "texel": float(texel_size)}
+    return w
+
+
+WORLDS = {"apartment": apartment, "apartment_textured": apartment_textured, "empty": empty_room}
+#: Options each world takes beyond its seed (the world.* config keys).
+WORLD_OPTIONS = {"apartment_textured": ("texture_contrast", "texel_size")}
+
+
+def make_world(name: str, seed: int = 0, **options) -> World:
+    """The world ``name`` for ``seed``; ``options``: that world's knobs (:data:`WORLD_OPTIONS`)."""
     if name not in WORLDS:
         raise ValueError(f"world={name!r} is invalid: must be one of {sorted(WORLDS)}")
-    return WORLDS[name](seed)
+    allowed = WORLD_OPTIONS.get(name, ())
+    extra = sorted(set(options) - set(allowed))
+    if extra:
+        raise ValueError(f"world.{extra[0]}={options[extra[0]]} is invalid for world={name!r}: "
+                         f"it takes {', '.join(allowed) if allowed else 'no options'}")
+    return WORLDS[name](seed, **options)

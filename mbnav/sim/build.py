@@ -2,8 +2,8 @@
 
 Obstacles get a box collision shape and a coloured box visual; decor panels are visual-only;
 the floor is a thin slab (the only body a wheel may touch without it counting as a collision) and
-the ceiling a slab just above the walls. Flat colours only: TinyRenderer samples textures without
-filtering, so fine textures alias at the camera's small resolution.
+the ceiling a slab just above the walls. A world with ``texture`` set is drawn instead as one
+textured mesh over collision-only boxes (:func:`build_textured`, :mod:`mbnav.sim.textures`).
 
 Creation order is draw order. TinyRenderer draws bodies in the order they were created and runs
 its (costly) fragment shader on every pixel that passes the depth test at that moment, so a big
@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import pybullet as p
 
+from mbnav.sim import textures
 from mbnav.sim.world import Box, World
 
 
@@ -36,16 +37,33 @@ def _largest_face(box: Box) -> float:
     return max(hx * hy, hx * hz, hy * hz)
 
 
-def build(client: int, world: World, small_first: bool = True) -> tuple[int, dict[int, str]]:
+def _shell(world: World) -> tuple[Box, Box | None]:
+    """The floor slab and the ceiling slab (None for a world without a ceiling)."""
+    xmin, xmax, ymin, ymax = world.bounds
+    m = 0.5
+    floor = Box("floor", xmin - m, xmax + m, ymin - m, ymax + m, 0.0, world.floor_rgb, zmin=-0.1,
+                material=world.floor_material)
+    ceil = (Box("ceiling", xmin - m, xmax + m, ymin - m, ymax + m, world.height + 0.1,
+                world.ceiling_rgb, zmin=world.height, material=world.ceiling_material)
+            if world.ceiling_rgb is not None else None)
+    return floor, ceil
+
+
+def _floor_friction(client: int, floor_id: int) -> None:
+    p.changeDynamics(floor_id, -1, lateralFriction=1.0, spinningFriction=0.0, rollingFriction=0.0,
+                     physicsClientId=client)
+
+
+def build(client: int, world: World, small_first: bool = True,
+          texture_dir=None) -> tuple[int, dict[int, str]]:
     """Create the world's bodies; return (floor body id, {body id: name} of collidable bodies).
 
     ``small_first=False`` creates them as listed (floor, ceiling, obstacles, decor): the same
-    image, rendered more slowly; kept to test that the order changes nothing but the time."""
-    xmin, xmax, ymin, ymax = world.bounds
-    m = 0.5
-    floor = Box("floor", xmin - m, xmax + m, ymin - m, ymax + m, 0.0, world.floor_rgb, zmin=-0.1)
-    ceil = (Box("ceiling", xmin - m, xmax + m, ymin - m, ymax + m, world.height + 0.1,
-                world.ceiling_rgb, zmin=world.height) if world.ceiling_rgb is not None else None)
+    image, rendered more slowly; kept to test that the order changes nothing but the time.
+    A textured world goes to :func:`build_textured` (``texture_dir``: its cache folder)."""
+    if world.texture is not None:
+        return build_textured(client, world, texture_dir)
+    floor, ceil = _shell(world)
     items = [(b, True) for b in world.obstacles] + [(b, False) for b in world.decor]
     shell = [(floor, True)] + ([(ceil, False)] if ceil is not None else [])
     if small_first:  # stable sort: boxes with equal faces keep the listed order
@@ -59,6 +77,55 @@ def build(client: int, world: World, small_first: bool = True) -> tuple[int, dic
             floor_id = uid
         elif collide:
             names[uid] = b.name
-    p.changeDynamics(floor_id, -1, lateralFriction=1.0, spinningFriction=0.0, rollingFriction=0.0,
-                     physicsClientId=client)
+    _floor_friction(client, floor_id)
+    return floor_id, names
+
+
+def world_faces(world: World) -> list:
+    """Every visible face of a world, in draw order: small faces first, then ceiling, then floor.
+
+    Obstacles and decor show their sides and top (and their bottom when they hang above the
+    floor); the floor shows its top and the ceiling its underside."""
+    floor, ceil = _shell(world)
+    faces = []
+    for b in world.obstacles + world.decor:
+        faces += textures.box_faces(b, bottom=b.zmin > 1e-6)
+    faces.sort(key=lambda f: f.size[0] * f.size[1])  # stable: equal faces keep the listed order
+    if ceil is not None:
+        faces += [f for f in textures.box_faces(ceil, top=False, bottom=True)
+                  if f.normal == (0.0, 0.0, -1.0)]
+    faces += [f for f in textures.box_faces(floor) if f.normal == (0.0, 0.0, 1.0)]
+    return faces
+
+
+def _hide(client: int, uid: int) -> None:
+    """Make a collision-only body invisible: without a visual shape PyBullet draws its collision
+    shape in white, and a transparent one is skipped by the renderer."""
+    p.changeVisualShape(uid, -1, rgbaColor=[1, 1, 1, 0], physicsClientId=client)
+
+
+def build_textured(client: int, world: World, texture_dir=None) -> tuple[int, dict[int, str]]:
+    """Collision-only boxes plus one visual mesh with one texture atlas (cached on disk)."""
+    floor, _ = _shell(world)
+    names = {}
+    for b in world.obstacles:
+        col = p.createCollisionShape(p.GEOM_BOX, halfExtents=b.half_extents,
+                                     physicsClientId=client)
+        uid = p.createMultiBody(baseMass=0, baseCollisionShapeIndex=col, basePosition=b.center,
+                                physicsClientId=client)
+        _hide(client, uid)
+        names[uid] = b.name
+    col = p.createCollisionShape(p.GEOM_BOX, halfExtents=floor.half_extents,
+                                 physicsClientId=client)
+    floor_id = p.createMultiBody(baseMass=0, baseCollisionShapeIndex=col,
+                                 basePosition=floor.center, physicsClientId=client)
+    _hide(client, floor_id)
+    _floor_friction(client, floor_id)
+    png, obj = textures.load_or_build(world_faces(world), world.seed, world.texture["texel"],
+                                      world.texture["contrast"], texture_dir)
+    vis = p.createVisualShape(p.GEOM_MESH, fileName=str(obj), rgbaColor=[1, 1, 1, 1],
+                              physicsClientId=client)
+    body = p.createMultiBody(baseMass=0, baseVisualShapeIndex=vis, physicsClientId=client)
+    tex = p.loadTexture(str(png), physicsClientId=client)
+    p.changeVisualShape(body, -1, textureUniqueId=tex, physicsClientId=client)
     return floor_id, names

@@ -51,7 +51,8 @@ class Simulation:
     def __init__(self, world_seed: int = 0, *, world: str = "apartment", render_size: int = 48,
                  fov_deg: float = 90.0, camera_height: float = 0.6, physics_dt: float = 1 / 120,
                  control_dt: float = 0.1, wheel_radius: float = 0.0613, axle_track: float = 0.372,
-                 base_radius: float = 0.28, gui: bool = False):
+                 base_radius: float = 0.28, gui: bool = False, world_options: dict | None = None,
+                 texture_dir=None):
         for name, val in (("physics_dt", physics_dt), ("control_dt", control_dt),
                           ("wheel_radius", wheel_radius), ("axle_track", axle_track),
                           ("base_radius", base_radius)):
@@ -63,7 +64,8 @@ class Simulation:
         self.n_substeps = int(round(n_sub))
         self.world_seed, self.world_name = int(world_seed), world
         self.physics_dt, self.control_dt = physics_dt, control_dt
-        self.world: World = make_world(world, world_seed)
+        self.world_options = {k: v for k, v in (world_options or {}).items() if v is not None}
+        self.world: World = make_world(world, world_seed, **self.world_options)
         self.client = p.connect(p.GUI if gui else p.DIRECT)
         try:
             self.camera = Camera(self.client, render_size, fov_deg, camera_height)
@@ -74,7 +76,7 @@ class Simulation:
                                         numSolverIterations=SOLVER_ITERATIONS,
                                         enableConeFriction=int(CONE_FRICTION),
                                         physicsClientId=self.client)
-            self.floor_id, self.names = build(self.client, self.world)
+            self.floor_id, self.names = build(self.client, self.world, texture_dir=texture_dir)
             self.robot = Robot(self.client, wheel_radius, axle_track, base_radius, visual=gui)
         except Exception:
             p.disconnect(self.client)

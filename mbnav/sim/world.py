@@ -30,6 +30,7 @@ class Box:
     zmax: float
     rgb: tuple[float, float, float] = (0.5, 0.5, 0.5)
     zmin: float = 0.0
+    material: str = "flat"  # surface pattern of a textured world (mbnav.sim.textures.MATERIALS)
 
     def __post_init__(self):
         if not (self.xmax > self.xmin and self.ymax > self.ymin and self.zmax > self.zmin):
@@ -66,6 +67,10 @@ class World:
     floor_rgb: tuple[float, float, float] = (0.45, 0.42, 0.38)
     ceiling_rgb: tuple[float, float, float] | None = (0.85, 0.85, 0.85)
     rooms: dict[str, tuple[float, float, float, float]] = field(default_factory=dict)
+    #: ``None``: flat colours; else ``{"contrast": c, "texel": metres}`` (mbnav.sim.textures)
+    texture: dict | None = None
+    floor_material: str = "planks"
+    ceiling_material: str = "ceiling"
 
     def inside(self, x: float, y: float, radius: float = 0.0) -> bool:
         """True when the disc of ``radius`` around (x, y) lies within the outer walls."""
@@ -110,7 +115,8 @@ class World:
 
     def to_dict(self) -> dict:
         """JSON-serialisable description (for maps and result files)."""
-        return {
+        textured = self.texture is not None
+        d = {
             "name": self.name,
             "seed": self.seed,
             "bounds": list(self.bounds),
@@ -118,12 +124,18 @@ class World:
             "floor_rgb": list(self.floor_rgb),
             "ceiling_rgb": None if self.ceiling_rgb is None else list(self.ceiling_rgb),
             "rooms": {k: list(v) for k, v in self.rooms.items()},
-            "obstacles": [_box_dict(b) for b in self.obstacles],
-            "decor": [_box_dict(b) for b in self.decor],
+            "obstacles": [_box_dict(b, textured) for b in self.obstacles],
+            "decor": [_box_dict(b, textured) for b in self.decor],
         }
+        if textured:  # flat worlds keep the description (and cache digests) they always had
+            d.update(texture=dict(self.texture), floor_material=self.floor_material,
+                     ceiling_material=self.ceiling_material)
+        return d
 
 
-def _box_dict(b: Box) -> dict:
+def _box_dict(b: Box, textured: bool = False) -> dict:
     d = asdict(b)
     d["rgb"] = [float(c) for c in b.rgb]
+    if not textured:
+        d.pop("material")
     return d

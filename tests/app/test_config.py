@@ -34,7 +34,7 @@ def test_group_options_are_the_documented_ones():
     assert opts == {"encoder": ["flyhash", "lsh", "perfect"],
                     "readout": ["mbon", "mbon_bilateral", "mbon_graded", "mbon_opponent",
                                 "mbon_scan", "memory"],
-                    "world": ["apartment"],
+                    "world": ["apartment", "apartment_textured"],
                     "experiment": ["authors_pipeline", "controls", "memory_vs_mbon", "paper_fig3",
                                    "readouts", "smoke"]}
     assert "paper" in ROUTE_OPTIONS and len(ROUTE_OPTIONS) >= 2
@@ -108,6 +108,11 @@ def test_unknown_option_is_a_composition_error():
                                 "in (0, 10] (m)"),
     ("frame=north", "frame='north' is invalid: must be one of ['world', 'paper']"),
     ("frame=paper", None),
+    ("world.texture_contrast=0.5", "world.texture_contrast=0.5 is invalid: must be null for "
+                                   "world.name=apartment"),
+    ("world=apartment_textured", None),
+    ("world.name=apartment_textured", None),
+    ("world.name=garden", "world.name='garden' is invalid: must be one of apartment, "),
 ])
 def test_validate_names_key_value_and_range(override, message):
     cfg = make([override])
