@@ -35,8 +35,8 @@ def test_group_options_are_the_documented_ones():
                     "readout": ["mbon", "mbon_bilateral", "mbon_graded", "mbon_opponent",
                                 "mbon_scan", "memory"],
                     "world": ["apartment", "apartment_textured"],
-                    "experiment": ["authors_pipeline", "controls", "memory_vs_mbon", "paper_fig3",
-                                   "readouts", "smoke"]}
+                    "experiment": ["authors_pipeline", "controls", "ladder", "memory_vs_mbon",
+                                   "paper_fig3", "readouts", "smoke"]}
     assert "paper" in ROUTE_OPTIONS and len(ROUTE_OPTIONS) >= 2
     for name in ROUTE_OPTIONS:                  # every route option names a real route
         assert make([f"route={name}"]).route.name in ROUTES
