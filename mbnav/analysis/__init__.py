@@ -6,10 +6,11 @@ Jupyter as the value of a cell.
 
 ``wilson_interval``, ``save_run_figures`` and ``load_results`` are the helpers ``mbnav.run``
 calls (docs/architecture.md); the rest are the plots and tables the notebooks and
-``python -m mbnav.report`` use.
+``python -m mbnav.report`` use. :mod:`.imagestats` measures views (spectra, contrast, RIDF,
+TIDF); only its :func:`~.imagestats.world_stats` builds a simulation (PyBullet, imported there).
 """
 
-from . import worldmap
+from . import imagestats, worldmap
 from .capacity import (
     capacity_table,
     false_familiar_rates,
@@ -52,6 +53,7 @@ from .trajectories import final_xy, plot_final_positions, plot_trajectories, sav
 from .worldmap import draw_world
 
 __all__ = [
+    "imagestats",
     "worldmap",
     "model_size_table",
     "operation_table",
