@@ -1,0 +1,165 @@
+"""Measured image statistics of the route views of worlds, against natural photographs.
+
+    python benchmarks/bench_image_stats.py [--worlds apartment,apartment_textured] [--seeds 0,1]
+                                           [--route paper] [--figures DIR]
+    python benchmarks/bench_image_stats.py --smoke        # tiny: 3 views, 3 turns, 3 moves
+
+For each world and world seed: the route's training views (mbnav.nav.train, 25 views for
+``paper``) measured by mbnav.analysis.imagestats: amplitude-spectrum slope (mean ± sd over the
+views) through the robot's pipeline (33x33 grey, 7x7 blur) and without the blur (33x33 grey),
+RMS contrast (std/mean), the RIDF half-width (turn at which the mean RIDF first reaches half its
+value at 90 degrees) and the TIDF at 0.1 m and 0.5 m (mean over poses and both directions along
+the heading, grey levels RMS). The last row: crops of scikit-image's photographs through the same
+pipeline (treated as 48x48 renders). ``--figures DIR`` writes spectra.png, ridf.png, tidf.png and
+a montage of each world's route views (views_<world>_seed<k>.png).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from mbnav.analysis import imagestats as S
+from mbnav.checks import fail, fence
+from mbnav.nav import Vision
+
+SMOKE = {"angles_deg": (0, 10, 90), "offsets_m": (0.0, 0.1, 0.5), "n_views": 3}
+
+
+def _pm(mean: float, sd: float) -> str:
+    return f"{mean:.2f} ± {sd:.2f}"
+
+
+def _num(x: float, fmt: str = ".1f") -> str:
+    return "—" if not math.isfinite(x) else format(x, fmt)
+
+
+def table(rows: list[dict], ref: dict) -> str:
+    """The markdown table of the world rows and the reference-photo row."""
+    head = ("| world | seed | views | slope | slope, unblurred | RMS contrast | RIDF half-width "
+            "(deg) | TIDF 0.1 m | TIDF 0.5 m |")
+    lines = [head, "|" + "---|" * head.count(" | ") + "---|"]
+    for r in rows:
+        lines.append(f"| {r['world']} | {r['world_seed']} | {r['n_views']} | "
+                     f"{_pm(r['slope_mean'], r['slope_sd'])} | "
+                     f"{_pm(r['slope_mean_unblurred'], r['slope_sd_unblurred'])} | "
+                     f"{_pm(r['contrast_mean'], r['contrast_sd'])} | "
+                     f"{_num(r['ridf_half_width_deg'])} | {_num(r['tidf_0.1'])} | "
+                     f"{_num(r['tidf_0.5'])} |")
+    lines.append(f"| reference photos ({len(ref['names'])}) | — | {ref['n_views']} | "
+                 f"{_pm(ref['slope_mean'], ref['slope_sd'])} | "
+                 f"{_pm(ref['slope_mean_unblurred'], ref['slope_sd_unblurred'])} | "
+                 f"{_pm(ref['contrast_mean'], ref['contrast_sd'])} | — | — | — |")
+    return "\n".join(lines)
+
+
+def reference(vision: Vision, names=None, tiles: int = 2) -> dict:
+    """View statistics of the reference photos, with and without the blur."""
+    views = S.reference_photos(vision, names=names, tiles=tiles)
+    sharp = S.reference_photos(S.unblurred(vision), names=names, tiles=tiles)
+    allv, alls = np.concatenate(list(views.values())), np.concatenate(list(sharp.values()))
+    out = {"names": sorted(views), "views": allv, **S.view_stats(allv),
+           **{f"{k}_unblurred": v for k, v in S.view_stats(alls).items() if k.startswith("slope")}}
+    return {**out, **S.mean_spectrum(allv),
+            "spectrum_mean_unblurred": S.mean_spectrum(alls)["spectrum_mean"]}
+
+
+def _label(r: dict) -> str:
+    return "reference photos" if "world" not in r else f"{r['world']} seed {r['world_seed']}"
+
+
+def figures(rows: list[dict], ref: dict, folder: Path) -> list[Path]:
+    """spectra.png, ridf.png, tidf.png and views_<world>_seed<k>.png in ``folder``."""
+    folder.mkdir(parents=True, exist_ok=True)
+    out = []
+    fig = Figure(figsize=(5, 4), layout="constrained")
+    ax = fig.add_subplot()
+    for i, r in enumerate([*rows, ref]):
+        f, a, b = r["spectrum_freqs"], r["spectrum_mean"], r["spectrum_mean_unblurred"]
+        ax.loglog(f, a / a[0], marker=".", color=f"C{i}",
+                  label=f"{_label(r)}: slope {r['slope_mean']:.2f}")
+        ax.loglog(f, b / b[0], "--", color=f"C{i}",
+                  label=f"unblurred: slope {r['slope_mean_unblurred']:.2f}")
+    ax.loglog(f, 1 / f, "k:", label="1/f")
+    ax.set(xlabel="spatial frequency (cycles/image)", ylabel="mean amplitude (÷ value at 1)",
+           title="33x33 views: solid with the 7x7 blur, dashed without")
+    ax.legend(fontsize=7)
+    out.append(folder / "spectra.png")
+    fig.savefig(out[-1], dpi=120)
+    for key, x, xlabel in (("ridf", "angles_deg", "turn (deg, CCW +)"),
+                           ("tidf", "offsets_m", "move along the heading (m, forward +)")):
+        fig = Figure(figsize=(5, 3.5), layout="constrained")
+        ax = fig.add_subplot()
+        for r in rows:
+            ax.plot(r[x], r[f"{key}_mean"], label=_label(r))
+        ax.set(xlabel=xlabel, ylabel="RMS difference (grey levels)",
+               title=f"mean {key.upper()} over the route views")
+        ax.legend(fontsize=7)
+        out.append(folder / f"{key}.png")
+        fig.savefig(out[-1], dpi=120)
+    for r in rows:
+        views = r["views"]
+        k = math.ceil(math.sqrt(len(views)))
+        fig = Figure(figsize=(1.2 * k, 1.2 * math.ceil(len(views) / k) + 0.3),
+                     layout="constrained")
+        for i, v in enumerate(views):
+            ax = fig.add_subplot(math.ceil(len(views) / k), k, i + 1)
+            ax.imshow(v, cmap="gray", vmin=0, vmax=255)
+            ax.set_axis_off()
+        fig.suptitle(f"{_label(r)}: the {len(views)} route views", fontsize=9)
+        out.append(folder / f"views_{r['world']}_seed{r['world_seed']}.png")
+        fig.savefig(out[-1], dpi=120)
+    return out
+
+
+def _parse(argv):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--worlds", default="apartment", help="comma list of world names")
+    ap.add_argument("--seeds", default="0", help="comma list of world seeds")
+    ap.add_argument("--route", default="paper")
+    ap.add_argument("--figures", default=None, metavar="DIR", help="write PNG figures here")
+    ap.add_argument("--smoke", action="store_true",
+                    help="tiny sizes: 3 views, 3 turns, 3 moves, 2 photos")
+    a = ap.parse_args(argv)
+    from mbnav.nav import get_route
+    from mbnav.sim import make_world
+
+    a.worlds = [w.strip() for w in a.worlds.split(",") if w.strip()]
+    try:
+        seeds = [s.strip() for s in a.seeds.split(",") if s.strip()]
+        if not all(s.isdigit() for s in seeds):
+            raise fail("--seeds", a.seeds, "a comma list of integers >= 0", as_typed=True)
+        a.seeds = [fence("world.seed", int(s), "--seeds") for s in seeds]
+        for w in a.worlds:
+            make_world(w, 0)
+        get_route(a.route)
+    except ValueError as err:
+        ap.error(str(err).splitlines()[0])
+    if not a.worlds or not a.seeds:
+        ap.error(f"--worlds={a.worlds} --seeds={a.seeds} is invalid: must name >= 1 of each")
+    return a
+
+
+def main(argv=None) -> list[dict]:
+    a = _parse(argv)
+    sizes = SMOKE if a.smoke else {}
+    t0 = time.perf_counter()
+    rows = [S.world_stats(w, s, a.route, **sizes) for w in a.worlds for s in a.seeds]
+    ref = reference(Vision(), names=("astronaut", "grass") if a.smoke else None,
+                    tiles=1 if a.smoke else 2)
+    print(f"route={a.route}; slopes of the 33x33 views' amplitude spectra, mean ± sd over the "
+          f"views; TIDF in RMS grey levels ({time.perf_counter() - t0:.1f} s)")
+    print(table(rows, ref))
+    if a.figures:
+        for p in figures(rows, ref, Path(a.figures)):
+            print(f"wrote {p}")
+    return rows
+
+
+if __name__ == "__main__":
+    main()
