@@ -9,9 +9,11 @@ For each world and world seed: the route's training views (mbnav.nav.train, 25 v
 views) through the robot's pipeline (33x33 grey, 7x7 blur) and without the blur (33x33 grey),
 RMS contrast (std/mean), the RIDF half-width (turn at which the mean RIDF first reaches half its
 value at 90 degrees) and the TIDF at 0.1 m and 0.5 m (mean over poses and both directions along
-the heading, grey levels RMS). The last row: crops of scikit-image's photographs through the same
-pipeline (treated as 48x48 renders). ``--figures DIR`` writes spectra.png, ridf.png, tidf.png and
-a montage of each world's route views (views_<world>_seed<k>.png).
+the heading, grey levels RMS). The last rows: scikit-image's photographs through the same
+pipeline (each whole photo treated as a 48x48 render): the reference set of scenes and objects
+(imagestats.SCENES), and apart from it the surface textures (grass, gravel, brick).
+``--figures DIR`` writes spectra.png, ridf.png, tidf.png and a montage of each world's route
+views (views_<world>_seed<k>.png).
 """
 
 from __future__ import annotations
@@ -39,7 +41,7 @@ def _num(x: float, fmt: str = ".1f") -> str:
     return "—" if not math.isfinite(x) else format(x, fmt)
 
 
-def table(rows: list[dict], ref: dict) -> str:
+def table(rows: list[dict], refs: list[dict]) -> str:
     """The markdown table of the world rows and the reference-photo row."""
     head = ("| world | seed | views | slope | slope, unblurred | RMS contrast | RIDF half-width "
             "(deg) | TIDF 0.1 m | TIDF 0.5 m |")
@@ -51,26 +53,28 @@ def table(rows: list[dict], ref: dict) -> str:
                      f"{_pm(r['contrast_mean'], r['contrast_sd'])} | "
                      f"{_num(r['ridf_half_width_deg'])} | {_num(r['tidf_0.1'])} | "
                      f"{_num(r['tidf_0.5'])} |")
-    lines.append(f"| reference photos ({len(ref['names'])}) | — | {ref['n_views']} | "
-                 f"{_pm(ref['slope_mean'], ref['slope_sd'])} | "
-                 f"{_pm(ref['slope_mean_unblurred'], ref['slope_sd_unblurred'])} | "
-                 f"{_pm(ref['contrast_mean'], ref['contrast_sd'])} | — | — | — |")
+    for ref in refs:
+        lines.append(f"| {ref['label']} ({len(ref['names'])}) | — | {ref['n_views']} | "
+                     f"{_pm(ref['slope_mean'], ref['slope_sd'])} | "
+                     f"{_pm(ref['slope_mean_unblurred'], ref['slope_sd_unblurred'])} | "
+                     f"{_pm(ref['contrast_mean'], ref['contrast_sd'])} | — | — | — |")
     return "\n".join(lines)
 
 
-def reference(vision: Vision, names=None, tiles: int = 2) -> dict:
+def reference(vision: Vision, names=S.SCENES, tiles: int = 1,
+              label: str = "reference photos") -> dict:
     """View statistics of the reference photos, with and without the blur."""
     views = S.reference_photos(vision, names=names, tiles=tiles)
     sharp = S.reference_photos(S.unblurred(vision), names=names, tiles=tiles)
     allv, alls = np.concatenate(list(views.values())), np.concatenate(list(sharp.values()))
-    out = {"names": sorted(views), "views": allv, **S.view_stats(allv),
+    out = {"label": label, "names": sorted(views), "views": allv, **S.view_stats(allv),
            **{f"{k}_unblurred": v for k, v in S.view_stats(alls).items() if k.startswith("slope")}}
     return {**out, **S.mean_spectrum(allv),
             "spectrum_mean_unblurred": S.mean_spectrum(alls)["spectrum_mean"]}
 
 
 def _label(r: dict) -> str:
-    return "reference photos" if "world" not in r else f"{r['world']} seed {r['world_seed']}"
+    return r["label"] if "world" not in r else f"{r['world']} seed {r['world_seed']}"
 
 
 def figures(rows: list[dict], ref: dict, folder: Path) -> list[Path]:
@@ -150,13 +154,14 @@ def main(argv=None) -> list[dict]:
     sizes = SMOKE if a.smoke else {}
     t0 = time.perf_counter()
     rows = [S.world_stats(w, s, a.route, **sizes) for w in a.worlds for s in a.seeds]
-    ref = reference(Vision(), names=("astronaut", "grass") if a.smoke else None,
-                    tiles=1 if a.smoke else 2)
+    refs = [reference(Vision(), names=("astronaut",) if a.smoke else S.SCENES),
+            reference(Vision(), names=("grass",) if a.smoke else S.SURFACES,
+                      label="surface textures")]
     print(f"route={a.route}; slopes of the 33x33 views' amplitude spectra, mean ± sd over the "
           f"views; TIDF in RMS grey levels ({time.perf_counter() - t0:.1f} s)")
-    print(table(rows, ref))
+    print(table(rows, refs))
     if a.figures:
-        for p in figures(rows, ref, Path(a.figures)):
+        for p in figures(rows, refs[0], Path(a.figures)):
             print(f"wrote {p}")
     return rows
 

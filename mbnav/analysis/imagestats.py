@@ -57,6 +57,12 @@ PHOTOS = {
     "gravel": ("gravel", "gravel.png"),
     "brick": ("brick", "brick.png"),
 }
+#: The reference set: photographs of scenes and objects, each taken whole (one square crop),
+#: as a camera view is. The surface textures (grass, gravel, brick) fill the frame with one
+#: fine pattern, so their slope is far flatter (about -0.3); they are reported apart.
+SCENES = ("astronaut", "camera", "coffee", "chelsea", "rocket", "stereo_motorcycle", "clock",
+          "coins")
+SURFACES = ("grass", "gravel", "brick")
 
 
 # ---- single images ---------------------------------------------------------------------------
@@ -245,8 +251,8 @@ def _crops(img: np.ndarray, tiles: int) -> list[np.ndarray]:
             for i in range(ny) for j in range(nx)]
 
 
-def reference_photos(vision, render_size: int = 48, tiles: int = 2,
-                     names=None) -> dict[str, np.ndarray]:
+def reference_photos(vision, render_size: int = 48, tiles: int = 1,
+                     names=SCENES) -> dict[str, np.ndarray]:
     """Views of natural photographs shipped in scikit-image's wheel, measured like renders.
 
     Each photo (RGB; a grey one copied into the three channels) is cut into non-overlapping
@@ -263,7 +269,7 @@ def reference_photos(vision, render_size: int = 48, tiles: int = 2,
     vision.check_render_size(render_size)
     folder = Path(skimage.data.__file__).parent
     out = {}
-    for name in PHOTOS if names is None else names:
+    for name in PHOTOS if names is None else names:  # None: every photo, surfaces too
         if name not in PHOTOS:
             raise fail("photo", name, f"one of {sorted(PHOTOS)}")
         loader, file = PHOTOS[name]
@@ -308,7 +314,7 @@ def mean_spectrum(views) -> dict:
 def world_stats(world_name: str = "apartment", world_seed: int = 0, route_name: str = "paper",
                 *, angles_deg=ANGLES_DEG, offsets_m=OFFSETS_M, n_views: int | None = None,
                 v_train: float | None = None, snapshot_interval: float = 0.5,
-                vision=None, cache_dir=None) -> dict:
+                vision=None, cache_dir=None, world_options: dict | None = None) -> dict:
     """Image statistics of a route's training views in one world.
 
     Builds ``mbnav.sim.Simulation(world_seed, world=world_name)`` (conf/config.yaml's camera and
@@ -335,7 +341,7 @@ def world_stats(world_name: str = "apartment", world_seed: int = 0, route_name: 
     vision = Vision() if vision is None else vision
     route = get_route(route_name)
     route = route if v_train is None else route.scaled(v_train)
-    with Simulation(world_seed, world=world_name) as sim:
+    with Simulation(world_seed, world=world_name, world_options=world_options) as sim:
         training = train(sim, route, vision, snapshot_interval, cache_dir)
         views, poses = training_views(training, vision, sim), training.snapshot_poses
         if n_views is not None:

@@ -25,6 +25,12 @@ CASES = [
     (["encoder.n_kc=1000000000"], "encoder.n_kc=1000000000 is invalid: must be small enough for "
                                   "memory: the model would need about"),
     (["-m", "encoder=flyhash,foo"], "encoder=foo is invalid: must be one of"),
+    (["world=garden"], "world=garden is invalid: must be one of apartment, apartment_textured"),
+    (["world.name=garden"], "world.name='garden' is invalid: must be one of apartment, "),
+    (["world=apartment_textured", "world.texture_contrast=-1"],
+     "world.texture_contrast=-1.0 is invalid: must be a finite number in [0, 3]"),
+    (["world=apartment_textured", "world.texel_size=1"],
+     "world.texel_size=1.0 is invalid: must be a finite number in [0.005, 0.2] (m)"),
     (["-m", "encoder.kappa=0.1,2"], "encoder.kappa=2.0 is invalid: must be a finite number in "
                                     "(0, 1)"),
 ]

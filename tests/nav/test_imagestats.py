@@ -125,16 +125,21 @@ def test_empty_or_bad_lists_are_refused(apartment, fn, name, bad):
 
 def test_reference_photos_through_the_pipeline():
     vision = Vision()
-    views = S.reference_photos(vision)
-    assert sorted(views) == sorted(S.PHOTOS)                 # all ship in the wheel
-    assert all(v.shape[1:] == (33, 33) and v.dtype == np.uint8 for v in views.values())
-    assert len(views["astronaut"]) == 4                      # 512x512: a 2x2 grid of crops
+    every = S.reference_photos(vision, names=None)
+    assert sorted(every) == sorted(S.PHOTOS)                 # all ship in the wheel
+    assert all(v.shape[1:] == (33, 33) and v.dtype == np.uint8 for v in every.values())
+    assert len(S.reference_photos(vision, tiles=2)["astronaut"]) == 4  # 512x512: 2x2 crops
+    views = S.reference_photos(vision)                       # the reference set: whole scenes
+    assert sorted(views) == sorted(S.SCENES) and len(views["astronaut"]) == 1
     blurred = np.concatenate(list(views.values()))
     sharp = np.concatenate(list(S.reference_photos(S.unblurred(vision)).values()))
     s_sharp = S.view_stats(sharp)["slope_mean"]
     s_blur = S.view_stats(blurred)["slope_mean"]
-    assert -1.5 < s_sharp < -0.6, s_sharp             # photographs: about 1/f at 33x33
+    assert -1.6 < s_sharp < -1.0, s_sharp             # photographs of scenes at 33x33
     assert s_blur < s_sharp - 0.5, (s_blur, s_sharp)  # the 7x7 blur steepens it (to about -2.3)
+    surfaces = np.concatenate(list(S.reference_photos(S.unblurred(vision),
+                                                      names=S.SURFACES).values()))
+    assert S.view_stats(surfaces)["slope_mean"] > s_sharp + 0.5  # one fine pattern: flatter
 
 
 def test_unknown_photo_is_refused():
