@@ -82,6 +82,7 @@ class Simulation:
             p.disconnect(self.client)
             raise
         self._contacts: set[str] = set()
+        self._planes_x = self._planes_y = None  # face planes, for _safe_heading
         self.time = 0.0
 
     # ---- configuration -------------------------------------------------------------------------
@@ -147,11 +148,31 @@ class Simulation:
     # ---- vision --------------------------------------------------------------------------------
     def render(self):
         """(render_size, render_size, 3) uint8 RGB image from the robot's camera."""
-        return self.camera.render(*self.pose())
+        return self.render_at(*self.pose())
 
     def render_at(self, x: float, y: float, theta: float):
         """Camera image at a pose without moving the robot (the robot itself is invisible)."""
-        return self.camera.render(x, y, theta)
+        return self.camera.render(x, y, self._safe_heading(x, y, theta))
+
+    def _safe_heading(self, x: float, y: float, theta: float) -> float:
+        """``theta``, turned by 1e-5 rad where TinyRenderer would never return.
+
+        It hangs when the eye lies exactly in the plane of a box face that is perpendicular to
+        the view direction (e.g. the paper route's start, y = -0.2 on the dining table's south
+        face, looking exactly north): the face's vertices all project to infinity. That needs a
+        heading within 1e-7 rad of a multiple of 90 degrees and the eye within 1e-9 m of a face
+        plane; any other pose is rendered as given."""
+        k = round(theta / (math.pi / 2))
+        if abs(theta - k * math.pi / 2) > 1e-7:
+            return theta
+        planes = self._planes_x if k % 2 == 0 else self._planes_y
+        eye = x if k % 2 == 0 else y
+        if planes is None:
+            boxes = self.world.obstacles + self.world.decor
+            self._planes_x = {c for b in boxes for c in (b.xmin, b.xmax)}
+            self._planes_y = {c for b in boxes for c in (b.ymin, b.ymax)}
+            planes = self._planes_x if k % 2 == 0 else self._planes_y
+        return theta + 1e-5 if any(abs(eye - c) < 1e-9 for c in planes) else theta
 
     # ---- lifetime ------------------------------------------------------------------------------
     def close(self) -> None:

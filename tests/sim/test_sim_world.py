@@ -129,3 +129,22 @@ def test_settings_follow_the_world_content():
         assert a.settings()["world_digest"] != b.settings()["world_digest"]
         c.world.obstacles[0] = replace(c.world.obstacles[0], rgb=(0.0, 0.0, 0.0))
         assert a.settings()["world_digest"] != c.settings()["world_digest"]
+
+
+def test_eye_in_a_face_plane_looking_along_it_renders():
+    """TinyRenderer never returns when the eye lies in the plane of a face perpendicular to the
+    view (the paper route's start, on the dining table's south-face plane, looking north);
+    Simulation turns such a heading by 1e-5 rad, and renders every other pose as given."""
+    import subprocess
+    import sys
+
+    code = ("import math\nfrom mbnav.sim import Simulation\n"
+            "with Simulation(0) as s:\n"
+            "    a = s.render_at(-1.0, -0.2, math.pi / 2)\n"
+            "    b = s.render_at(-1.0, -0.2, math.pi / 2 + 1e-5)\n"
+            "    assert (a == b).all()\n"
+            "    c = s.render_at(-1.0, -0.25, math.pi / 2)\n"
+            "    assert (c == s.camera.render(-1.0, -0.25, math.pi / 2)).all()\n"
+            "print('ok')\n")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0 and p.stdout.strip().endswith("ok"), p.stderr[-2000:]
