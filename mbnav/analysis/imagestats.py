@@ -134,18 +134,8 @@ def rms_difference(a, b) -> float:
 
 
 # ---- image-difference functions ----------------------------------------------------------------
-# PyBullet 3.2.7's TinyRenderer never returns from some renders whose heading is a multiple of
-# 90 degrees to within ~1e-7 rad while the camera lies in the plane of a box face facing it
-# (apartment seed 0: (-1.0, -0.2), the paper route's start, on the dining table's south face
-# plane, heading pi/2). Such headings are turned by AXIS_NUDGE rad (0.0006 degrees).
-AXIS_NUDGE = 1e-5
-
-
 def _view(sim, vision, x: float, y: float, theta: float) -> np.ndarray:
-    """``vision.process(sim.render_at(x, y, θ))``, θ nudged off the axes (see AXIS_NUDGE)."""
-    k = round(theta / (math.pi / 2))
-    if abs(theta - k * math.pi / 2) < AXIS_NUDGE / 10:
-        theta = k * math.pi / 2 + AXIS_NUDGE
+    """``vision.process(sim.render_at(x, y, θ))`` (render_at avoids TinyRenderer's one hang)."""
     return vision.process(sim.render_at(x, y, theta))
 
 
