@@ -118,7 +118,27 @@ def figures(rows: list[dict], ref: dict, folder: Path) -> list[Path]:
         fig.suptitle(f"{_label(r)}: the {len(views)} route views", fontsize=9)
         out.append(folder / f"views_{r['world']}_seed{r['world_seed']}.png")
         fig.savefig(out[-1], dpi=120)
+        out.append(folder / f"renders_{r['world']}_seed{r['world_seed']}.png")
+        gallery(r["world"], r["world_seed"], r["poses"], out[-1])
     return out
+
+
+def gallery(world: str, seed: int, poses, path: Path, size: int = 192) -> None:
+    """Four colour renders at ``size``² from poses spread along the route (what the world looks
+    like before the robot's 33x33 pipeline)."""
+    from mbnav.sim import Simulation
+
+    picks = np.linspace(0, len(poses) - 1, 4).round().astype(int)
+    with Simulation(seed, world=world, render_size=size) as sim:
+        imgs = [sim.render_at(*poses[i]) for i in picks]
+    fig = Figure(figsize=(8, 2.3), layout="constrained")
+    for k, (i, img) in enumerate(zip(picks, imgs, strict=True)):
+        ax = fig.add_subplot(1, 4, k + 1)
+        ax.imshow(img)
+        ax.set_title(f"view {i + 1}", fontsize=8)
+        ax.set_axis_off()
+    fig.suptitle(f"{world} seed {seed}: renders at {size}x{size} along the route", fontsize=9)
+    fig.savefig(path, dpi=120)
 
 
 def _parse(argv):
