@@ -167,6 +167,15 @@ def test_authors_pipeline_grid_renders_256_and_resizes_bilinear():
     assert cfg.trials == 20
 
 
+def test_ladder_grid_sweeps_image_noise_for_every_model():
+    jobs = _jobs(["experiment=ladder"])
+    assert len(jobs) == (3 * 4 + 4 + 1) * 4
+    levels = {o for j in jobs for o in j if o.startswith("noise.image=")}
+    assert levels == {f"noise.image={v}" for v in (0.0, 64.0, 128.0, 192.0)}
+    for job in (jobs[0], jobs[-1]):
+        mbconfig.validate(make(job))
+
+
 def test_memory_vs_mbon_and_smoke_grids():
     jobs = _jobs(["experiment=memory_vs_mbon"])
     assert len(jobs) == 2 * 2 * 5
