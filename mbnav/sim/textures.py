@@ -21,7 +21,9 @@ Patterns (numpy only; each is zero-mean with unit standard deviation, in texel u
 * ``window``: a bright pane in a light frame. (A dark cross of mullions made the paper route
   fail on world seeds 0 and 1: perfect memory 4/10 and 0/10, robots missing the first right
   turn; without it 5/6 and 5/6. Shelves' books at relative contrast 0.6 instead of 0.3 did
-  the same.)
+  the same. Walls and ceiling are smooth paint, relative contrast 0.02: at 0.06 their soft
+  blotches read as landmarks, and FlyHash at 32,000 KCs kept the first right turn in 14/20
+  trials on world seed 0 against 19/20.)
 
 A texel is ``c = rgb * (1 + contrast * amplitude * pattern)``, clipped to [0, 1]: reflectance
 varies multiplicatively, so dark furniture keeps a small absolute contrast, as real dark wood
@@ -60,11 +62,11 @@ from mbnav.io import atomic_write_bytes, atomic_write_json, read_json
 log = logging.getLogger(__name__)
 
 #: Bump when a pattern or the atlas layout changes: cached atlases of other versions are ignored.
-VERSION = 3
+VERSION = 4
 #: Shortest period of the noise in the patterns, in texels (see the module's note on aliasing).
 MIN_PERIOD = 4.0
 #: Relative contrast of each material at ``texture_contrast = 1``.
-AMPLITUDE = {"plaster": 0.06, "ceiling": 0.05, "planks": 0.22, "wood": 0.25, "fabric": 0.2,
+AMPLITUDE = {"plaster": 0.02, "ceiling": 0.02, "planks": 0.22, "wood": 0.25, "fabric": 0.2,
              "books": 0.3, "enamel": 0.04, "foliage": 0.6, "photo": 1.0, "window": 1.0,
              "flat": 0.0}
 MATERIALS = tuple(sorted(AMPLITUDE))
