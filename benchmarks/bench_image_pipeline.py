@@ -25,6 +25,7 @@ import time
 import numpy as np
 import pandas as pd
 
+from mbnav import DEFAULT_WORLD
 from mbnav.nav import Vision, get_route, train
 from mbnav.sim import Simulation
 
@@ -33,7 +34,7 @@ PIPELINES = [(256, "linear"), (48, "area"), (33, "area"), (64, "linear"), (96, "
 
 
 def _views(size: int, interpolation: str, poses: np.ndarray, world_seed: int,
-           world: str = "apartment", options: dict | None = None):
+           world: str = DEFAULT_WORLD, options: dict | None = None):
     blurred, sharp = Vision(interpolation=interpolation), Vision(interpolation=interpolation,
                                                                  blur=1)
     with Simulation(world_seed, render_size=size, world=world, world_options=options) as sim:
@@ -53,7 +54,7 @@ def main(argv=None) -> list[dict]:
     ap.add_argument("--world-seed", type=int, default=0)
     ap.add_argument("--route", default="paper")
     ap.add_argument("--every", type=int, default=2, help="use every n-th training-path pose")
-    ap.add_argument("--world", default="apartment")
+    ap.add_argument("--world", default=DEFAULT_WORLD)
     ap.add_argument("--texel-size", type=float, default=None, help="textured worlds only")
     ap.add_argument("--texture-contrast", type=float, default=None, help="textured worlds only")
     ap.add_argument("--smoke", action="store_true", help="2 pipelines, 5 poses")

@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
+from mbnav import DEFAULT_WORLD
 from mbnav.analysis import imagestats as S
 from mbnav.checks import fail, fence
 from mbnav.nav import Vision
@@ -143,7 +144,8 @@ def gallery(world: str, seed: int, poses, path: Path, size: int = 192) -> None:
 
 def _parse(argv):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--worlds", default="apartment", help="comma list of world names")
+    ap.add_argument("--worlds", default=f"{DEFAULT_WORLD},apartment",
+                    help="comma list of world names (default: the default world and the flat one)")
     ap.add_argument("--seeds", default="0", help="comma list of world seeds")
     ap.add_argument("--route", default="paper")
     ap.add_argument("--figures", default=None, metavar="DIR", help="write PNG figures here")

@@ -10,7 +10,7 @@ defaults:
   - _self_
   - encoder: flyhash
   - readout: memory
-  - world: apartment
+  - world: apartment_textured
   - route: paper
   - experiment: null
   - override hydra/launcher: joblib

@@ -1,5 +1,6 @@
 """Shared fixtures.
 
+``texture_cache`` (autouse): textured worlds cache their atlases in the session's temporary folder.
 ``tiny_results``: a real results folder made once per session by ``mbnav.run.run`` (real
 PyBullet, real torch models, real Hydra composition): five configurations × 3 short trials,
 laid out like a multirun folder (``<root>/0 … <root>/4``). Analysis, report and notebook tests
@@ -45,3 +46,18 @@ def build_tiny_results(base: Path) -> Path:
 @pytest.fixture(scope="session")
 def tiny_results(tmp_path_factory) -> Path:
     return build_tiny_results(tmp_path_factory.getbasetemp() / "mbnav_tiny")
+
+
+@pytest.fixture(scope="session", autouse=True)
+def texture_cache(tmp_path_factory):
+    """Textured worlds cache their atlases in a session folder, not the user's ~/.cache (the
+    subprocesses that tests start inherit it)."""
+    import os
+
+    old = os.environ.get("MBNAV_TEXTURE_CACHE")
+    os.environ["MBNAV_TEXTURE_CACHE"] = str(tmp_path_factory.getbasetemp() / "textures")
+    yield
+    if old is None:
+        os.environ.pop("MBNAV_TEXTURE_CACHE", None)
+    else:
+        os.environ["MBNAV_TEXTURE_CACHE"] = old

@@ -36,6 +36,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from mbnav import DEFAULT_WORLD
 from mbnav.checks import fail
 
 #: Default turns of :func:`world_stats` (degrees): -180 ... 180 in 5-degree steps, 1-degree steps
@@ -301,7 +302,7 @@ def mean_spectrum(views) -> dict:
     return {"spectrum_freqs": spectra[0][0], "spectrum_mean": np.mean([a for _, a in spectra], 0)}
 
 
-def world_stats(world_name: str = "apartment", world_seed: int = 0, route_name: str = "paper",
+def world_stats(world_name: str = DEFAULT_WORLD, world_seed: int = 0, route_name: str = "paper",
                 *, angles_deg=ANGLES_DEG, offsets_m=OFFSETS_M, n_views: int | None = None,
                 v_train: float | None = None, snapshot_interval: float = 0.5,
                 vision=None, cache_dir=None, world_options: dict | None = None) -> dict:

@@ -9,6 +9,7 @@ import sys
 
 import pandas as pd
 
+from mbnav import DEFAULT_WORLD
 from mbnav.checks import Int, Rule, check_kappa, fence
 from mbnav.fitness import __doc__ as _DOC
 from mbnav.fitness.cells import CONTROLLERS
@@ -56,7 +57,7 @@ def main(argv=None) -> pd.DataFrame:
                     help="scripted (mbnav.nav.ROUTES) or planned (mbnav.nav.planner."
                     "WAYPOINT_ROUTES) route names, or waypoints 'x,y;x,y;...'")
     ap.add_argument("--trials", type=int, default=10)
-    ap.add_argument("--world", default="apartment")
+    ap.add_argument("--world", default=DEFAULT_WORLD)
     ap.add_argument("--alpha", type=float, default=3.97)
     ap.add_argument("--v-test", type=float, default=None)
     ap.add_argument("--success-radius", type=float, default=2.0)

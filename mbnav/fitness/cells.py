@@ -13,6 +13,7 @@ import time
 
 import numpy as np
 
+from mbnav import DEFAULT_WORLD
 from mbnav.fitness.routes import resolve_route
 from mbnav.fitness.scores import SNAPSHOT_INTERVAL, _pose_indices, between_snapshots, route_steering
 
@@ -25,7 +26,7 @@ DEFAULT_NOISE = {"start_pose": 0.05, "start_heading": math.radians(2.0), "motor"
 
 
 def model_config(model: str, *, n_kc: int = 16000, kappa: float = 0.5, seed: int = 0,
-                 world: str = "apartment", noise: dict | None = None):
+                 world: str = DEFAULT_WORLD, noise: dict | None = None):
     """The app's config (``mbnav.run.compose``) of one fitness model: ``pm_<metric>`` (perfect
     memory, stored views compared by that metric) or ``flyhash`` (stored hashes, Hamming), with
     the cell's world, seed and trial ``noise`` (``noise.*`` keys over DEFAULT_NOISE)."""

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from mbnav import DEFAULT_WORLD
 from mbnav.fitness.cells import (
     CONTROLLERS,
     METRICS,
@@ -26,7 +27,7 @@ from mbnav.parallel import default_workers, map_jobs
 
 def fitness(world_seeds=(0, 1, 2, 3, 4), routes=("paper", "dining_sofa"), trials: int = 10,
             *,
-            world: str = "apartment", v_train: float | None = None, v_test: float | None = None,
+            world: str = DEFAULT_WORLD, v_train: float | None = None, v_test: float | None = None,
             alpha: float = 3.97, duration: float | None = None, success_radius: float = 2.0,
             noise: dict | None = None, n_kc: int = 16000, kappa: float = 0.5,
             familiarity_poses: int = 3, offsets_deg=OFFSETS_DEG, n_views: int = 8,

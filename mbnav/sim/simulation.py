@@ -24,6 +24,7 @@ import math
 
 import pybullet as p
 
+from mbnav import DEFAULT_WORLD
 from mbnav.checks import check_finite
 from mbnav.sim.apartment import make_world
 from mbnav.sim.build import build
@@ -48,7 +49,7 @@ def _positive(name: str, value: float) -> None:
 
 
 class Simulation:
-    def __init__(self, world_seed: int = 0, *, world: str = "apartment", render_size: int = 48,
+    def __init__(self, world_seed: int = 0, *, world: str = DEFAULT_WORLD, render_size: int = 48,
                  fov_deg: float = 90.0, camera_height: float = 0.6, physics_dt: float = 1 / 120,
                  control_dt: float = 0.1, wheel_radius: float = 0.0613, axle_track: float = 0.372,
                  base_radius: float = 0.28, gui: bool = False, world_options: dict | None = None,

@@ -64,7 +64,7 @@ def test_zero_contrast_draws_the_flat_world(cache):
     """At texture_contrast = 0 the atlas holds each box's flat colour: the image is the flat
     apartment's (within rounding to 8-bit texels), so the mesh, UVs and collision-only bodies
     change nothing that is seen."""
-    with Simulation(0, render_size=96) as flat, Simulation(
+    with Simulation(0, world="apartment", render_size=96) as flat, Simulation(
             0, world="apartment_textured", world_options={"texture_contrast": 0.0},
             render_size=96) as tex:
         for pose in POSES:
@@ -78,8 +78,8 @@ def test_zero_contrast_draws_the_flat_world(cache):
 
 
 def test_texture_adds_fine_structure_but_keeps_geometry_and_collisions(cache):
-    with Simulation(0, render_size=96) as flat, Simulation(0, world="apartment_textured",
-                                                           render_size=96) as tex:
+    with Simulation(0, world="apartment", render_size=96) as flat, \
+            Simulation(0, world="apartment_textured", render_size=96) as tex:
         assert tex.world.bounds == flat.world.bounds
         assert [b.name for b in tex.world.obstacles] == [b.name for b in flat.world.obstacles]
         lap = [np.abs(cv2.Laplacian(s.render_at(*POSES[1]).mean(axis=2), cv2.CV_64F)).mean()
