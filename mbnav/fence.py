@@ -143,8 +143,8 @@ def check_relations(f: dict[str, object]) -> None:
     for key in ("texture_contrast", "texel_size"):
         value = f.get(f"world.{key}")
         if value is not None and key not in WORLD_OPTIONS.get(world, ()):
-            raise fail(f"world.{key}", value, f"null for world.name={world} (flat colours; the "
-                       "textured apartment is world=apartment_textured)")
+            raise fail(f"world.{key}", value, f"null for world.name={world}, which takes no "
+                       f"texture (choose a world with world={world}, not world.name)")
     if isinstance(f.get("encoder.kappa"), float) and isinstance(f.get("encoder.n_kc"), int):
         check_kappa(f["encoder.kappa"], f["encoder.n_kc"], "encoder.kappa", "encoder.n_kc")
     size, width = f["vision.size"], f["vision.field_width"]

@@ -108,8 +108,9 @@ def test_unknown_option_is_a_composition_error():
                                 "in (0, 10] (m)"),
     ("frame=north", "frame='north' is invalid: must be one of ['world', 'paper']"),
     ("frame=paper", None),
-    ("world.texture_contrast=0.5", "world.texture_contrast=0.5 is invalid: must be null for "
-                                   "world.name=apartment"),
+    ("world=apartment", None),
+    ("world.name=apartment", "world.texture_contrast=1.0 is invalid: must be null for "
+                             "world.name=apartment"),
     ("world=apartment_textured", None),
     ("world.name=apartment_textured", None),
     ("world.name=garden", "world.name='garden' is invalid: must be one of apartment, "),
