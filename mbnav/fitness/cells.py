@@ -40,8 +40,18 @@ def model_config(model: str, *, n_kc: int = 16000, kappa: float = 0.5, seed: int
     else:
         raise ValueError(f"model={model!r} is invalid: must be flyhash or pm_<{'|'.join(METRICS)}>")
     noise = {**DEFAULT_NOISE, **(noise or {})}
-    return compose([*parts, f"seed={seed}", f"world.name={world}",
+    return compose([*parts, f"seed={seed}", f"world.name={world}", *_world_defaults(),
                     *(f"noise.{k}={float(v)!r}" for k, v in noise.items())])
+
+
+def _world_defaults() -> list[str]:
+    """``world.<knob>=null`` for every world knob: the named world keeps its own defaults."""
+    import dataclasses
+
+    from mbnav.config import WorldConfig
+
+    return [f"world.{f.name}=null" for f in dataclasses.fields(WorldConfig)
+            if f.name not in ("name", "seed")]
 
 
 def learned(cfg, views, seed: int):

@@ -118,10 +118,12 @@ def test_fitness_small_grid_runs_and_returns_expected_columns(tmp_path):
     assert not math.isclose(*blind.final_distance.tolist(), abs_tol=1e-9)
 
 
-def test_fitness_controller_subset(tmp_path):
+@pytest.mark.parametrize("world", ["apartment", "apartment_textured"])
+def test_fitness_controller_subset(tmp_path, world):
+    """Any world by name, the flat one too (its config keeps no texture keys of the default)."""
     cells = F.fitness([1], ["paper"], trials=1, duration=2.0, familiarity_poses=1,
                       offsets_deg=(-30, 0, 30), n_views=1, workers=1, verbose=False,
-                      controllers=("pm_cosine", "blind"), out=tmp_path)
+                      controllers=("pm_cosine", "blind"), out=tmp_path, world=world)
     assert list(cells.controller) == ["pm_cosine", "blind"]
     assert cells.rf_restoring.between(0, 1).all()
     assert (tmp_path / "trajectories_s1_paper.png").exists()
