@@ -64,6 +64,13 @@ DETOUR_LIMIT = 1.2  # ... unless the wide-margin path is more than 20 % longer
 WAYPOINT_ROUTES = {
     "living_bedroom": [(0.3, -1.3), (0.3, 0.5), (-2.5, 0.95), (-2.9, -0.5)],
     "bedroom_out": [(-3.0, -0.3), (-2.9, 0.95), (-1.3, 0.9), (0.4, -1.3)],
+    # world=tussocks (mbnav.sim.tussocks keeps these trails free of clutter on every seed):
+    # * tussock_east: east, north-north-east, east, north; 9.5 m of polyline, three turns.
+    # * tussock_north: east, north-north-east, east-north-east, north; 9.6 m, three turns.
+    # A blind robot drives east from either start and ends ~6 m from the end, if no tussock
+    # stops it first.
+    "tussock_east": [(-4.0, -4.0), (-2.0, -4.0), (-1.0, -1.5), (1.5, -1.0), (2.0, 1.2)],
+    "tussock_north": [(-6.0, 2.0), (-3.5, 2.0), (-2.5, 4.3), (0.0, 5.0), (0.3, 7.0)],
 }
 
 
@@ -109,11 +116,29 @@ def _check_waypoints(world, waypoints, robot_radius):
             raise ValueError(f"{name} is invalid: outside the world, must lie in "
                              f"x in ({xmin:.3g}, {xmax:.3g}), y in ({ymin:.3g}, {ymax:.3g})")
         if not world.is_free(x, y, robot_radius):
-            raise ValueError(f"{name} is invalid: inside furniture or a wall, must be a point "
-                             f"where the robot (radius {robot_radius} m) is collision-free")
+            hit = _named(world.blocking(x, y, robot_radius))
+            raise ValueError(f"{name} is invalid: inside furniture or a wall"
+                             f"{f' ({hit})' if hit else ''}, must be a point where the robot "
+                             f"(radius {robot_radius} m) is collision-free")
         if k and math.hypot(x - pts[k - 1][0], y - pts[k - 1][1]) < 1e-6:
             raise ValueError(f"{name} is invalid: must differ from waypoints[{k - 1}]")
     return pts
+
+
+def _named(names, most: int = 3) -> str:
+    """``names`` (in order, without repeats) as "a, b, c" (and "and N more")."""
+    names = list(dict.fromkeys(names))
+    text = ", ".join(names[:most])
+    return text + (f" and {len(names) - most} more" if len(names) > most else "")
+
+
+def _on_leg(world, a, b, radius: float, step: float = 0.05) -> list[str]:
+    """Obstacles within ``radius`` of the straight segment a → b, in order along it."""
+    n = max(2, int(math.ceil(math.hypot(b[0] - a[0], b[1] - a[1]) / step)) + 1)
+    out = []
+    for t in np.linspace(0.0, 1.0, n):
+        out += world.blocking(a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), radius)
+    return out
 
 
 def _grid_polyline(world, pts, inflate, resolution):
@@ -134,9 +159,12 @@ def _grid_polyline(world, pts, inflate, resolution):
     for k in range(1, len(pts)):
         leg = astar(grid, cells[k - 1], cells[k])
         if leg is None:
+            hit = _named(_on_leg(world, pts[k - 1], pts[k], inflate))
             raise ValueError(f"waypoints[{k}]={_fmt(pts[k])} is invalid: unreachable from "
-                             f"waypoints[{k - 1}]={_fmt(pts[k - 1])}; must be connected through "
-                             f"free space {inflate:.3g} m (radius + clearance) from obstacles")
+                             f"waypoints[{k - 1}]={_fmt(pts[k - 1])}"
+                             f"{f' (the straight leg is blocked by {hit})' if hit else ''}; "
+                             f"must be connected through free space {inflate:.3g} m (radius + "
+                             "clearance) from obstacles")
         inner = [_to_xy(c, origin, res) for c in shortcut(grid, leg)[1:-1]]
         poly.extend(inner)
         poly.append(pts[k])

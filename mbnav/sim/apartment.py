@@ -42,6 +42,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from mbnav.sim.tussocks import tussocks
 from mbnav.sim.world import Box, World
 
 XMIN, XMAX, YMIN, YMAX = -4.02, 1.94, -4.12, 3.51
@@ -275,9 +276,12 @@ def apartment_textured(seed: int = 0, texture_contrast: float = TEXTURE_CONTRAST
     return w
 
 
-WORLDS = {"apartment": apartment, "apartment_textured": apartment_textured, "empty": empty_room}
+WORLDS = {"apartment": apartment, "apartment_textured": apartment_textured, "empty": empty_room,
+          "tussocks": tussocks}
 #: Options each world takes beyond its seed (the world.* config keys).
-WORLD_OPTIONS = {"apartment_textured": ("texture_contrast", "texel_size")}
+WORLD_OPTIONS = {"apartment_textured": ("texture_contrast", "texel_size"),
+                 "tussocks": ("texture_contrast", "texel_size", "n_tussocks", "density",
+                              "skyline_radius")}
 
 
 def make_world(name: str, seed: int = 0, **options) -> World:

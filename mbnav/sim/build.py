@@ -16,6 +16,7 @@ check it pixel for pixel); the render is about 1.2× faster.
 
 from __future__ import annotations
 
+import numpy as np
 import pybullet as p
 
 from mbnav.sim import textures
@@ -104,17 +105,66 @@ def _hide(client: int, uid: int) -> None:
     p.changeVisualShape(uid, -1, rgbaColor=[1, 1, 1, 0], physicsClientId=client)
 
 
-def build_textured(client: int, world: World, texture_dir=None) -> tuple[int, dict[int, str]]:
-    """Collision-only boxes plus one visual mesh with one texture atlas (cached on disk)."""
-    floor, _ = _shell(world)
-    names = {}
-    for b in world.obstacles:
+#: A textured world with more obstacles than this gets their collision boxes grouped into static
+#: compound bodies, one per TILE x TILE metres of floor: Bullet updates every body's bounding box
+#: every physics step, about 8 us per body per control period, so 800 separate boxes cost 6 ms.
+COMPOUND_ABOVE = 100
+TILE = 2.0  # m
+
+
+def _tiles(boxes: list[Box]) -> list[list[Box]]:
+    """``boxes`` grouped by the TILE x TILE floor cell holding their centre (deterministic)."""
+    groups: dict[tuple[int, int], list[Box]] = {}
+    for b in boxes:
+        cx, cy, _ = b.center
+        groups.setdefault((int(cx // TILE), int(cy // TILE)), []).append(b)
+    return [groups[k] for k in sorted(groups)]
+
+
+def _collision_body(client: int, boxes: list[Box]) -> int:
+    """One static, hidden body whose collision shape is ``boxes`` (one box or a compound)."""
+    if len(boxes) == 1:
+        b = boxes[0]
         col = p.createCollisionShape(p.GEOM_BOX, halfExtents=b.half_extents,
                                      physicsClientId=client)
         uid = p.createMultiBody(baseMass=0, baseCollisionShapeIndex=col, basePosition=b.center,
                                 physicsClientId=client)
-        _hide(client, uid)
-        names[uid] = b.name
+    else:
+        col = p.createCollisionShapeArray([p.GEOM_BOX] * len(boxes),
+                                          halfExtents=[b.half_extents for b in boxes],
+                                          collisionFramePositions=[b.center for b in boxes],
+                                          physicsClientId=client)
+        uid = p.createMultiBody(baseMass=0, baseCollisionShapeIndex=col,
+                                basePosition=[0, 0, 0], physicsClientId=client)
+    _hide(client, uid)
+    return uid
+
+
+def touched(boxes, point) -> str:
+    """Name of the box of a compound body nearest a contact ``point`` (x, y, z) on it."""
+    x, y, z = point
+
+    def gap(b: Box) -> float:
+        dz = max(b.zmin - z, 0.0, z - b.zmax)
+        return float(np.hypot(b.distance(x, y), dz))
+
+    return min(boxes, key=gap).name
+
+
+def build_textured(client: int, world: World, texture_dir=None) -> tuple[int, dict]:
+    """Collision-only boxes plus one visual mesh with one texture atlas (cached on disk).
+
+    The names map body ids to box names; above COMPOUND_ABOVE obstacles a body is a compound of
+    the boxes of one floor tile, and its value is that tuple of boxes (:func:`touched` names the
+    one a contact is on)."""
+    floor, _ = _shell(world)
+    names = {}
+    if len(world.obstacles) > COMPOUND_ABOVE:
+        for group in _tiles(world.obstacles):
+            names[_collision_body(client, group)] = tuple(group)
+    else:
+        for b in world.obstacles:
+            names[_collision_body(client, [b])] = b.name
     col = p.createCollisionShape(p.GEOM_BOX, halfExtents=floor.half_extents,
                                  physicsClientId=client)
     floor_id = p.createMultiBody(baseMass=0, baseCollisionShapeIndex=col,

@@ -26,7 +26,7 @@ import pybullet as p
 
 from mbnav.checks import check_finite
 from mbnav.sim.apartment import make_world
-from mbnav.sim.build import build
+from mbnav.sim.build import build, touched
 from mbnav.sim.camera import Camera
 from mbnav.sim.robot import Robot
 from mbnav.sim.world import World
@@ -133,7 +133,13 @@ class Simulation:
     def contacts(self) -> set[str]:
         """Names of bodies other than the floor that the robot touches now."""
         pts = p.getContactPoints(bodyA=self.robot.id, physicsClientId=self.client)
-        return {self.names.get(c[2], str(c[2])) for c in pts if c[2] != self.floor_id}
+        out = set()
+        for c in pts:
+            if c[2] == self.floor_id:
+                continue
+            name = self.names.get(c[2], str(c[2]))
+            out.add(name if isinstance(name, str) else touched(name, c[6]))  # compound: its box
+        return out
 
     def pose(self) -> tuple[float, float, float]:
         return self.robot.pose()

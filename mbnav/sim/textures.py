@@ -389,3 +389,52 @@ def load_or_build(faces: list[Face], seed: int, texel: float, contrast: float,
     atomic_write_json(manifest, {"atlas_sha256": _digest(bgr.tobytes()),
                                  "mesh_sha256": _digest(text.encode()), "key": key})
     return png, obj
+
+
+# ---- outdoor materials (world=tussocks, mbnav.sim.tussocks) ----
+# Registered into PATTERNS and AMPLITUDE; like the others, each pattern is zero-mean with unit
+# standard deviation and holds no noise period shorter than MIN_PERIOD texels.
+def grass(h: int, w: int, rng, texel: float) -> np.ndarray:
+    """Ground of sparse grass and bare soil: soft 1/f^1.2 mottling plus darker patches of
+    0.5-2 m (1/f^2 noise, thresholded softly)."""
+    fine = pink_noise(h, w, rng, beta=1.2)
+    patches = pink_noise(h, w, rng, beta=2.0)
+    return _unit(0.6 * fine + 0.8 * np.tanh(2.0 * patches))
+
+
+def tussock(h: int, w: int, rng, texel: float) -> np.ndarray:
+    """A grass clump: blades as vertical streaks (noise stretched 8-fold along v), darker at the
+    base (v = 0) than at the tips."""
+    small = pink_noise(max(4, int(h / 8)), w, rng, beta=1.0, min_period=2.0)
+    blades = cv2.resize(small, (w, h), interpolation=cv2.INTER_LINEAR)
+    base = np.linspace(-1.0, 1.0, h)[:, None] if h > 1 else np.zeros((1, 1))
+    return _unit(blades + 0.5 * base)
+
+
+def treeline(h: int, w: int, rng, texel: float) -> np.ndarray:
+    """A distant skyline painted on a panel (row 0 = the panel's bottom): dark tree crowns and
+    low hills, reaching 35-85 % of the face's height, against bright sky above them.
+
+    Crowns are half-ellipses 1-4 m wide (at least 2·MIN_PERIOD texels), so the outline holds no
+    period shorter than the render can resolve; the tree mass has soft mottling."""
+    u = np.arange(w) * texel
+    top = np.full(w, 0.35 * h)  # rows
+    hill = pink_noise(1, w, rng, beta=2.0)[0]
+    top += 0.08 * h * (hill - hill.min())
+    for _ in range(max(1, int(w * texel / 1.2))):
+        c = rng.uniform(0.0, w * texel)
+        half = max(rng.uniform(0.5, 2.0), MIN_PERIOD * texel)
+        peak = rng.uniform(0.5, 0.85) * h
+        inside = np.abs(u - c) < half
+        crown = peak * np.sqrt(np.clip(1.0 - ((u - c) / half) ** 2, 0.0, 1.0))
+        top = np.where(inside, np.maximum(top, crown), top)
+    top = np.minimum(top, 0.85 * h)
+    rows = np.arange(h)[:, None]
+    mass = 0.15 * pink_noise(h, w, rng, beta=1.5)
+    return _unit(np.where(rows < top[None, :], -1.0 + mass, 1.0))
+
+
+PATTERNS.update(grass=grass, tussock=tussock, treeline=treeline,
+                bush=lambda h, w, rng, t: foliage(h, w, rng, t))
+AMPLITUDE.update(grass=0.3, tussock=0.35, bush=0.45, treeline=1.2)
+MATERIALS = tuple(sorted(AMPLITUDE))

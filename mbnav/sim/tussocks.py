@@ -1,0 +1,198 @@
+"""The tussock world: an ant-like outdoor field of grass tussocks and bushes under open sky.
+
+After the virtual tussock world of insect route-following studies (Baddeley et al. 2012, Ardin
+et al. 2016), built from the package's axis-aligned boxes and drawn as one textured mesh
+(:func:`mbnav.sim.build.build_textured`). Metres, x east, y north:
+
+* **field**: bounds [-10, 10] x [-10, 10] (no walls; the floor slab reaches 0.5 m further), flat
+  ground of ``grass`` (soft mottling and darker patches of 0.5-2 m, :mod:`mbnav.sim.textures`);
+* **tussocks and bushes** (obstacles, so the robot collides with them): ``n_tussocks`` scattered
+  over the field plus ``density`` per m² in the 2 m wide bands along both sides of every trail
+  (below). Each is a cluster of one to three boxes named ``tussock_<k>`` (parts ``_a``, ``_b``)
+  or ``bush_<k>``: tussocks 0.1-0.4 m across and 0.1-0.6 m tall, bushes 0.3-0.6 m across and
+  0.4-0.8 m tall; dark olive to brown (grey level 0.08-0.35);
+* **trails**: the waypoint routes of :data:`TRAILS` (defined in
+  :data:`mbnav.nav.planner.WAYPOINT_ROUTES`). No tussock's footprint comes within
+  :data:`TRAIL_GAP` of a trail's polyline, so the robot (radius 0.28 m) drives them through gaps
+  in the clutter, 0.1 m or more from every box, on every seed;
+* **skyline**: a square ring of 12 decor panels (visual only), three per side at distances
+  ``skyline_radius`` + 0, 0.8 and 1.6 m (shuffled per side), 7-9 m tall, reaching 1 m below the
+  ground so that no sky shows between the floor's edge and their foot. Their ``treeline``
+  texture paints dark tree crowns and hills up to 35-85 % of the panel's height against bright
+  sky; above the panels the renderer's background (white) is the sky. From anywhere on the
+  trails the farthest panel corner lies within the camera's 30 m far plane.
+* no ceiling (``ceiling_rgb=None``).
+
+``seed`` draws the clutter, the panel order and every texture, deterministically.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from mbnav.sim.world import Box, World
+
+HALF = 10.0  # m: the field is [-HALF, HALF]²
+FLOOR_MARGIN = 0.5  # m the floor slab reaches beyond the bounds (mbnav.sim.build._shell)
+#: Trails kept free of clutter: route names in mbnav.nav.planner.WAYPOINT_ROUTES.
+TRAILS = ("tussock_east", "tussock_north")
+#: Closest distance (m) from a trail's polyline to any clutter footprint. Pure pursuit cuts the
+#: inside of a trail's corners by up to ~0.3 m; the robot needs 0.28 m plus the planner's margin.
+TRAIL_GAP = 0.8
+BAND = 2.0  # m: width of the band along each side of a trail where ``density`` applies
+SKYLINE_STAGGER = (0.0, 0.8, 1.6)  # m beyond skyline_radius, one panel each per side
+#: Defaults of the generator's knobs.
+N_TUSSOCKS, DENSITY, SKYLINE_RADIUS = 150, 1.0, 12.0
+TEXTURE_CONTRAST, TEXEL_SIZE = 1.0, 0.02
+FLOOR = (0.40, 0.38, 0.28)
+SKY_PANEL = (0.55, 0.57, 0.55)
+
+
+def trail_points(name: str) -> np.ndarray:
+    """(K, 2) waypoints of the trail ``name`` (mbnav.nav.planner.WAYPOINT_ROUTES)."""
+    from mbnav.nav.planner import WAYPOINT_ROUTES
+
+    return np.asarray(WAYPOINT_ROUTES[name], float)
+
+
+def _seg_distance(p: np.ndarray, poly: np.ndarray) -> np.ndarray:
+    """Distance from each point (P, 2) to the polyline (K, 2)."""
+    a, b = poly[:-1], poly[1:]
+    ab = b - a
+    ap = p[:, None, :] - a[None]
+    u = np.clip((ap * ab[None]).sum(-1) / (ab**2).sum(-1)[None], 0.0, 1.0)
+    d = p[:, None, :] - (a[None] + u[..., None] * ab[None])
+    return np.hypot(d[..., 0], d[..., 1]).min(axis=1)
+
+
+def _trail_distance(p: np.ndarray) -> np.ndarray:
+    return np.min([_seg_distance(p, trail_points(t)) for t in TRAILS], axis=0)
+
+
+def _check(name: str, value, ok: bool, allowed: str) -> None:
+    if not ok:
+        raise ValueError(f"{name}={value} is invalid: must be {allowed}")
+
+
+def _clump(rng, k: int, x: float, y: float, bush: bool) -> list[Box]:
+    """One tussock (1-3 boxes) or bush (2-3 boxes) centred near (x, y)."""
+    if bush:
+        w, h = rng.uniform(0.3, 0.6), rng.uniform(0.4, 0.8)
+        g = rng.uniform(0.08, 0.2)
+        rgb = (g * 0.8, g * 1.1, g * 0.6)
+        name, mat, parts = f"bush_{k:03d}", "bush", 2
+    else:
+        w, h = rng.uniform(0.1, 0.4), rng.uniform(0.1, 0.6)
+        g = rng.uniform(0.12, 0.35)
+        rgb = (g * 1.05, g, g * 0.6)
+        name, mat, parts = f"tussock_{k:03d}", "tussock", int(rng.integers(1, 3))
+    rgb = tuple(float(np.clip(c, 0.0, 1.0)) for c in rgb)
+    out = [Box(name, x - w / 2, x + w / 2, y - w / 2, y + w / 2, h, rgb, material=mat)]
+    for i in range(parts - 1):  # smaller, lower lobes around the core
+        s = w * rng.uniform(0.5, 0.8)
+        ang = rng.uniform(0, 2 * math.pi)
+        cx, cy = x + 0.4 * w * math.cos(ang), y + 0.4 * w * math.sin(ang)
+        out.append(Box(f"{name}_{'ab'[i]}", cx - s / 2, cx + s / 2, cy - s / 2, cy + s / 2,
+                       h * rng.uniform(0.5, 0.85), rgb, material=mat))
+    return out
+
+
+def _clutter(rng, n_tussocks: int, density: float) -> list[Box]:
+    """Clumps uniform over the field, then ``density`` per m² in the bands along the trails."""
+    lo, hi = -HALF + 0.3, HALF - 0.3
+    centres = []
+    while len(centres) < n_tussocks:  # uniform, off the trails
+        p = rng.uniform(lo, hi, size=(2 * n_tussocks, 2))
+        keep = p[_trail_distance(p) > TRAIL_GAP + 0.45]  # 0.45: the largest half-diagonal
+        centres += [tuple(q) for q in keep[: n_tussocks - len(centres)]]
+    band_area = sum(2 * BAND * float(np.hypot(*np.diff(trail_points(t), axis=0).T).sum())
+                    for t in TRAILS)
+    n_band = int(round(density * band_area))
+    band = []
+    while len(band) < n_band:
+        p = rng.uniform(lo, hi, size=(4000, 2))
+        d = _trail_distance(p)
+        keep = p[(d > TRAIL_GAP + 0.45) & (d < TRAIL_GAP + BAND)]
+        band += [tuple(q) for q in keep[: n_band - len(band)]]
+    boxes = []
+    for k, (x, y) in enumerate(centres + band):
+        boxes += _clump(rng, k, float(x), float(y), bush=bool(rng.random() < 0.2))
+    # cores keep TRAIL_GAP by construction; lobes that reach into a trail's gap are dropped
+    samples = _trail_samples()
+    return [b for b in boxes if _footprint_distance(b, samples) > TRAIL_GAP]
+
+
+def _trail_samples(step: float = 0.02) -> np.ndarray:
+    """Points every ``step`` m along every trail's polyline, (N, 2)."""
+    out = []
+    for t in TRAILS:
+        poly = trail_points(t)
+        for a, c in zip(poly[:-1], poly[1:], strict=True):
+            s = np.linspace(0.0, 1.0, max(2, int(np.hypot(*(c - a)) / step) + 1))[:, None]
+            out.append(a[None] + s * (c - a)[None])
+    return np.concatenate(out)
+
+
+def _footprint_distance(b: Box, pts: np.ndarray) -> float:
+    """Smallest floor-plane distance from the points (N, 2) to the box's footprint."""
+    dx = np.maximum(np.maximum(b.xmin - pts[:, 0], 0.0), pts[:, 0] - b.xmax)
+    dy = np.maximum(np.maximum(b.ymin - pts[:, 1], 0.0), pts[:, 1] - b.ymax)
+    return float(np.hypot(dx, dy).min())
+
+
+def _skyline(rng, radius: float) -> list[Box]:
+    """Twelve tall, thin treeline panels facing the field, three per side, staggered in depth."""
+    t = 0.05
+    reach = radius + SKYLINE_STAGGER[-1] + 0.5  # each side spans past the corners
+    edges = np.linspace(-reach, reach, 4)
+    out = []
+    for side in ("north", "south", "east", "west"):
+        depth = rng.permutation(SKYLINE_STAGGER)
+        for i in range(3):
+            a, b = edges[i] - 0.3, edges[i + 1] + 0.3  # overlap their neighbours
+            r = radius + float(depth[i])
+            top = float(rng.uniform(7.0, 9.0))
+            name = f"skyline_{side}_{i}"
+            if side == "north":
+                box = Box(name, a, b, r, r + t, top, SKY_PANEL, zmin=-1.0, material="treeline")
+            elif side == "south":
+                box = Box(name, a, b, -r - t, -r, top, SKY_PANEL, zmin=-1.0, material="treeline")
+            elif side == "east":
+                box = Box(name, r, r + t, a, b, top, SKY_PANEL, zmin=-1.0, material="treeline")
+            else:
+                box = Box(name, -r - t, -r, a, b, top, SKY_PANEL, zmin=-1.0, material="treeline")
+            out.append(box)
+    return out
+
+
+def tussocks(seed: int = 0, n_tussocks: int = N_TUSSOCKS, density: float = DENSITY,
+             skyline_radius: float = SKYLINE_RADIUS, texture_contrast: float = TEXTURE_CONTRAST,
+             texel_size: float = TEXEL_SIZE) -> World:
+    """The tussock field of ``seed`` (deterministic); see the module docstring.
+
+    ``n_tussocks``: clumps scattered over the field (an integer in [1, 2000]); ``density``:
+    further clumps per m² along the trails (in [0, 5]); ``skyline_radius``: distance (m) of the
+    nearest treeline panels from the centre, outside the field and its floor (in (10.5, 14]);
+    ``texture_contrast`` and ``texel_size`` as in the textured apartment."""
+    _check("n_tussocks", n_tussocks, isinstance(n_tussocks, int | np.integer)
+           and not isinstance(n_tussocks, bool) and 1 <= n_tussocks <= 2000,
+           "an integer in [1, 2000]")
+    _check("density", density, isinstance(density, int | float) and 0.0 <= density <= 5.0,
+           "a number in [0, 5] (clumps per m² along the trails)")
+    edge = HALF + FLOOR_MARGIN
+    _check("skyline_radius", skyline_radius, isinstance(skyline_radius, int | float)
+           and edge < skyline_radius <= 14.0,
+           f"in ({edge:g}, 14] m: outside the field and its floor (half-width {edge:g} m) and "
+           "within the camera's far plane")
+    for name, val, lo, hi in (("texture_contrast", texture_contrast, 0.0, 3.0),
+                              ("texel_size", texel_size, 0.005, 0.2)):
+        _check(name, val, isinstance(val, int | float) and lo <= val <= hi, f"in [{lo}, {hi}]")
+    rng = np.random.default_rng(seed)
+    obstacles = _clutter(rng, int(n_tussocks), float(density))
+    decor = _skyline(rng, float(skyline_radius))
+    return World("tussocks", seed, (-HALF, HALF, -HALF, HALF), 9.0, obstacles, decor,
+                 floor_rgb=FLOOR, ceiling_rgb=None,
+                 texture={"contrast": float(texture_contrast), "texel": float(texel_size)},
+                 floor_material="grass")
