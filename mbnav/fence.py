@@ -143,8 +143,9 @@ def check_relations(f: dict[str, object]) -> None:
     for key in ("texture_contrast", "texel_size"):
         value = f.get(f"world.{key}")
         if value is not None and key not in WORLD_OPTIONS.get(world, ()):
+            textured = ", ".join(sorted(w for w, keys in WORLD_OPTIONS.items() if key in keys))
             raise fail(f"world.{key}", value, f"null for world.name={world} (flat colours; the "
-                       "textured apartment is world=apartment_textured)")
+                       f"textured worlds are {textured})")
     if isinstance(f.get("encoder.kappa"), float) and isinstance(f.get("encoder.n_kc"), int):
         check_kappa(f["encoder.kappa"], f["encoder.n_kc"], "encoder.kappa", "encoder.n_kc")
     size, width = f["vision.size"], f["vision.field_width"]

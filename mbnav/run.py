@@ -177,11 +177,24 @@ def _writable(folder: Path, key: str = "hydra.run.dir") -> Path:
     return folder
 
 
+def _route(cfg: DictConfig):
+    """``route.name``: a scripted route (mbnav.nav.ROUTES), or a planned one
+    (mbnav.nav.planner.WAYPOINT_ROUTES) planned on this config's world and seed."""
+    from mbnav.nav import ROUTES, get_route
+    from mbnav.nav.planner import WAYPOINT_ROUTES
+
+    if cfg.route.name in WAYPOINT_ROUTES and cfg.route.name not in ROUTES:
+        from mbnav.fitness.routes import resolve_route
+        from mbnav.sim import make_world
+
+        world = make_world(cfg.world.name, cfg.world.seed, **world_options(cfg))
+        return resolve_route(cfg.route.name, world)
+    return get_route(cfg.route.name)
+
+
 def _scaled_route(cfg: DictConfig, control_dt: float):
     """The route at ``trial.v_train`` (ValueError if it would last under two control periods)."""
-    from mbnav.nav import get_route
-
-    route = get_route(cfg.route.name)
+    route = _route(cfg)
     v_train = float(cfg.trial.v_train) if cfg.trial.v_train is not None else route.speed()
     scaled = route.scaled(v_train)
     if scaled.duration() < 2 * control_dt:

@@ -8,9 +8,9 @@ et al. 2016), built from the package's axis-aligned boxes and drawn as one textu
   ground of ``grass`` (soft mottling and darker patches of 0.5-2 m, :mod:`mbnav.sim.textures`);
 * **tussocks and bushes** (obstacles, so the robot collides with them): ``n_tussocks`` scattered
   over the field plus ``density`` per m² in the 2 m wide bands along both sides of every trail
-  (below). Each is a cluster of one to three boxes named ``tussock_<k>`` (parts ``_a``, ``_b``)
-  or ``bush_<k>``: tussocks 0.1-0.4 m across and 0.1-0.6 m tall, bushes 0.3-0.6 m across and
-  0.4-0.8 m tall; dark olive to brown (grey level 0.08-0.35);
+  (below). Each is a cluster of one or two boxes (bushes: two), all named ``tussock_<k>`` or
+  ``bush_<k>`` (a collision names the clump): tussocks 0.1-0.4 m across and 0.1-0.6 m tall,
+  bushes 0.3-0.6 m across and 0.4-0.8 m tall; dark olive to brown (grey level 0.08-0.35);
 * **trails**: the waypoint routes of :data:`TRAILS` (defined in
   :data:`mbnav.nav.planner.WAYPOINT_ROUTES`). No tussock's footprint comes within
   :data:`TRAIL_GAP` of a trail's polyline, so the robot (radius 0.28 m) drives them through gaps
@@ -45,7 +45,7 @@ BAND = 2.0  # m: width of the band along each side of a trail where ``density`` 
 SKYLINE_STAGGER = (0.0, 0.8, 1.6)  # m beyond skyline_radius, one panel each per side
 #: Defaults of the generator's knobs.
 N_TUSSOCKS, DENSITY, SKYLINE_RADIUS = 150, 1.0, 12.0
-TEXTURE_CONTRAST, TEXEL_SIZE = 1.0, 0.02
+TEXTURE_CONTRAST, TEXEL_SIZE = 1.0, 0.04
 FLOOR = (0.40, 0.38, 0.28)
 SKY_PANEL = (0.55, 0.57, 0.55)
 
@@ -90,11 +90,11 @@ def _clump(rng, k: int, x: float, y: float, bush: bool) -> list[Box]:
         name, mat, parts = f"tussock_{k:03d}", "tussock", int(rng.integers(1, 3))
     rgb = tuple(float(np.clip(c, 0.0, 1.0)) for c in rgb)
     out = [Box(name, x - w / 2, x + w / 2, y - w / 2, y + w / 2, h, rgb, material=mat)]
-    for i in range(parts - 1):  # smaller, lower lobes around the core
+    for _ in range(parts - 1):  # smaller, lower lobes around the core, of the same name
         s = w * rng.uniform(0.5, 0.8)
         ang = rng.uniform(0, 2 * math.pi)
         cx, cy = x + 0.4 * w * math.cos(ang), y + 0.4 * w * math.sin(ang)
-        out.append(Box(f"{name}_{'ab'[i]}", cx - s / 2, cx + s / 2, cy - s / 2, cy + s / 2,
+        out.append(Box(name, cx - s / 2, cx + s / 2, cy - s / 2, cy + s / 2,
                        h * rng.uniform(0.5, 0.85), rgb, material=mat))
     return out
 

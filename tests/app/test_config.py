@@ -16,6 +16,7 @@ from omegaconf import OmegaConf
 from mbnav import config as mbconfig
 from mbnav.models import LSH, MBON, FlyHash, MushroomBody, PerfectMemory, StoredMemory
 from mbnav.nav import ROUTES
+from mbnav.nav.planner import WAYPOINT_ROUTES
 from mbnav.run import CONF_DIR, build_model, trial_params
 
 ENCODERS = {"flyhash": FlyHash, "lsh": LSH, "perfect": PerfectMemory}
@@ -34,12 +35,12 @@ def test_group_options_are_the_documented_ones():
     assert opts == {"encoder": ["flyhash", "lsh", "perfect"],
                     "readout": ["mbon", "mbon_bilateral", "mbon_graded", "mbon_opponent",
                                 "mbon_scan", "memory"],
-                    "world": ["apartment", "apartment_textured"],
+                    "world": ["apartment", "apartment_textured", "tussocks"],
                     "experiment": ["authors_pipeline", "controls", "memory_vs_mbon", "paper_fig3",
                                    "readouts", "smoke"]}
     assert "paper" in ROUTE_OPTIONS and len(ROUTE_OPTIONS) >= 2
     for name in ROUTE_OPTIONS:                  # every route option names a real route
-        assert make([f"route={name}"]).route.name in ROUTES
+        assert make([f"route={name}"]).route.name in {*ROUTES, *WAYPOINT_ROUTES}
 
 
 @pytest.mark.parametrize("encoder,readout,route",

@@ -1,0 +1,12 @@
+# An ant-like outdoor field (mbnav.sim.tussocks): flat grassy ground, a few hundred grass tussocks
+# and bushes 0.1-0.6 m across and 0.1-0.8 m tall, trails kept free of them (route=tussock_east,
+# route=tussock_north), a distant treeline skyline at every heading and open sky (no ceiling).
+# seed draws the clutter, the skyline's panel order and every texture (world.seed=3).
+defaults:
+  - /schema_world_world@_here_
+  - _self_
+
+name: tussocks
+seed: 0
+texture_contrast: 1.0    # scales every pattern: 0 = flat colours drawn through the atlas, <= 3
+texel_size: 0.04         # metres per texel of the atlas, in [0.005, 0.2] (an outdoor scale: 0.02 quadruples the atlas)

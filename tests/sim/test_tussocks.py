@@ -1,0 +1,126 @@
+"""The outdoor tussock world (mbnav.sim.tussocks, world=tussocks): layout by seed, bad options,
+collisions named by clump, the trails' routes planned and driven collision-free, blocked routes
+refused with the blocker named, and a skyline at every heading."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from mbnav.nav.planner import WAYPOINT_ROUTES, plan_route
+from mbnav.nav.pursuit import replay
+from mbnav.nav.route import V_TRAIN
+from mbnav.sim import Simulation, make_world
+from mbnav.sim.tussocks import HALF, TRAILS, tussocks
+
+ROBOT = 0.28
+
+
+@pytest.fixture(scope="module")
+def sim():
+    with Simulation(0, world="tussocks") as s:  # the atlas comes from the (checked) cache
+        yield s
+
+
+@pytest.fixture(scope="module")
+def routes():
+    w = make_world("tussocks", 0)
+    return {name: plan_route(w, WAYPOINT_ROUTES[name], speed=V_TRAIN, name=name)
+            for name in TRAILS}
+
+
+def test_layout_is_deterministic_by_seed_and_within_its_ranges():
+    a, b, c = tussocks(3), tussocks(3), tussocks(4)
+    assert a.to_dict() == b.to_dict()
+    assert a.to_dict()["obstacles"] != c.to_dict()["obstacles"]
+    assert a.name == "tussocks" and a.ceiling_rgb is None and a.texture is not None
+    assert a.bounds == (-HALF, HALF, -HALF, HALF)
+    clumps = {o.name for o in a.obstacles}
+    assert len(clumps) >= 200 and all(n.startswith(("tussock_", "bush_")) for n in clumps)
+    for o in a.obstacles:
+        assert 0.05 <= o.xmax - o.xmin <= 0.6 and 0.05 <= o.zmax <= 0.8, o
+        assert max(np.abs(o.center[:2])) < HALF
+    assert len(a.decor) == 12 and all(d.material == "treeline" for d in a.decor)
+
+
+@pytest.mark.parametrize("key,value,text", [
+    ("density", -0.5, "density=-0.5 is invalid: must be a number in [0, 5]"),
+    ("n_tussocks", 0, "n_tussocks=0 is invalid: must be an integer in [1, 2000]"),
+    ("skyline_radius", 8.0, "skyline_radius=8.0 is invalid: must be in (10.5, 14] m"),
+])
+def test_bad_options_name_the_key_value_and_range(key, value, text):
+    with pytest.raises(ValueError) as err:
+        make_world("tussocks", 0, **{key: value})
+    assert str(err.value).startswith(text) and "\n" not in str(err.value)
+
+
+def test_knobs_change_the_clutter():
+    few, many = tussocks(0, n_tussocks=50, density=0.0), tussocks(0, n_tussocks=400)
+    assert len({o.name for o in few.obstacles}) == 50
+    assert len(many.obstacles) > len(tussocks(0).obstacles)
+
+
+def test_a_collision_with_a_tussock_is_reported_by_its_name(sim):
+    w = sim.world
+    # an isolated clump, approached from the west along a free line
+    for o in w.obstacles:
+        x, y = o.xmin - ROBOT - 0.3, (o.ymin + o.ymax) / 2
+        others = [b for b in w.obstacles if b.name != o.name and b.distance(x + 0.3, y) < 1.2]
+        if not others and w.is_free(x, y, ROBOT + 0.05) and abs(x) < HALF - 1:
+            break
+    sim.reset(x, y, 0.0)
+    hits = []
+    for _ in range(40):
+        hits += sim.step(0.3, 0.0)
+    assert hits and hits[0] == o.name, (hits, o.name)
+
+
+def test_trail_routes_are_planned_through_gaps_and_every_seed_keeps_them_clear(routes):
+    for name, route in routes.items():
+        assert 8.0 <= route.length() <= 15.0, name
+        poses = replay(route.start, route.commands)
+        turns = np.diff(np.asarray(WAYPOINT_ROUTES[name]), axis=0)
+        assert 2 <= len(turns) - 1 <= 4
+        for seed in range(5):  # the same commands stay collision-free on every world seed
+            w = tussocks(seed)
+            assert all(w.is_free(float(x), float(y), ROBOT + 0.1) for x, y, _ in poses[::5])
+            near = [o for o in w.obstacles if any(o.distance(float(x), float(y)) < 2.0
+                                                  for x, y, _ in poses[::25])]
+            assert len(near) >= 20  # clutter lines the trail
+
+
+def test_training_drive_is_collision_free_with_physics(sim, routes):
+    for name, route in routes.items():
+        sim.reset(*route.start)
+        hits = []
+        for v, w, dur in route.commands:
+            for _ in range(int(round(dur / sim.control_dt))):
+                hits += sim.step(v, w)
+        x, y, _ = sim.pose()
+        end = WAYPOINT_ROUTES[name][-1]
+        assert not hits, (name, hits)
+        assert math.hypot(x - end[0], y - end[1]) < 0.3, name
+
+
+def test_blocked_routes_are_refused_naming_the_blocker():
+    w = tussocks(0)
+    o = next(b for b in w.obstacles if abs(b.center[0]) < 8 and abs(b.center[1]) < 8)
+    with pytest.raises(ValueError, match=rf"waypoints\[1\].*inside.*{o.name}"):
+        plan_route(w, [WAYPOINT_ROUTES["tussock_east"][0], o.center[:2]], speed=V_TRAIN)
+    dense = tussocks(0, n_tussocks=800)  # the trails' gaps are no longer joined
+    with pytest.raises(ValueError, match=r"unreachable.*blocked by (tussock|bush)_\d+"):
+        plan_route(dense, [(-4.0, -4.0), (-6.0, 2.0)], speed=V_TRAIN, resolution=0.1)
+
+
+def test_skyline_and_sky_at_every_heading(sim):
+    for x, y in [WAYPOINT_ROUTES[t][k] for t in TRAILS for k in (0, 2, -1)]:
+        for k in range(8):
+            img = sim.render_at(x, y, k * math.pi / 4).astype(float).mean(axis=2)
+            sky, trees, ground = img[:4].mean(), img[14:23].mean(), img[30:].mean()
+            assert sky > 180, (x, y, k, sky)                    # open sky, no ceiling
+            assert sky - trees > 40, (x, y, k, sky, trees)      # a dark skyline below it
+            assert abs(ground - sky) > 40, (x, y, k, ground)
+            assert img[:24].std(axis=1).max() > 10               # an uneven outline
+
