@@ -412,23 +412,25 @@ def tussock(h: int, w: int, rng, texel: float) -> np.ndarray:
 
 
 def treeline(h: int, w: int, rng, texel: float) -> np.ndarray:
-    """A distant skyline painted on a panel (row 0 = the panel's bottom): dark tree crowns and
-    low hills, reaching 35-85 % of the face's height, against bright sky above them.
+    """A distant skyline painted on a panel (row 0 = the panel's bottom): dark tree crowns over
+    low hills, reaching 45-100 % of the face's height, and bright sky in the notches between
+    them. The crowns reach the panel's top edge often, so that edge reads as treetops against
+    the renderer's sky rather than as a line.
 
-    Crowns are half-ellipses 1-4 m wide (at least 2·MIN_PERIOD texels), so the outline holds no
-    period shorter than the render can resolve; the tree mass has soft mottling."""
+    Crowns are half-ellipses 0.8-3 m wide (at least 2·MIN_PERIOD texels), so the outline holds
+    no period shorter than the render can resolve; the tree mass has soft mottling."""
     u = np.arange(w) * texel
-    top = np.full(w, 0.35 * h)  # rows
+    top = np.full(w, 0.45 * h)  # rows
     hill = pink_noise(1, w, rng, beta=2.0)[0]
-    top += 0.08 * h * (hill - hill.min())
-    for _ in range(max(1, int(w * texel / 1.2))):
+    top += 0.12 * h * (hill - hill.min()) / max(np.ptp(hill), 1e-9)
+    for _ in range(max(1, int(w * texel / 0.7))):
         c = rng.uniform(0.0, w * texel)
-        half = max(rng.uniform(0.5, 2.0), MIN_PERIOD * texel)
-        peak = rng.uniform(0.5, 0.85) * h
+        half = max(rng.uniform(0.4, 1.5), MIN_PERIOD * texel)
+        peak = rng.uniform(0.6, 1.15) * h
         inside = np.abs(u - c) < half
         crown = peak * np.sqrt(np.clip(1.0 - ((u - c) / half) ** 2, 0.0, 1.0))
         top = np.where(inside, np.maximum(top, crown), top)
-    top = np.minimum(top, 0.85 * h)
+    top = np.minimum(top, 0.97 * h)  # a row of sky under the top edge at the highest crowns
     rows = np.arange(h)[:, None]
     mass = 0.15 * pink_noise(h, w, rng, beta=1.5)
     return _unit(np.where(rows < top[None, :], -1.0 + mass, 1.0))

@@ -16,10 +16,11 @@ et al. 2016), built from the package's axis-aligned boxes and drawn as one textu
   :data:`TRAIL_GAP` of a trail's polyline, so the robot (radius 0.28 m) drives them through gaps
   in the clutter, 0.1 m or more from every box, on every seed;
 * **skyline**: a square ring of 12 decor panels (visual only), three per side at distances
-  ``skyline_radius`` + 0, 0.8 and 1.6 m (shuffled per side), 7-9 m tall, reaching 1 m below the
-  ground so that no sky shows between the floor's edge and their foot. Their ``treeline``
-  texture paints dark tree crowns and hills up to 35-85 % of the panel's height against bright
-  sky; above the panels the renderer's background (white) is the sky. From anywhere on the
+  ``skyline_radius`` + 0, 0.8 and 1.6 m (shuffled per side), 5-9 m tall, overlapping their
+  neighbours by 2 m, reaching 1 m below the ground so that no sky shows between the floor's
+  edge and their foot. Their ``treeline`` texture paints dark tree crowns over hills, up to
+  45-100 % of the panel's height, with light sky in the notches; above the panels the
+  renderer's background (white) is the sky. From anywhere on the
   trails the farthest panel corner lies within the camera's 30 m far plane.
 * no ceiling (``ceiling_rgb=None``).
 
@@ -151,9 +152,9 @@ def _skyline(rng, radius: float) -> list[Box]:
     for side in ("north", "south", "east", "west"):
         depth = rng.permutation(SKYLINE_STAGGER)
         for i in range(3):
-            a, b = edges[i] - 0.3, edges[i + 1] + 0.3  # overlap their neighbours
+            a, b = edges[i] - 1.0, edges[i + 1] + 1.0  # overlap their neighbours
             r = radius + float(depth[i])
-            top = float(rng.uniform(7.0, 9.0))
+            top = float(rng.uniform(5.0, 9.0))
             name = f"skyline_{side}_{i}"
             if side == "north":
                 box = Box(name, a, b, r, r + t, top, SKY_PANEL, zmin=-1.0, material="treeline")
