@@ -105,6 +105,11 @@ FENCE: dict[str, Rule] = {
     "world.seed": Int(0, SEED_MAX),
     "world.texture_contrast": Rule(0.0, 3.0, none="the world's default (flat worlds: null)"),
     "world.texel_size": Rule(0.005, 0.2, unit="m", none="the world's default"),
+    "world.n_tussocks": Int(1, 2000, "clumps", none="the world's default (others: null)"),
+    "world.density": Rule(0.0, 5.0, unit="clumps per m² along the trails",
+                          none="the world's default (others: null)"),
+    "world.skyline_radius": Rule(10.5, 14.0, low_open=True, unit="m",
+                                 none="the world's default (others: null)"),
     "encoder.n_kc": Int(1, 2**31 - 1),       # and the memory estimate (mbnav.fence)
     "encoder.kappa": Rule(0.0, 1.0, low_open=True, high_open=True),
     "encoder.fan_in": Rule(1.0, 100_000.0),

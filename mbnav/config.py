@@ -69,6 +69,9 @@ class WorldConfig:
     seed: int = MISSING
     texture_contrast: float | None = MISSING  # textured worlds only; null: flat or the default
     texel_size: float | None = MISSING
+    n_tussocks: int | None = MISSING      # world=tussocks only; null: not this world's knob
+    density: float | None = MISSING
+    skyline_radius: float | None = MISSING
 
 
 @dataclass

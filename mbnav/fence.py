@@ -140,12 +140,13 @@ def check_relations(f: dict[str, object]) -> None:
     world = f.get("world.name")
     if world not in WORLDS:
         raise fail("world.name", world, f"one of {', '.join(sorted(WORLDS))}")
-    for key in ("texture_contrast", "texel_size"):
+    for key in sorted({k for keys in WORLD_OPTIONS.values() for k in keys}):
         value = f.get(f"world.{key}")
         if value is not None and key not in WORLD_OPTIONS.get(world, ()):
-            textured = ", ".join(sorted(w for w, keys in WORLD_OPTIONS.items() if key in keys))
-            raise fail(f"world.{key}", value, f"null for world.name={world} (flat colours; the "
-                       f"textured worlds are {textured})")
+            takers = ", ".join(sorted(w for w, keys in WORLD_OPTIONS.items() if key in keys))
+            why = ("flat colours; the textured worlds are " if key.startswith("tex") else
+                   "a knob of world=")
+            raise fail(f"world.{key}", value, f"null for world.name={world} ({why}{takers})")
     if isinstance(f.get("encoder.kappa"), float) and isinstance(f.get("encoder.n_kc"), int):
         check_kappa(f["encoder.kappa"], f["encoder.n_kc"], "encoder.kappa", "encoder.n_kc")
     size, width = f["vision.size"], f["vision.field_width"]

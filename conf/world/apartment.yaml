@@ -8,3 +8,6 @@ name: apartment
 seed: 0
 texture_contrast: null   # flat colours: the texture keys belong to world=apartment_textured
 texel_size: null
+n_tussocks: null         # the tussock field's knobs belong to world=tussocks
+density: null
+skyline_radius: null

@@ -9,3 +9,6 @@ name: apartment_textured
 seed: 0
 texture_contrast: 1.0    # scales every pattern: 0 = flat colours drawn through the atlas, <= 3
 texel_size: 0.02         # metres per texel of the texture atlas, in [0.005, 0.2]
+n_tussocks: null         # the tussock field's knobs belong to world=tussocks
+density: null
+skyline_radius: null

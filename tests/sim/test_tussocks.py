@@ -124,3 +124,34 @@ def test_skyline_and_sky_at_every_heading(sim):
             assert abs(ground - sky) > 40, (x, y, k, ground)
             assert img[:24].std(axis=1).max() > 10               # an uneven outline
 
+
+
+@pytest.mark.parametrize("overrides,message", [
+    (["world=tussocks"], None),
+    (["world=tussocks", "route=tussock_north", "world.n_tussocks=400", "world.density=0"], None),
+    (["world=tussocks", "world.density=-1"],
+     "world.density=-1.0 is invalid: must be a finite number in [0, 5]"),
+    (["world=tussocks", "world.n_tussocks=0"],
+     "world.n_tussocks=0 is invalid: must be an integer in [1, 2000]"),
+    (["world=tussocks", "world.skyline_radius=9"],
+     "world.skyline_radius=9.0 is invalid: must be a finite number in (10.5, 14]"),
+    (["world=apartment", "world.n_tussocks=100"],
+     "world.n_tussocks=100 is invalid: must be null for world.name=apartment (a knob of "
+     "world=tussocks)"),
+])
+def test_config_keys_are_fenced_and_belong_to_the_tussock_world(overrides, message):
+    from hydra import compose, initialize_config_dir
+
+    from mbnav import config as mbconfig
+    from mbnav.run import CONF_DIR, world_options
+
+    with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
+        cfg = compose("config", overrides=overrides)
+    if message is None:
+        mbconfig.validate(cfg)
+        w = make_world(cfg.world.name, cfg.world.seed, **world_options(cfg))
+        assert w.name == "tussocks"
+        return
+    with pytest.raises(ValueError) as err:
+        mbconfig.validate(cfg)
+    assert str(err.value).startswith(message), str(err.value)
