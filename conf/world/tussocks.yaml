@@ -10,6 +10,6 @@ name: tussocks
 seed: 0
 texture_contrast: 1.0    # scales every pattern: 0 = flat colours drawn through the atlas, <= 3
 texel_size: 0.04         # metres per texel of the atlas, in [0.005, 0.2] (an outdoor scale: 0.02 quadruples the atlas)
-n_tussocks: 150          # clumps scattered over the 20 x 20 m field, in [1, 2000]
-density: 1.0             # further clumps per m² in the 2 m bands along the trails, in [0, 5]
-skyline_radius: 12.0     # m from the centre to the nearest treeline panels, in (10.5, 14]
+n_tussocks: 180          # clumps scattered over the 20 x 20 m field, in [1, 2000]
+density: 0.3             # further clumps per m² in the 2 m bands along the trails, in [0, 5]
+skyline_radius: 13.5     # m from the centre to the nearest treeline panels, in (10.5, 14]

@@ -432,7 +432,7 @@ def treeline(h: int, w: int, rng, texel: float) -> np.ndarray:
         top = np.where(inside, np.maximum(top, crown), top)
     top = np.minimum(top, 0.97 * h)  # a row of sky under the top edge at the highest crowns
     rows = np.arange(h)[:, None]
-    mass = 0.15 * pink_noise(h, w, rng, beta=1.5)
+    mass = 0.05 * pink_noise(h, w, rng, beta=1.5)
     return _unit(np.where(rows < top[None, :], -1.0 + mass, 1.0))
 
 

@@ -16,7 +16,7 @@ et al. 2016), built from the package's axis-aligned boxes and drawn as one textu
   :data:`TRAIL_GAP` of a trail's polyline, so the robot (radius 0.28 m) drives them through gaps
   in the clutter, 0.1 m or more from every box, on every seed;
 * **skyline**: a square ring of 12 decor panels (visual only), three per side at distances
-  ``skyline_radius`` + 0, 0.8 and 1.6 m (shuffled per side), 5-9 m tall, overlapping their
+  ``skyline_radius`` + 0, 0.8 and 1.6 m (shuffled per side), 4-6.5 m tall, overlapping their
   neighbours by 2 m, reaching 1 m below the ground so that no sky shows between the floor's
   edge and their foot. Their ``treeline`` texture paints dark tree crowns over hills, up to
   45-100 % of the panel's height, with light sky in the notches; above the panels the
@@ -45,7 +45,7 @@ TRAIL_GAP = 0.8
 BAND = 2.0  # m: width of the band along each side of a trail where ``density`` applies
 SKYLINE_STAGGER = (0.0, 0.8, 1.6)  # m beyond skyline_radius, one panel each per side
 #: Defaults of the generator's knobs.
-N_TUSSOCKS, DENSITY, SKYLINE_RADIUS = 150, 1.0, 12.0
+N_TUSSOCKS, DENSITY, SKYLINE_RADIUS = 180, 0.3, 13.5
 TEXTURE_CONTRAST, TEXEL_SIZE = 1.0, 0.04
 FLOOR = (0.40, 0.38, 0.28)
 SKY_PANEL = (0.55, 0.57, 0.55)
@@ -154,7 +154,7 @@ def _skyline(rng, radius: float) -> list[Box]:
         for i in range(3):
             a, b = edges[i] - 1.0, edges[i + 1] + 1.0  # overlap their neighbours
             r = radius + float(depth[i])
-            top = float(rng.uniform(5.0, 9.0))
+            top = float(rng.uniform(4.0, 6.5))
             name = f"skyline_{side}_{i}"
             if side == "north":
                 box = Box(name, a, b, r, r + t, top, SKY_PANEL, zmin=-1.0, material="treeline")

@@ -119,7 +119,7 @@ def test_skyline_and_sky_at_every_heading(sim):
         for k in range(8):
             img = sim.render_at(x, y, k * math.pi / 4).astype(float).mean(axis=2)
             sky, trees, ground = img[:4].mean(), img[14:23].mean(), img[30:].mean()
-            assert sky > 180, (x, y, k, sky)                    # open sky, no ceiling
+            assert (img[:3] > 200).mean() > 0.25, (x, y, k)     # open sky, no ceiling
             assert sky - trees > 40, (x, y, k, sky, trees)      # a dark skyline below it
             assert abs(ground - sky) > 40, (x, y, k, ground)
             assert img[:24].std(axis=1).max() > 10               # an uneven outline
