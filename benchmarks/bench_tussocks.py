@@ -1,6 +1,6 @@
 """Step time of world=tussocks against the textured apartment, and the outdoor world's figures.
 
-    python benchmarks/bench_tussocks.py [--repeats 5] [--figures docs/figures]
+    python benchmarks/bench_tussocks.py [--repeats 5] [--figures docs/figures] [--smoke]
 
 Per world, along its route's training path (apartment_textured: the paper route; tussocks:
 tussock_east, planned on world seed 0), each row times 48² TinyRenderer renders at the path's
@@ -10,6 +10,7 @@ vision pipeline (33², blur, fields) on those renders, in this thread's CPU time
 (the model's novelty is the same in every world and is left out). Rows are interleaved over
 ``repeats`` runs; the table gives the median over runs, in ms per step.
 
+``--smoke``: one run of 20 poses and 20 control periods per world (checks that it runs).
 ``--figures DIR`` also writes ``tussocks_map.png`` (top-down map of world seed 0 with both
 trails' planned paths) and ``tussocks_views.png`` (renders at eight headings at three poses of
 each trail, and the 33² grey views of the first row).
@@ -41,10 +42,11 @@ def _route(world: str, name: str):
     return get_route(name)
 
 
-def time_world(world: str, route, vision: Vision) -> dict[str, float]:
-    """ms per control period: render, physics, vision and their sum along ``route``."""
+def time_world(world: str, route, vision: Vision, limit: int | None = None) -> dict[str, float]:
+    """ms per control period: render, physics, vision and their sum along ``route`` (its first
+    ``limit`` poses and control periods, if set)."""
     with Simulation(0, world=world) as sim:
-        poses = replay(route.start, route.commands, step=0.05)
+        poses = replay(route.start, route.commands, step=0.05)[:limit]
         sim.render_at(*poses[0])
         t = time.thread_time()
         imgs = [sim.render_at(*q) for q in poses]
@@ -57,6 +59,8 @@ def time_world(world: str, route, vision: Vision) -> dict[str, float]:
         n, t = 0, time.thread_time()
         for v, w, dur in route.commands:
             for _ in range(int(round(dur / sim.control_dt))):
+                if limit is not None and n >= limit:
+                    break
                 sim.step(v, w)
                 n += 1
         physics = (time.thread_time() - t) / n
@@ -119,7 +123,11 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--figures", type=Path, default=None)
+    ap.add_argument("--smoke", action="store_true", help="tiny sizes: checks that it runs")
     args = ap.parse_args()
+    limit = 20 if args.smoke else None
+    if args.smoke:
+        args.repeats = 1
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     import cv2
 
@@ -129,7 +137,7 @@ def main() -> None:
     runs = {w: [] for w, _ in CASES}
     for _ in range(args.repeats):
         for w, _r in CASES:
-            runs[w].append(time_world(w, routes[w], vision))
+            runs[w].append(time_world(w, routes[w], vision, limit))
     print("| world | route | render | physics | vision | step (ms) |")
     print("|---|---|---|---|---|---|")
     med = {}
