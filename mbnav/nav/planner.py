@@ -226,7 +226,9 @@ def plan_route(world, waypoints, *, speed: float, name: str = "planned", heading
 
     Returns ``Route(name, start=(x0, y0, θ0), commands=[(v, ω, duration), ...])``.
     Raises ValueError naming the waypoint for points outside the world, inside furniture or
-    unreachable; RuntimeError if no look-ahead gives a collision-free integrated path.
+    unreachable, and the obstacles in the way (those the waypoint's disc overlaps, or those
+    within robot radius + clearance of the straight unreachable leg); RuntimeError if no
+    look-ahead gives a collision-free integrated path.
     """
     for pname, val in (("speed", speed), ("control_dt", control_dt),
                        ("robot_radius", robot_radius), ("resolution", resolution)):
