@@ -44,6 +44,7 @@ TRAILS = ("tussock_east", "tussock_north")
 TRAIL_GAP = 0.8
 BAND = 2.0  # m: width of the band along each side of a trail where ``density`` applies
 SKYLINE_STAGGER = (0.0, 0.8, 1.6)  # m beyond skyline_radius, one panel each per side
+SKYLINE_HEIGHT = (4.0, 6.5)  # m: range of the panels' heights
 #: Defaults of the generator's knobs.
 N_TUSSOCKS, DENSITY, SKYLINE_RADIUS = 180, 0.3, 13.5
 TEXTURE_CONTRAST, TEXEL_SIZE = 1.0, 0.04
@@ -154,7 +155,7 @@ def _skyline(rng, radius: float) -> list[Box]:
         for i in range(3):
             a, b = edges[i] - 1.0, edges[i + 1] + 1.0  # overlap their neighbours
             r = radius + float(depth[i])
-            top = float(rng.uniform(4.0, 6.5))
+            top = float(rng.uniform(*SKYLINE_HEIGHT))
             name = f"skyline_{side}_{i}"
             if side == "north":
                 box = Box(name, a, b, r, r + t, top, SKY_PANEL, zmin=-1.0, material="treeline")
