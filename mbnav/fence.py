@@ -140,11 +140,13 @@ def check_relations(f: dict[str, object]) -> None:
     world = f.get("world.name")
     if world not in WORLDS:
         raise fail("world.name", world, f"one of {', '.join(sorted(WORLDS))}")
-    for key in ("texture_contrast", "texel_size"):
+    for key in sorted({k for keys in WORLD_OPTIONS.values() for k in keys}):
         value = f.get(f"world.{key}")
         if value is not None and key not in WORLD_OPTIONS.get(world, ()):
-            raise fail(f"world.{key}", value, f"null for world.name={world}, which takes no "
-                       f"texture (choose a world with world={world}, not world.name)")
+            takers = ", ".join(f"world={w}" for w, keys in sorted(WORLD_OPTIONS.items())
+                               if key in keys)
+            raise fail(f"world.{key}", value, f"null for world.name={world}, which does not take "
+                       f"it ({takers} does; choose a world with world=..., not world.name)")
     if isinstance(f.get("encoder.kappa"), float) and isinstance(f.get("encoder.n_kc"), int):
         check_kappa(f["encoder.kappa"], f["encoder.n_kc"], "encoder.kappa", "encoder.n_kc")
     size, width = f["vision.size"], f["vision.field_width"]

@@ -16,6 +16,7 @@ from omegaconf import OmegaConf
 from mbnav import config as mbconfig
 from mbnav.models import LSH, MBON, FlyHash, MushroomBody, PerfectMemory, StoredMemory
 from mbnav.nav import ROUTES
+from mbnav.nav.planner import WAYPOINT_ROUTES
 from mbnav.run import CONF_DIR, build_model, trial_params
 
 ENCODERS = {"flyhash": FlyHash, "lsh": LSH, "perfect": PerfectMemory}
@@ -34,12 +35,12 @@ def test_group_options_are_the_documented_ones():
     assert opts == {"encoder": ["flyhash", "lsh", "perfect"],
                     "readout": ["mbon", "mbon_bilateral", "mbon_graded", "mbon_opponent",
                                 "mbon_scan", "memory"],
-                    "world": ["apartment", "apartment_textured"],
+                    "world": ["apartment", "apartment_textured", "tussocks"],
                     "experiment": ["authors_pipeline", "controls", "ladder", "memory_vs_mbon",
                                    "paper_fig3", "readouts", "smoke"]}
     assert "paper" in ROUTE_OPTIONS and len(ROUTE_OPTIONS) >= 2
     for name in ROUTE_OPTIONS:                  # every route option names a real route
-        assert make([f"route={name}"]).route.name in ROUTES
+        assert make([f"route={name}"]).route.name in {*ROUTES, *WAYPOINT_ROUTES}
 
 
 @pytest.mark.parametrize("encoder,readout,route",
@@ -109,8 +110,8 @@ def test_unknown_option_is_a_composition_error():
     ("frame=north", "frame='north' is invalid: must be one of ['world', 'paper']"),
     ("frame=paper", None),
     ("world=apartment", None),
-    ("world.name=apartment", "world.texture_contrast=1.0 is invalid: must be null for "
-                             "world.name=apartment"),
+    ("world.name=apartment", "world.texel_size=0.02 is invalid: must be null for "
+                             "world.name=apartment, which does not take it"),
     ("world=apartment_textured", None),
     ("world.name=apartment_textured", None),
     ("world.name=garden", "world.name='garden' is invalid: must be one of apartment, "),
