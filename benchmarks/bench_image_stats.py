@@ -2,6 +2,7 @@
 
     python benchmarks/bench_image_stats.py [--worlds apartment,apartment_textured] [--seeds 0,1]
                                            [--route paper] [--figures DIR]
+    python benchmarks/bench_image_stats.py --worlds apartment_textured --texture-contrasts 0,1,2
     python benchmarks/bench_image_stats.py --smoke        # tiny: 3 views, 3 turns, 3 moves
 
 For each world and world seed: the route's training views (mbnav.nav.train, 25 views for
@@ -31,6 +32,7 @@ from mbnav.analysis import imagestats as S
 from mbnav.checks import fail, fence
 from mbnav.nav import Vision
 
+TEXTURED = ("apartment_textured",)  # worlds that take world.texture_contrast
 SMOKE = {"angles_deg": (0, 10, 90), "offsets_m": (0.0, 0.1, 0.5), "n_views": 3}
 
 
@@ -117,20 +119,29 @@ def figures(rows: list[dict], ref: dict, folder: Path) -> list[Path]:
             ax.imshow(v, cmap="gray", vmin=0, vmax=255)
             ax.set_axis_off()
         fig.suptitle(f"{_label(r)}: the {len(views)} route views", fontsize=9)
-        out.append(folder / f"views_{r['world']}_seed{r['world_seed']}.png")
+        out.append(folder / f"views_{_slug(r)}.png")
         fig.savefig(out[-1], dpi=120)
-        out.append(folder / f"renders_{r['world']}_seed{r['world_seed']}.png")
-        gallery(r["world"], r["world_seed"], r["poses"], out[-1])
+        name = r["world"].split(" ")[0]
+        out.append(folder / f"renders_{_slug(r)}.png")
+        gallery(name, r["world_seed"], r["poses"], out[-1], options=r.get("world_options"))
     return out
 
 
-def gallery(world: str, seed: int, poses, path: Path, size: int = 192) -> None:
+def _slug(r: dict) -> str:
+    """``<world>_seed<k>``, with ``_contrast<c>`` for a texture-contrast row."""
+    c = (r.get("world_options") or {}).get("texture_contrast")
+    tail = "" if c is None else f"_contrast{c:g}"
+    return f"{r['world'].split(' ')[0]}{tail}_seed{r['world_seed']}"
+
+
+def gallery(world: str, seed: int, poses, path: Path, size: int = 192,
+            options: dict | None = None) -> None:
     """Four colour renders at ``size``² from poses spread along the route (what the world looks
     like before the robot's 33x33 pipeline)."""
     from mbnav.sim import Simulation
 
     picks = np.linspace(0, len(poses) - 1, 4).round().astype(int)
-    with Simulation(seed, world=world, render_size=size) as sim:
+    with Simulation(seed, world=world, render_size=size, world_options=options) as sim:
         imgs = [sim.render_at(*poses[i]) for i in picks]
     fig = Figure(figsize=(8, 2.3), layout="constrained")
     for k, (i, img) in enumerate(zip(picks, imgs, strict=True)):
@@ -149,6 +160,9 @@ def _parse(argv):
     ap.add_argument("--seeds", default="0", help="comma list of world seeds")
     ap.add_argument("--route", default="paper")
     ap.add_argument("--figures", default=None, metavar="DIR", help="write PNG figures here")
+    ap.add_argument("--texture-contrasts", default=None,
+                    help="comma list of world.texture_contrast values for the textured worlds "
+                         "(default: the world's own)")
     ap.add_argument("--smoke", action="store_true",
                     help="tiny sizes: 3 views, 3 turns, 3 moves, 2 photos")
     a = ap.parse_args(argv)
@@ -156,6 +170,12 @@ def _parse(argv):
     from mbnav.sim import make_world
 
     a.worlds = [w.strip() for w in a.worlds.split(",") if w.strip()]
+    try:
+        a.texture_contrasts = ([None] if a.texture_contrasts is None else
+                               [fence("world.texture_contrast", float(c), "--texture-contrasts")
+                                for c in a.texture_contrasts.split(",") if c.strip()])
+    except ValueError as err:
+        ap.error(str(err).splitlines()[0])
     try:
         seeds = [s.strip() for s in a.seeds.split(",") if s.strip()]
         if not all(s.isdigit() for s in seeds):
@@ -175,7 +195,16 @@ def main(argv=None) -> list[dict]:
     a = _parse(argv)
     sizes = SMOKE if a.smoke else {}
     t0 = time.perf_counter()
-    rows = [S.world_stats(w, s, a.route, **sizes) for w in a.worlds for s in a.seeds]
+    rows = []
+    for w in a.worlds:
+        for c in (a.texture_contrasts if w in TEXTURED else [None]):
+            opts = None if c is None else {"texture_contrast": c}
+            for s in a.seeds:
+                r = S.world_stats(w, s, a.route, world_options=opts, **sizes)
+                if c is not None and a.texture_contrasts != [None]:
+                    r["world"] = f"{w} (texture_contrast {c:g})"
+                    r["world_options"] = opts
+                rows.append(r)
     refs = [reference(Vision(), names=("astronaut",) if a.smoke else S.SCENES),
             reference(Vision(), names=("grass",) if a.smoke else S.SURFACES,
                       label="surface textures")]
