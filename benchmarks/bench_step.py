@@ -1,6 +1,7 @@
 """Closed-loop step timing per phase, measured inside real test runs of the paper route.
 
     python benchmarks/bench_step.py [--n-kc 32000] [--render-sizes 48 64] [--repeats 5] [--smoke]
+    python benchmarks/bench_step.py --worlds apartment_textured apartment   # both apartments
 
 One step = render (TinyRenderer at ``render_size``²) + physics (12 substeps of 1/120 s) + vision
 (33², blur, fields) + encode L and R + novelty against the 25 stored codes. Each row times the
@@ -13,7 +14,9 @@ loop's own bookkeeping), p95 is over the steps of one run. The machine is shared
 every row is timed in ``repeats`` runs, interleaved with the other rows, and the table gives the
 median over runs of each column, with the range of the wall step over runs.
 
-A second table times the render alone at the paper route's poses with the world's bodies
+``--worlds`` times each world in the same run (default: the default world, the textured
+apartment). A second table times the flat apartment's render alone at the paper route's poses
+with its bodies
 created small first (the default, :func:`mbnav.sim.build.build`) and as listed, and checks that
 both give the same pixels.
 
@@ -32,6 +35,7 @@ import numpy as np
 import pybullet as p
 import torch
 
+from mbnav import DEFAULT_WORLD
 from mbnav.models import MushroomBody
 from mbnav.nav import Vision, get_route, run_trial, train
 from mbnav.nav.route import PAPER_ALPHA
@@ -189,6 +193,8 @@ def main() -> None:
     ap.add_argument("--render-sizes", type=int, nargs="+", default=[48, 64],
                     help="TinyRenderer sizes to compare (the default camera renders 48²)")
     ap.add_argument("--repeats", type=int, default=5, help="timed test runs per row")
+    ap.add_argument("--worlds", nargs="+", default=[DEFAULT_WORLD],
+                    help="worlds to time (e.g. apartment_textured apartment)")
     ap.add_argument("--smoke", action="store_true", help="tiny sizes: checks that it runs")
     a = ap.parse_args()
     if a.smoke:
@@ -200,19 +206,20 @@ def main() -> None:
           "interleaved runs (one thread); phases and 'step CPU' in this thread's CPU time, "
           f"'step wall' in wall time; load average {os.getloadavg()[0]:.1f} on "
           f"{os.cpu_count()} cores\n")
-    print("| render size | model | render | physics | vision | encode L+R | novelty | step CPU "
-          "| step wall | wall range | p95 wall | final distance (m) |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
-    for size in a.render_sizes:
-        with Simulation(0, render_size=size) as sim:
+    print("| world | render size | model | render | physics | vision | encode L+R | novelty "
+          "| step CPU | step wall | wall range | p95 wall | final distance (m) |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for world, size in ((w, s) for s in a.render_sizes for w in a.worlds):
+        with Simulation(0, render_size=size, world=world) as sim:
             training = train(sim, route, vision)
             for name, r in time_rows(sim, training, vision, _models(a.n_kc), a.repeats).items():
                 lo, hi = r["range"]
-                print(f"| {size} | {name} | " + " | ".join(f"{r[k]:.3f}" for k in PHASES)
+                print(f"| {world} | {size} | {name} | " + " | ".join(f"{r[k]:.3f}" for k in PHASES)
                       + f" | **{r['step_cpu']:.3f}** | {r['step']:.3f} | {lo:.2f}–{hi:.2f} "
                       f"| {r['p95']:.3f} "
                       f"| {r['final_distance']:.2f} |")
-    print("\nrender alone at the paper route's poses, CPU ms (median of 5 interleaved rounds)\n")
+    print("\nrender alone at the paper route's poses in the flat apartment (whose boxes are "
+          "bodies: the creation order matters), CPU ms (median of 5 interleaved rounds)\n")
     print("| render size | small first (default) | as listed | ratio | same pixels |")
     print("|---|---|---|---|---|")
     for size in a.render_sizes:
