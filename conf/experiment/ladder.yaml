@@ -5,8 +5,9 @@
 #   python -m mbnav.run -m experiment=ladder world=apartment_textured
 # The knob is noise.image: Gaussian noise of sd sigma grey levels added to every pixel of each
 # 48x48 render (clipped to [0, 255]), before the area resize to 33x33 and the 7x7 blur, which
-# average it: the sd left in a view is 5.1, 11.9 and about 18 grey levels at sigma = 64, 128
-# and 192 (measured in docs/ladder.md). 64 is a noisy small camera, 192 a very dark scene.
+# average it: the sd left in a view is 4.7, 11.7 and 16 grey levels at sigma = 64, 128 and 192,
+# and the clipping brightens the view by 2, 8 and 12 (docs/ladder.md). 64 is a noisy small
+# camera, 192 a very dark scene.
 defaults:
   - override /readout: memory
 

@@ -19,6 +19,7 @@ import math
 import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
+from matplotlib.ticker import NullFormatter
 
 from .performance import NKC, plot_success_vs
 from .stats import success_table
@@ -78,6 +79,9 @@ def plot_ladder(df: pd.DataFrame, knob: str = KNOB, unit: str = "grey levels") -
         part = df[df["model"] == model].copy()
         part["level"] = [f"{knob} = {v:>{width}g}" for v in part[knob]]  # sorts by value
         plot_success_vs(part, hue="level", ax=ax)
+        sizes = sorted(part[NKC].dropna().unique())
+        ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.set_xticks([float(v) for v in sizes], [f"{int(v):,}" for v in sizes], fontsize=7)
         for i, level in enumerate(levels):
             pm = flat[flat[knob] == level]
             if len(pm):
