@@ -156,9 +156,12 @@ def test_plan_route_passes_a_one_metre_doorway():
 @pytest.mark.parametrize("seed", range(5))
 def test_named_routes_plan_on_every_apartment_seed(seed):
     from mbnav.sim.apartment import apartment
+    from mbnav.sim.tussocks import TRAILS
 
     world = apartment(seed)
     for name, wp in P.WAYPOINT_ROUTES.items():
+        if name in TRAILS:  # the outdoor world's routes: tests/sim/test_tussocks.py
+            continue
         route = P.plan_route(world, wp, speed=0.4, name=name)
         poses = U.replay(route.start, route.commands, step=0.01)
         assert P.clearance_along(world, poses).min() > RADIUS, name
