@@ -166,7 +166,8 @@ def _parse(argv):
     ap.add_argument("--smoke", action="store_true",
                     help="tiny sizes: 3 views, 3 turns, 3 moves, 2 photos")
     a = ap.parse_args(argv)
-    from mbnav.nav import get_route
+    from mbnav.nav import ROUTES
+    from mbnav.nav.planner import WAYPOINT_ROUTES
     from mbnav.sim import make_world
 
     a.worlds = [w.strip() for w in a.worlds.split(",") if w.strip()]
@@ -183,7 +184,8 @@ def _parse(argv):
         a.seeds = [fence("world.seed", int(s), "--seeds") for s in seeds]
         for w in a.worlds:
             make_world(w, 0)
-        get_route(a.route)
+        if a.route not in ROUTES and a.route not in WAYPOINT_ROUTES:
+            raise fail("--route", a.route, f"one of {sorted({*ROUTES, *WAYPOINT_ROUTES})}")
     except ValueError as err:
         ap.error(str(err).splitlines()[0])
     if not a.worlds or not a.seeds:

@@ -324,15 +324,15 @@ def world_stats(world_name: str = DEFAULT_WORLD, world_seed: int = 0, route_name
     ``ridf_90`` (grey levels), ``tidf_0.1`` and ``tidf_0.5`` (:func:`at_distance` of ``tidf_mean``,
     grey levels).
     """
-    from mbnav.nav.route import get_route
+    from mbnav.fitness.routes import resolve_route
     from mbnav.nav.training import train
     from mbnav.nav.vision import Vision
     from mbnav.sim import Simulation
 
     vision = Vision() if vision is None else vision
-    route = get_route(route_name)
-    route = route if v_train is None else route.scaled(v_train)
     with Simulation(world_seed, world=world_name, world_options=world_options) as sim:
+        route = resolve_route(route_name, sim.world)  # scripted, or planned on this world
+        route = route if v_train is None else route.scaled(v_train)
         training = train(sim, route, vision, snapshot_interval, cache_dir)
         views, poses = training_views(training, vision, sim), training.snapshot_poses
         if n_views is not None:
