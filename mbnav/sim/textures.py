@@ -259,20 +259,17 @@ class Face:
     size: tuple[float, float]  # (u, v) in metres
 
 
-def box_faces(box, *, top=True, bottom=False, inward=False) -> list[Face]:
-    """The faces of ``box`` (sides, ``top``, ``bottom``); ``inward`` flips them to face inside.
+def box_faces(box, *, top=True, bottom=False) -> list[Face]:
+    """The faces of ``box``: its sides, and its ``top`` and ``bottom`` when asked.
 
     Side faces run u along the horizontal edge and v up. For the top and bottom, u runs along
     the longer horizontal edge (so wood grain and floor boards follow it)."""
     x0, x1, y0, y1, z0, z1 = box.xmin, box.xmax, box.ymin, box.ymax, box.zmin, box.zmax
-    mat = getattr(box, "material", "flat") or "flat"
+    mat = box.material
     out = []
 
     def add(corners, normal):
         c = [np.asarray(p, dtype=np.float64) for p in corners]
-        if inward:
-            c = [c[1], c[0], c[3], c[2]]
-            normal = tuple(-n for n in normal)
         su = float(np.linalg.norm(c[1] - c[0]))
         sv = float(np.linalg.norm(c[3] - c[0]))
         out.append(Face(box.name, mat, tuple(box.rgb), tuple(tuple(p) for p in c),
