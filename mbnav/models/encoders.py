@@ -87,6 +87,14 @@ class FlyHash(nn.Module):
         y = torch.from_numpy(y)
         return y[0] if was_1d else y
 
+    def packed_novelty(self, arr: np.ndarray, stored: np.ndarray
+                       ) -> tuple[np.ndarray, np.ndarray] | None:
+        """(packed codes (B, words) uint64, novelties (B,) float32) of validated pixels ``arr``:
+        the codes of :meth:`forward` packed as :func:`mbnav.models.distances.pack_bits` packs,
+        and their least Hamming distance to the packed codes ``stored`` (M, words) uint64, in
+        one compiled call; None where :meth:`forward` would not use the fused kernel."""
+        return self.projection.novelty(arr, self.k, self.priority.numpy(), stored)
+
     def reference_codes(self, arr: np.ndarray) -> np.ndarray:
         """(B, N_KC) bool codes of validated pixels ``arr`` (B, N_PN) by the plain path:
         embedding-bag sums, then :func:`mbnav.models.kwta.kwta`. The fused kernel that

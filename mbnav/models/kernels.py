@@ -16,6 +16,13 @@
 ``hamming`` is the popcount of XOR of packed codes (uint64 words), as
 :func:`mbnav.models.distances.hamming_packed` computes it in numpy.
 
+``flyhash_novelty`` is the closed loop's whole MB step in one call: pixels → packed codes →
+least Hamming distance to the stored packed codes. Its sums read W as one uint16 per CSR entry
+(the PN index, bit 15 marking a row's last entry) instead of an index and a row id, so a pass
+moves 2 bytes per entry instead of 8; its k-WTA (the same histogram rule) writes the winners
+straight into uint64 words in :func:`mbnav.models.distances.pack_bits`'s bit order, and the
+popcount and minimum follow without leaving the kernel.
+
 The kernels are compiled on first use and cached on disk (``cache=True``): a fresh process
 loads them in about a second instead of compiling them again.
 """
@@ -119,3 +126,103 @@ def _popcount(v):
     v = (v & np.uint64(0x3333333333333333)) + ((v >> np.uint64(2)) & np.uint64(0x3333333333333333))
     v = (v + (v >> np.uint64(4))) & np.uint64(0x0F0F0F0F0F0F0F0F)
     return np.int64((v * np.uint64(0x0101010101010101)) >> np.uint64(56))
+
+
+@njit(cache=True, nogil=True, boundscheck=False)
+def _pair_sums_flagged(x, b, code, fan, xp, last, a):
+    """a[0], a[1] = W·x[b], W·x[b + 1] from ``code`` (nnz,) uint16: the PN index of every CSR
+    entry, bit 15 set on the last entry of its row. One pass reads 2 bytes per entry (no row
+    ids); ``last[c]`` keeps the running total at the end of the c-th non-empty row. Returns
+    the largest activation of each image."""
+    two = b + 1 < x.shape[0]
+    for i in range(x.shape[1]):
+        v = np.uint64(x[b, i])
+        if two:
+            v |= np.uint64(x[b + 1, i]) << np.uint64(32)
+        xp[i] = v
+    s = np.uint64(0)
+    c = 0
+    for t in range(code.shape[0]):
+        v = code[t]
+        s += xp[v & 0x7FFF]
+        last[c] = s
+        c += v >> 15
+    prev = np.uint64(0)
+    c = 0
+    m0, m1 = 0, 0
+    for j in range(fan.shape[0]):
+        nz = fan[j] != 0
+        cur = last[c] if nz else prev
+        c += nz
+        d = cur - prev
+        prev = cur
+        lo, hi = np.int32(d & np.uint64(0xFFFFFFFF)), np.int32(d >> np.uint64(32))
+        a[0, j] = lo
+        a[1, j] = hi
+        m0 = max(m0, lo)
+        m1 = max(m1, hi)
+    return m0, m1
+
+
+@njit(cache=True, nogil=True, boundscheck=False)
+def _top_k_packed(row, m, k, priority, hist, tied, out):
+    """out (W,) uint64 = the k largest of ``row`` (int32 in [0, m], histogram ``hist``), ties
+    to the higher priority, packed as :func:`mbnav.models.distances.pack_bits` packs: bit i of
+    a word's 64 KCs at position i XOR 7, padding zero. ``tied`` (n,) int64 is scratch.
+    The k-WTA of :func:`_top_k`, written to packed words."""
+    n = row.shape[0]
+    t, above = m, 0
+    while above + hist[t] < k:
+        above += hist[t]
+        t -= 1
+    need, ties = k - above, hist[t]
+    pmin = np.int64(-1)  # below every priority: all ties win
+    if ties > need:
+        c = 0
+        for j in range(n):
+            if row[j] == t:
+                tied[c] = priority[j]
+                c += 1
+        part = tied[:ties]
+        part.sort()
+        pmin = part[ties - need]
+    for w in range(out.shape[0]):
+        word = np.uint64(0)
+        for i in range(min(64, n - 64 * w)):
+            j = 64 * w + i
+            v = row[j]
+            if v > t or (v == t and priority[j] >= pmin):
+                word |= np.uint64(1) << np.uint64(i ^ 7)
+        out[w] = word
+
+
+@njit(cache=True, nogil=True, boundscheck=False)
+def _histograms(a, m0, m1, hist):
+    """hist[r, :m_r + 1] = the histogram of a[r] (int32 in [0, m_r]), both rows in one pass."""
+    hist[0, : m0 + 1] = 0
+    hist[1, : m1 + 1] = 0
+    for j in range(a.shape[1]):
+        hist[0, a[0, j]] += 1
+        hist[1, a[1, j]] += 1
+
+
+@njit(cache=True, nogil=True, boundscheck=False)
+def flyhash_novelty(x, code, fan, k, priority, stored, xp, last, a, hist, tied, packed, nov):
+    """For uint8 x (B, N_PN): packed (B, W) uint64 = kWTA_k(W·x) packed as ``pack_bits`` packs,
+    nov (B,) float32 = min over the stored packed codes (M, W) of the Hamming distance
+    (``inf`` when M = 0). W is given as ``code`` (see :func:`_pair_sums_flagged`) and ``fan``;
+    xp, last, a, hist, tied are scratch (see :meth:`SparseBinaryProjection.novelty`)."""
+    for b in range(0, x.shape[0], 2):
+        m0, m1 = _pair_sums_flagged(x, b, code, fan, xp, last, a)
+        _histograms(a, m0, m1, hist)
+        for r in range(min(2, x.shape[0] - b)):
+            _top_k_packed(a[r], m0 if r == 0 else m1, k, priority, hist[r], tied,
+                          packed[b + r])
+    for b in range(x.shape[0]):
+        best = np.inf
+        for j in range(stored.shape[0]):
+            c = 0
+            for w in range(packed.shape[1]):
+                c += _popcount(packed[b, w] ^ stored[j, w])
+            best = min(best, c)
+        nov[b] = best

@@ -72,6 +72,7 @@ class StoredMemory(nn.Module):
         self.offsets = torch.zeros(0, dtype=torch.int64)
         self.width = torch.zeros((), dtype=torch.int64)
         self._cache: np.ndarray | None = None  # (M, words) uint64 or (M, n) float32
+        self._hamming: tuple | None = None  # (store, metric, packed items or None)
 
     @property
     def n(self) -> int | None:
@@ -140,6 +141,16 @@ class StoredMemory(nn.Module):
                 self._cache = self.store.numpy()
         return self._cache
 
+    def hamming_items(self) -> np.ndarray | None:
+        """The stored codes packed (M, words) uint64 when novelty is the Hamming distance
+        (binary codes, metric auto or hamming), else None (also before the first learn). Kept
+        until the next learn, reset or load, so a caller may poll it every step."""
+        memo = self._hamming
+        if memo is None or memo[0] is not self.store or memo[1] != self.metric:
+            ok = self.n_learned > 0 and self.resolved_metric == "hamming"
+            memo = self._hamming = (self.store, self.metric, self.items() if ok else None)
+        return memo[2]
+
     def _check_query(self, codes) -> tuple[np.ndarray, bool]:
         require_learned(self.n_learned)
         return as_codes(codes, self.n, binary=self.binary)
@@ -184,7 +195,7 @@ class StoredMemory(nn.Module):
         super()._load_from_state_dict(state_dict, prefix, *args, **kwargs)
         if self.compressed and self.codec == "none":
             raise fail("codec", "none", "the codec of the saved items (they are compressed)")
-        self._cache = None
+        self._cache = self._hamming = None
 
     def check_encoder(self, encoder) -> None:
         """Hamming distance needs binary codes (the Readout protocol)."""

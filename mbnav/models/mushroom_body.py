@@ -7,6 +7,12 @@ encoder's codes (``readout.check_encoder``) and gives its memory's entropy bound
     learn(x):   readout.learn(encoder(x))
     novelty(x): readout.novelty(encoder(x))
 
+For FlyHash with a Hamming stored memory and a few uint8 views (the closed loop's left/right
+pair), :meth:`MushroomBody.novelty` takes a fused path instead: one compiled call from the
+pixels to the packed codes and their least Hamming distance to the stored packed codes
+(:meth:`mbnav.models.encoders.FlyHash.packed_novelty`). Its novelties are bit-identical to the
+plain path's; ``fast_path=False`` keeps the plain path.
+
 Example:
     >>> import numpy as np
     >>> from mbnav.models import FlyHash, StoredMemory
@@ -22,6 +28,8 @@ from __future__ import annotations
 import torch
 from torch import nn
 
+from mbnav.models._validate import as_pixels
+from mbnav.models.memory import StoredMemory
 from mbnav.models.protocols import Encoder, Readout, check_encoder, check_readout, require_learned
 
 
@@ -32,12 +40,13 @@ class MushroomBody(nn.Module):
     encoder of the same width (``readout.n_kc == encoder.n_out``), Hamming distance binary codes.
     """
 
-    def __init__(self, encoder: Encoder, readout: Readout):
+    def __init__(self, encoder: Encoder, readout: Readout, fast_path: bool = True):
         super().__init__()
         check_encoder(encoder)
         check_readout(readout)
         readout.check_encoder(encoder)
         self.encoder, self.readout = encoder, readout
+        self.fast_path = bool(fast_path)
 
     def encode(self, x) -> torch.Tensor:
         """Codes of x (B, n_pn) or (n_pn,): bool (B, n_kc) for hashes, float32 for pixels."""
@@ -49,8 +58,27 @@ class MushroomBody(nn.Module):
 
     def novelty(self, x) -> torch.Tensor:
         """Novelty of the views x: (B,) float32 (0-d for a single 1-D view)."""
+        d = self._fused_novelty(x) if self.fast_path else None
+        if d is not None:
+            return d
         require_learned(self.readout.n_learned)
         return self.readout.novelty(self.encoder(x))
+
+    def _fused_novelty(self, x) -> torch.Tensor | None:
+        """The fused FlyHash + Hamming stored-memory novelty, or None where it does not apply
+        (nothing learned included: the plain path then raises)."""
+        enc, mem = self.encoder, self.readout
+        if not (hasattr(enc, "packed_novelty") and type(mem) is StoredMemory):
+            return None
+        items = mem.hamming_items()
+        if items is None or items.shape[1] != -(-enc.n_out // 64):
+            return None
+        arr, was_1d = as_pixels(x, enc.n_pn)
+        res = enc.packed_novelty(arr, items)
+        if res is None:
+            return None
+        d = torch.from_numpy(res[1])
+        return d[0] if was_1d else d
 
     def reset(self) -> None:
         """Forget what was learned (the encoder's W is fixed and kept)."""

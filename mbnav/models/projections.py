@@ -6,6 +6,8 @@ and held in registered buffers (never Parameters). Same seed → bit-identical W
 
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 import torch
 import torch.nn.functional as F
@@ -66,11 +68,18 @@ class SparseBinaryProjection(nn.Module):
         self.register_buffer("indptr", torch.from_numpy(indptr))
         self.register_buffer("indices", torch.from_numpy(indices))
         self._rows_cache: tuple | None = None
+        self._step_cache: tuple | None = None
+        self._step_lock = threading.Lock()
 
     def __getstate__(self) -> dict:
         state = self.__dict__.copy()
-        state["_rows_cache"] = None  # derived arrays: rebuilt on use, never pickled
+        state["_rows_cache"] = state["_step_cache"] = None  # derived: rebuilt on use
+        del state["_step_lock"]
         return state
+
+    def __setstate__(self, state: dict) -> None:
+        super().__setstate__(state)
+        self._step_lock = threading.Lock()
 
     @property
     def fan_in(self) -> torch.Tensor:
@@ -110,6 +119,45 @@ class SparseBinaryProjection(nn.Module):
         kernels.flyhash_codes(np.ascontiguousarray(x), *self.kernel_arrays(), k,
                               np.ascontiguousarray(priority, dtype=np.int32), out)
         return out
+
+    def _step_arrays(self) -> tuple:
+        """(code, fan, scratch) for :func:`mbnav.models.kernels.flyhash_novelty`, built once per
+        set of buffers: code (nnz,) uint16 = PN index | 2**15 on each row's last entry; scratch
+        = xp (N_PN,) uint64, last (N_KC + 1,) uint64, a (2, N_KC) int32, hist
+        (2, 255·max fan-in + 1) int32, tied (N_KC,) int64."""
+        ptr, ind = self.indptr, self.indices
+        key = (ptr, ind, ptr._version, ind._version)
+        old = self._step_cache
+        if (old is None or old[0][0] is not ptr or old[0][1] is not ind
+                or old[0][2:] != key[2:]):
+            _, indices, fan = self.kernel_arrays()
+            code = indices.astype(np.uint16)
+            code[np.cumsum(fan.astype(np.int64))[fan > 0] - 1] |= np.uint16(1 << 15)
+            n = self.n_kc
+            scratch = (np.empty(self.n_pn, np.uint64), np.empty(n + 1, np.uint64),
+                       np.empty((2, n), np.int32),
+                       np.empty((2, 255 * int(fan.max(initial=0)) + 1), np.int32),
+                       np.empty(n, np.int64))
+            self._step_cache = (key, code, fan, scratch)
+        return self._step_cache[1:]
+
+    def novelty(self, x: np.ndarray, k: int, priority: np.ndarray, stored: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray] | None:
+        """(packed codes (B, ⌈N_KC/64⌉) uint64, novelties (B,) float32) of a few uint8 inputs
+        ``x`` (B, N_PN): kWTA_k(W·x) packed as :func:`mbnav.models.distances.pack_bits` packs,
+        and the least Hamming distance to the packed ``stored`` codes (M, words) uint64, in one
+        compiled call (:func:`mbnav.models.kernels.flyhash_novelty`) on scratch buffers kept
+        between calls. None when :meth:`codes` would be, or N_PN > 2**15."""
+        if not self._small(x) or self.n_pn > 1 << 15:
+            return None
+        words = -(-self.n_kc // 64)
+        packed = np.empty((x.shape[0], words), np.uint64)
+        nov = np.empty(x.shape[0], np.float32)
+        code, fan, scratch = self._step_arrays()
+        with self._step_lock:  # the scratch is shared; the kernel releases the GIL
+            kernels.flyhash_novelty(np.ascontiguousarray(x), code, fan, k, priority, stored,
+                                    *scratch, packed, nov)
+        return packed, nov
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         """x (B, N_PN) float32 → a (B, N_KC) float32, by embedding-bag sums."""

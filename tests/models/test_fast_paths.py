@@ -1,4 +1,8 @@
-"""The compiled closed-loop path gives the same bits as the plain path and a naive reference.
+"""The compiled closed-loop paths give the same bits as the plain path and a naive reference.
+
+The closed loop's MB step (``MushroomBody.novelty`` of a FlyHash + Hamming stored memory on a few
+uint8 views) is one fused call from pixels to packed codes and novelties; ``fast_path=False``
+keeps the plain path (encoder, then readout), which every test here compares it with.
 
 Naive reference, as the paper's method reads: a dense float64 weight matrix product, a full sort
 for k-WTA (ties to the higher priority), Hamming distance as the count of differing bits of
@@ -11,6 +15,7 @@ import torch
 
 from mbnav.models import LSH, FlyHash, MushroomBody, PerfectMemory, StoredMemory
 from mbnav.models.distances import hamming_packed, pack_bits
+from mbnav.run import CONF_DIR, build_model
 
 N_PN = 726
 
@@ -65,8 +70,9 @@ def test_codes_and_novelties_are_bit_identical(name, n_kc):
     enc = ENCODERS[name](n_kc)
     rng = np.random.default_rng(n_kc)
     stored = rng.integers(0, 256, (25, N_PN), dtype=np.uint8)
-    mb = MushroomBody(enc, StoredMemory())
+    mb, plain = MushroomBody(enc, StoredMemory()), MushroomBody(enc, StoredMemory(), False)
     mb.learn(stored)
+    plain.learn(stored)
     stored_codes = naive_codes(enc, stored)
     for x in _inputs(n_kc):
         codes = enc(x).numpy()
@@ -75,9 +81,15 @@ def test_codes_and_novelties_are_bit_identical(name, n_kc):
         if isinstance(enc, FlyHash):  # the plain (embedding-bag + numpy k-WTA) path too
             np.testing.assert_array_equal(enc.reference_codes(x), expected)
             assert (codes.sum(axis=1) == enc.k).all()
+            packed, fused = enc.packed_novelty(x, mb.readout.items())  # the fused call
+            np.testing.assert_array_equal(packed, pack_bits(expected))
+            np.testing.assert_array_equal(fused, naive_novelty(stored_codes, expected))
         d = mb.novelty(x).numpy()
         np.testing.assert_array_equal(d, naive_novelty(stored_codes, expected))
+        np.testing.assert_array_equal(plain.novelty(x).numpy(), d)
+        assert mb.novelty(x).dtype == plain.novelty(x).dtype == torch.float32
         np.testing.assert_array_equal(mb.novelty(torch.from_numpy(x[0])).numpy(), d[0])
+        assert mb.novelty(x[0]).shape == plain.novelty(x[0]).shape == ()
 
 
 def test_fused_kernel_agrees_with_the_plain_path_on_many_random_inputs():
@@ -86,9 +98,16 @@ def test_fused_kernel_agrees_with_the_plain_path_on_many_random_inputs():
     rng = np.random.default_rng(5)
     for kappa, fan_in in ((0.05, 10.0), (0.1, 3.0), (0.5, 300.0)):
         enc = FlyHash(N_PN, 3000, kappa=kappa, fan_in=fan_in, seed=int(fan_in))
+        stored = rng.integers(0, 256, (25, N_PN), dtype=np.uint8)
+        stored_packed = pack_bits(enc.reference_codes(stored))
         for _ in range(20):
             x = rng.integers(0, rng.integers(1, 257), (2, N_PN), dtype=np.uint8)
-            np.testing.assert_array_equal(enc(x).numpy(), enc.reference_codes(x))
+            reference = enc.reference_codes(x)
+            np.testing.assert_array_equal(enc(x).numpy(), reference)
+            packed, d = enc.packed_novelty(x, stored_packed)
+            np.testing.assert_array_equal(packed, pack_bits(reference))
+            np.testing.assert_array_equal(
+                d, hamming_packed(pack_bits(reference), stored_packed).min(axis=1))
             np.testing.assert_array_equal(enc.projection.integer_sums(x),
                                           enc.activations(x.astype(np.float32)).numpy())
 
@@ -99,3 +118,73 @@ def test_packed_hamming_equals_counting_unpacked_bits():
         q, m = rng.random((3, n)) < 0.3, rng.random((7, n)) < 0.5
         expected = (q[:, None, :] != m[None, :, :]).sum(axis=2).astype(np.float64)
         np.testing.assert_array_equal(hamming_packed(pack_bits(q), pack_bits(m)), expected)
+
+
+def _pair(seed: int, n: int = 2) -> np.ndarray:
+    return np.random.default_rng(seed).integers(0, 256, (n, N_PN), dtype=np.uint8)
+
+
+@pytest.mark.parametrize("readout", [
+    lambda: StoredMemory(), lambda: StoredMemory(metric="hamming"),
+    lambda: StoredMemory(codec="exact_k"), lambda: StoredMemory(metric="l1"),
+    lambda: StoredMemory(metric="cosine")])
+def test_fused_novelty_equals_the_plain_path_for_every_stored_memory(readout):
+    """Hamming memories (with or without a codec) take the fused call; other metrics fall back
+    to the plain path; every one agrees with ``fast_path=False``, through learn and reset."""
+    enc = FlyHash(N_PN, 2000, kappa=0.05, seed=3)
+    fast, plain = MushroomBody(enc, readout()), MushroomBody(enc, readout(), fast_path=False)
+    hamming = fast.readout.metric in ("auto", "hamming")
+    for mb in (fast, plain):
+        with pytest.raises(ValueError):
+            mb.novelty(_pair(0))
+    for step in range(3):  # novelty after each learn sees the newly stored codes
+        for mb in (fast, plain):
+            mb.learn(_pair(step, 5))
+        assert (fast._fused_novelty(_pair(9)) is not None) == hamming
+        for x in (_pair(9), _pair(step, 5), _pair(10, 1), _pair(11, 12)):  # 12: plain path
+            np.testing.assert_array_equal(fast.novelty(x).numpy(), plain.novelty(x).numpy())
+    for mb in (fast, plain):
+        mb.reset()
+        with pytest.raises(ValueError):
+            mb.novelty(_pair(0))
+
+
+def test_fused_novelty_after_loading_a_state_dict():
+    enc = FlyHash(N_PN, 2000, kappa=0.1, seed=4)
+    src, dst = MushroomBody(enc, StoredMemory()), MushroomBody(enc, StoredMemory())
+    src.learn(_pair(1, 6))
+    dst.learn(_pair(2, 3))
+    dst.novelty(_pair(3))  # caches the old store
+    dst.load_state_dict(src.state_dict())
+    np.testing.assert_array_equal(dst.novelty(_pair(3)).numpy(), src.novelty(_pair(3)).numpy())
+    plain = MushroomBody(enc, StoredMemory(), fast_path=False)
+    plain.load_state_dict(src.state_dict())
+    np.testing.assert_array_equal(dst.novelty(_pair(3)).numpy(), plain.novelty(_pair(3)).numpy())
+
+
+def test_the_app_model_takes_the_fused_path_for_the_left_right_pair():
+    """``build_model`` of the default config (FlyHash, stored memory), as the closed loop calls it
+    (``novelty`` of a uint8 (2, N_PN) batch): the fused call serves it."""
+    from hydra import compose, initialize_config_dir
+
+    with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
+        cfg = compose("config", overrides=["encoder.n_kc=2000"])
+    model = build_model(cfg, n_pn=N_PN, seed=0)
+    model.learn(_pair(1, 25))
+    assert model.fast_path and model._fused_novelty(_pair(2)) is not None
+    plain = MushroomBody(model.encoder, StoredMemory(), fast_path=False)
+    plain.learn(_pair(1, 25))
+    np.testing.assert_array_equal(model.novelty(_pair(2)).numpy(), plain.novelty(_pair(2)).numpy())
+
+
+def test_fused_path_survives_pickling_and_deep_copies():
+    """Workers receive models pickled; the kernel's scratch and lock are rebuilt, not shipped."""
+    import copy
+    import pickle
+
+    mb = MushroomBody(FlyHash(N_PN, 2000, kappa=0.05, seed=6), StoredMemory())
+    mb.learn(_pair(1, 4))
+    d = mb.novelty(_pair(2)).numpy()
+    for other in (pickle.loads(pickle.dumps(mb)), copy.deepcopy(mb)):
+        assert other._fused_novelty(_pair(2)) is not None
+        np.testing.assert_array_equal(other.novelty(_pair(2)).numpy(), d)
