@@ -3,21 +3,25 @@
     python benchmarks/bench_mb.py [--n-kc 32000] [--kappa 0.05] [--repeats 9] [--number 20]
 
 The MB step of the closed loop: encode the left and right fields (a uint8 batch of 2 views of
-726 pixels) and compute their novelty against 25 stored views. Four ways, timed interleaved in
+726 pixels) and compute their novelty against 25 stored views. Five ways, timed interleaved in
 one run on one thread:
 
 * naive: the paper's method as it reads, written in this file: a dense float32 weight matrix
   product, k-WTA by a full ``np.argsort`` (of the keys a·N_KC + priority, so ties go to the
   higher priority), Hamming novelty as the count of differing bits of unpacked bool codes
   (Euclidean on the pixels for perfect memory);
-* package: ``MushroomBody.novelty`` (the compiled kernel of mbnav.models.kernels);
+* package: ``MushroomBody.novelty``, the closed loop's call: for FlyHash one fused compiled
+  call from pixels to packed codes and novelties (``flyhash_novelty`` of mbnav.models.kernels);
+* plain: ``MushroomBody(..., fast_path=False).novelty``: the encoder's compiled codes kernel,
+  then the stored memory's packing and popcount (the package's step before the fused call);
 * previous: the package's path before the compiled kernel (a float64 sparse mat-vec of two
   packed images, numpy k-WTA and numpy popcount), written here;
 * LSH: the same step with the LSH encoder at equal N_KC.
 
-The naive step's codes and novelties are checked equal to the package's first. Each value is
-the median over ``repeats`` interleaved rounds of the mean of ``number`` calls, as wall time
-and as this thread's CPU time (which leaves out waiting for a core on a shared machine).
+The naive step's codes and novelties are checked equal to the package's (fused and plain)
+first. Each value is the median over ``repeats`` interleaved rounds of the mean of ``number``
+calls, as wall time and as this thread's CPU time (which leaves out waiting for a core on a
+shared machine).
 """
 
 from __future__ import annotations
@@ -117,6 +121,7 @@ def setup(n_kc: int, kappa: float, seed: int = 0) -> tuple[dict, dict]:
     fh, lsh = FlyHash(N_PN, n_kc, kappa=kappa, seed=seed), LSH(N_PN, n_kc, seed=seed)
     mbs = {name: MushroomBody(enc, StoredMemory())
            for name, enc in (("flyhash", fh), ("lsh", lsh), ("perfect", PerfectMemory(N_PN)))}
+    mbs["plain"] = MushroomBody(fh, StoredMemory(), fast_path=False)
     for mb in mbs.values():
         mb.learn(views)
     naive, previous = NaiveFlyHash(fh), PreviousFlyHash(fh)
@@ -131,12 +136,16 @@ def setup(n_kc: int, kappa: float, seed: int = 0) -> tuple[dict, dict]:
         "FlyHash encode": lambda: fh(x),
         "LSH encode": lambda: lsh(x),
         "FlyHash step": lambda: mbs["flyhash"].novelty(x),
+        "FlyHash step, plain path": lambda: mbs["plain"].novelty(x),
         "LSH step": lambda: mbs["lsh"].novelty(x),
         "perfect-memory step": lambda: mbs["perfect"].novelty(x),
     }
     checks = {
         "codes": np.array_equal(naive(x), fh(x).numpy()),
         "novelty": np.array_equal(naive_hamming(naive(x), stored), fns["FlyHash step"]().numpy()),
+        "plain": np.array_equal(fns["FlyHash step, plain path"]().numpy(),
+                                fns["FlyHash step"]().numpy()),
+        "fused": mbs["flyhash"]._fused_novelty(x) is not None,
         "previous": np.array_equal(previous(x), fh(x).numpy()),
         "perfect": np.array_equal(naive_euclidean(x, views), fns["perfect-memory step"]().numpy()),
     }
@@ -166,13 +175,15 @@ def main(argv=None) -> dict:
     print("|---|---|---|")
     for name, (wall, cpu) in t.items():
         print(f"| {name} | {wall:.1f} | {cpu:.1f} |")
-    print("\nnaive and package give identical codes and novelties: yes\n")
+    print("\nnaive, plain path and package (fused call) give identical codes and novelties: "
+          "yes\n")
     ratios = {
         "MB step: naive / package (target >= 100x)": ("naive step", "FlyHash step", 100),
         "encode: naive / package": ("naive encode", "FlyHash encode", None),
+        "MB step: plain path / package": ("FlyHash step, plain path", "FlyHash step", None),
         "MB step: previous path / package": ("previous step", "FlyHash step", None),
         "encode: LSH / FlyHash (target >= 10x)": ("LSH encode", "FlyHash encode", 10),
-        "step: LSH / FlyHash": ("LSH step", "FlyHash step", None),
+        "MB step: LSH / FlyHash (target >= 10x)": ("LSH step", "FlyHash step", 10),
     }
     out = {"times": t}
     for label, (num, den, target) in ratios.items():
