@@ -129,7 +129,7 @@ def _popcount(v):
 
 
 @njit(cache=True, nogil=True, boundscheck=False)
-def _pair_sums_flagged(x, b, code, fan, xp, last, a):
+def _pair_sums_flagged(x, b, code, nonempty, xp, last, a):
     """a[0], a[1] = W·x[b], W·x[b + 1] from ``code`` (nnz,) uint16: the PN index of every CSR
     entry, bit 15 set on the last entry of its row. One pass reads 2 bytes per entry (no row
     ids); ``last[c]`` keeps the running total at the end of the c-th non-empty row. Returns
@@ -140,18 +140,19 @@ def _pair_sums_flagged(x, b, code, fan, xp, last, a):
         if two:
             v |= np.uint64(x[b + 1, i]) << np.uint64(32)
         xp[i] = v
+        xp[i + 32768] = v  # the same pixel under a flagged index: no mask in the loop below
     s = np.uint64(0)
     c = 0
     for t in range(code.shape[0]):
         v = code[t]
-        s += xp[v & 0x7FFF]
+        s += xp[v]
         last[c] = s
         c += v >> 15
     prev = np.uint64(0)
     c = 0
     m0, m1 = 0, 0
-    for j in range(fan.shape[0]):
-        nz = fan[j] != 0
+    for j in range(nonempty.shape[0]):
+        nz = nonempty[j]
         cur = last[c] if nz else prev
         c += nz
         d = cur - prev
@@ -207,13 +208,13 @@ def _histograms(a, m0, m1, hist):
 
 
 @njit(cache=True, nogil=True, boundscheck=False)
-def flyhash_novelty(x, code, fan, k, priority, stored, xp, last, a, hist, tied, packed, nov):
+def flyhash_novelty(x, code, nonempty, k, priority, stored, xp, last, a, hist, tied, packed, nov):
     """For uint8 x (B, N_PN): packed (B, W) uint64 = kWTA_k(W·x) packed as ``pack_bits`` packs,
     nov (B,) float32 = min over the stored packed codes (M, W) of the Hamming distance
-    (``inf`` when M = 0). W is given as ``code`` (see :func:`_pair_sums_flagged`) and ``fan``;
+    (``inf`` when M = 0). W is ``code`` (see :func:`_pair_sums_flagged`) and ``nonempty``;
     xp, last, a, hist, tied are scratch (see :meth:`SparseBinaryProjection.novelty`)."""
     for b in range(0, x.shape[0], 2):
-        m0, m1 = _pair_sums_flagged(x, b, code, fan, xp, last, a)
+        m0, m1 = _pair_sums_flagged(x, b, code, nonempty, xp, last, a)
         _histograms(a, m0, m1, hist)
         for r in range(min(2, x.shape[0] - b)):
             _top_k_packed(a[r], m0 if r == 0 else m1, k, priority, hist[r], tied,

@@ -121,10 +121,11 @@ class SparseBinaryProjection(nn.Module):
         return out
 
     def _step_arrays(self) -> tuple:
-        """(code, fan, scratch) for :func:`mbnav.models.kernels.flyhash_novelty`, built once per
-        set of buffers: code (nnz,) uint16 = PN index | 2**15 on each row's last entry; scratch
-        = xp (N_PN,) uint64, last (N_KC + 1,) uint64, a (2, N_KC) int32, hist
-        (2, 255·max fan-in + 1) int32, tied (N_KC,) int64."""
+        """(code, nonempty, scratch) for :func:`mbnav.models.kernels.flyhash_novelty`, built once
+        per set of buffers: code (nnz,) uint16 = PN index | 2**15 on each row's last entry,
+        nonempty (N_KC,) uint8 = fan-in > 0; scratch = xp (2**15 + N_PN,) uint64, last
+        (N_KC + 1,) uint64, a (2, N_KC) int16 (int32 when 255·max fan-in ≥ 2**15), hist
+        (2, 255·max fan-in + 1) int32, tied (N_KC,) int64. Small, to stay in cache."""
         ptr, ind = self.indptr, self.indices
         key = (ptr, ind, ptr._version, ind._version)
         old = self._step_cache
@@ -133,12 +134,11 @@ class SparseBinaryProjection(nn.Module):
             _, indices, fan = self.kernel_arrays()
             code = indices.astype(np.uint16)
             code[np.cumsum(fan.astype(np.int64))[fan > 0] - 1] |= np.uint16(1 << 15)
-            n = self.n_kc
-            scratch = (np.empty(self.n_pn, np.uint64), np.empty(n + 1, np.uint64),
-                       np.empty((2, n), np.int32),
-                       np.empty((2, 255 * int(fan.max(initial=0)) + 1), np.int32),
-                       np.empty(n, np.int64))
-            self._step_cache = (key, code, fan, scratch)
+            n, top = self.n_kc, 255 * int(fan.max(initial=0))  # top: the largest activation
+            scratch = (np.empty(2**15 + self.n_pn, np.uint64), np.empty(n + 1, np.uint64),
+                       np.empty((2, n), np.int16 if top < 2**15 else np.int32),
+                       np.empty((2, top + 1), np.int32), np.empty(n, np.int64))
+            self._step_cache = (key, code, (fan > 0).astype(np.uint8), scratch)
         return self._step_cache[1:]
 
     def novelty(self, x: np.ndarray, k: int, priority: np.ndarray, stored: np.ndarray
@@ -153,9 +153,9 @@ class SparseBinaryProjection(nn.Module):
         words = -(-self.n_kc // 64)
         packed = np.empty((x.shape[0], words), np.uint64)
         nov = np.empty(x.shape[0], np.float32)
-        code, fan, scratch = self._step_arrays()
+        code, nonempty, scratch = self._step_arrays()
         with self._step_lock:  # the scratch is shared; the kernel releases the GIL
-            kernels.flyhash_novelty(np.ascontiguousarray(x), code, fan, k, priority, stored,
+            kernels.flyhash_novelty(np.ascontiguousarray(x), code, nonempty, k, priority, stored,
                                     *scratch, packed, nov)
         return packed, nov
 
