@@ -16,6 +16,14 @@ With ``grids`` empty it expands like the basic sweeper. Before launching, every 
 is composed and range-checked (:func:`mbnav.config.validate`), so a bad value in one job stops
 the sweep before any job runs.
 
+``order``: ``given`` launches the jobs in the order above; ``longest_first`` (the default of
+``conf/hydra/sweeper/grids.yaml``) launches them by decreasing :func:`estimated_cost`, ties in
+the given order. Hydra's joblib launcher starts the jobs in the order it receives them, as
+workers free up, so the longest jobs (LSH at large N_KC) no longer start last and leave the
+other cores idle at the end. Only the start order and ``hydra.job.num`` change: each job's
+folder is named by its overrides (``hydra.sweep.subdir``), so results and resuming a sweep into
+its folder are as before.
+
 Hydra's plugin scan re-executes the modules it finds, ``basic_sweeper`` included, so import this
 class only after ``hydra.core.plugins.Plugins.instance()`` has run (Hydra does so itself).
 """
@@ -27,6 +35,31 @@ from collections.abc import Mapping, Sequence
 from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.core.override_parser.types import Override
+from omegaconf import DictConfig
+
+ORDERS = ("given", "longest_first")
+
+# Per closed-loop step, from docs/speed.md (one core): rendering, physics, vision and novelty
+# take ~2.2 ms whatever the model; encoding adds ~0.38 ns per multiply-add of LSH's dense W
+# (N_PN·N_KC) and ~1 ns per connection of FlyHash's sparse W (fan_in·N_KC; the fused step).
+STEP_MS, LSH_MS_PER_MAC, FLYHASH_MS_PER_CONNECTION = 2.2, 0.38e-6, 1.0e-6
+
+
+def estimated_cost(cfg: DictConfig) -> float:
+    """A job's expected run time up to a common factor (the steps per trial, taken as equal):
+    trials·(STEP_MS + encode ms per step), the encoding ∝ N_PN·N_KC for LSH, fan_in·N_KC for
+    FlyHash, 0 for other encoders. Only its order across the jobs matters."""
+    enc = cfg.encoder
+    name = str(enc.get("_target_", "")).rsplit(".", 1)[-1]
+    n_kc = float(enc.get("n_kc", 0) or 0)
+    if name == "LSH":
+        n_pn = float(cfg.vision.size) * float(cfg.vision.field_width)
+        encode = LSH_MS_PER_MAC * n_pn * n_kc
+    elif name == "FlyHash":
+        encode = FLYHASH_MS_PER_CONNECTION * float(enc.fan_in) * n_kc
+    else:
+        encode = 0.0
+    return float(cfg.trials) * (STEP_MS + encode)
 
 
 class GridsSweeper(BasicSweeper):
@@ -38,15 +71,31 @@ class GridsSweeper(BasicSweeper):
 
     def __init__(self, max_batch_size: int | None = None,
                  params: Mapping[str, str] | None = None,
-                 grids: Sequence[Mapping[str, object]] | None = None) -> None:
+                 grids: Sequence[Mapping[str, object]] | None = None,
+                 order: str = "given") -> None:
         super().__init__(max_batch_size=max_batch_size, params=dict(params or {}))
         self.grids = [dict(g) for g in (grids or [])]
+        if order not in ORDERS:
+            raise ValueError(f"hydra.sweeper.order={order!r} is invalid: must be one of "
+                             f"{', '.join(ORDERS)}")
+        self.order = order
+        self._composed: dict[tuple[str, ...], DictConfig] = {}
 
     def split_arguments(self, overrides: list[Override],
                         max_batch_size: int | None) -> list[list[list[str]]]:
-        """Jobs of every grid (each merged with ``overrides``), deduplicated, in batches."""
+        """Jobs of every grid (each merged with ``overrides``), deduplicated, in ``order``, in
+        batches."""
+        jobs = self._jobs(overrides)
+        if self.order == "longest_first":
+            jobs = sorted(jobs, key=lambda job: -estimated_cost(self._config_of(job)))  # stable
+        if max_batch_size is None:
+            return [jobs]
+        return list(BasicSweeper.split_overrides_to_chunks(jobs, max_batch_size))
+
+    def _jobs(self, overrides: list[Override]) -> list[list[str]]:
         if not self.grids:
-            return BasicSweeper.split_arguments(overrides, max_batch_size)
+            return [job for batch in BasicSweeper.split_arguments(overrides, None)
+                    for job in batch]
         parser = OverridesParser.create()
         given = {o.get_key_element(): o for o in overrides}
         named = {str(k) for grid in self.grids for k in grid}
@@ -61,17 +110,27 @@ class GridsSweeper(BasicSweeper):
                     if tuple(job) not in seen:
                         seen.add(tuple(job))
                         jobs.append(job)
-        if max_batch_size is None:
-            return [jobs]
-        return list(BasicSweeper.split_overrides_to_chunks(jobs, max_batch_size))
+        return jobs
+
+    def _config_of(self, overrides: Sequence[str]) -> DictConfig:
+        """The job's composed and range-checked config (composed once per sweep)."""
+        from mbnav.config import validate
+
+        key = tuple(overrides)
+        if key not in self._composed:
+            if self.hydra_context is None:
+                raise RuntimeError("hydra.sweeper.order=longest_first composes every job's "
+                                   "config: call setup() first (Hydra does)")
+            cfg = self.hydra_context.config_loader.load_sweep_config(
+                master_config=self.config, sweep_overrides=list(overrides))
+            validate(cfg)
+            self._composed[key] = cfg
+        return self._composed[key]
 
     def validate_batch_is_legal(self, batch: Sequence[Sequence[str]]) -> None:
         """Compose every job of ``batch`` and check its ranges before any job starts."""
-        from mbnav.config import validate
-
         for overrides in batch:
-            validate(self.hydra_context.config_loader.load_sweep_config(
-                master_config=self.config, sweep_overrides=list(overrides)))
+            self._config_of(overrides)
 
 
 def _sweep_string(value: object) -> str:
