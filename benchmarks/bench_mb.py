@@ -145,7 +145,7 @@ def setup(n_kc: int, kappa: float, seed: int = 0) -> tuple[dict, dict]:
         "novelty": np.array_equal(naive_hamming(naive(x), stored), fns["FlyHash step"]().numpy()),
         "plain": np.array_equal(fns["FlyHash step, plain path"]().numpy(),
                                 fns["FlyHash step"]().numpy()),
-        "fused": mbs["flyhash"]._fused_novelty(x) is not None,
+        "fused": mbs["flyhash"].fused_novelty(x) is not None,
         "previous": np.array_equal(previous(x), fh(x).numpy()),
         "perfect": np.array_equal(naive_euclidean(x, views), fns["perfect-memory step"]().numpy()),
     }

@@ -166,34 +166,41 @@ def _pair_sums_flagged(x, b, code, nonempty, xp, last, a):
 
 
 @njit(cache=True, nogil=True, boundscheck=False)
-def _top_k_packed(row, m, k, priority, hist, tied, out):
-    """out (W,) uint64 = the k largest of ``row`` (int32 in [0, m], histogram ``hist``), ties
-    to the higher priority, packed as :func:`mbnav.models.distances.pack_bits` packs: bit i of
-    a word's 64 KCs at position i XOR 7, padding zero. ``tied`` (n,) int64 is scratch.
-    The k-WTA of :func:`_top_k`, written to packed words."""
+def _top_k_packed(row, m, k, priority, hist, tied, mask, out):
+    """out (W,) uint64 = the k largest of ``row`` (int in [0, m], histogram ``hist``), ties to
+    the higher priority, packed as :func:`mbnav.models.distances.pack_bits` packs: KC i of a
+    word's 64 at bit i XOR 7, padding zero. The k-WTA rule of :func:`_top_k`.
+
+    The winners go to ``mask`` (W·64,) uint8 (0/1, its tail past n stays 0) in one compare
+    pass; when the KCs tied at the threshold t outnumber the places left, a second pass
+    collects them (few) and the highest priorities win. Each 8 mask bytes then become one code
+    byte by one multiply: (b₀ + 2⁸b₁ + ... + 2⁵⁶b₇)·0x8040201008040201 >> 56 = Σ bᵢ·2^(7−i).
+    ``tied`` (n,) int64 is scratch."""
     n = row.shape[0]
     t, above = m, 0
     while above + hist[t] < k:
         above += hist[t]
         t -= 1
     need, ties = k - above, hist[t]
-    pmin = np.int64(-1)  # below every priority: all ties win
+    cut = t if ties > need else t - 1  # all ties win: a > t - 1
+    for j in range(n):
+        mask[j] = row[j] > cut
     if ties > need:
         c = 0
         for j in range(n):
             if row[j] == t:
-                tied[c] = priority[j]
+                tied[c] = np.int64(priority[j]) * n + j  # distinct; sorts by priority
                 c += 1
-        part = tied[:ties]
+        part = tied[:c]
         part.sort()
-        pmin = part[ties - need]
+        for q in range(c - need, c):
+            mask[part[q] % n] = 1
+    u = mask.view(np.uint64)
+    magic = np.uint64(0x8040201008040201)
     for w in range(out.shape[0]):
         word = np.uint64(0)
-        for i in range(min(64, n - 64 * w)):
-            j = 64 * w + i
-            v = row[j]
-            if v > t or (v == t and priority[j] >= pmin):
-                word |= np.uint64(1) << np.uint64(i ^ 7)
+        for b in range(8):
+            word |= ((u[8 * w + b] * magic) >> np.uint64(56)) << np.uint64(8 * b)
         out[w] = word
 
 
@@ -208,16 +215,17 @@ def _histograms(a, m0, m1, hist):
 
 
 @njit(cache=True, nogil=True, boundscheck=False)
-def flyhash_novelty(x, code, nonempty, k, priority, stored, xp, last, a, hist, tied, packed, nov):
+def flyhash_novelty(x, code, nonempty, k, priority, stored, xp, last, a, hist, tied, mask, packed,
+                    nov):
     """For uint8 x (B, N_PN): packed (B, W) uint64 = kWTA_k(W·x) packed as ``pack_bits`` packs,
     nov (B,) float32 = min over the stored packed codes (M, W) of the Hamming distance
     (``inf`` when M = 0). W is ``code`` (see :func:`_pair_sums_flagged`) and ``nonempty``;
-    xp, last, a, hist, tied are scratch (see :meth:`SparseBinaryProjection.novelty`)."""
+    xp, last, a, hist, tied, mask are scratch (see :meth:`SparseBinaryProjection.novelty`)."""
     for b in range(0, x.shape[0], 2):
         m0, m1 = _pair_sums_flagged(x, b, code, nonempty, xp, last, a)
         _histograms(a, m0, m1, hist)
         for r in range(min(2, x.shape[0] - b)):
-            _top_k_packed(a[r], m0 if r == 0 else m1, k, priority, hist[r], tied,
+            _top_k_packed(a[r], m0 if r == 0 else m1, k, priority, hist[r], tied, mask,
                           packed[b + r])
     for b in range(x.shape[0]):
         best = np.inf

@@ -58,13 +58,13 @@ class MushroomBody(nn.Module):
 
     def novelty(self, x) -> torch.Tensor:
         """Novelty of the views x: (B,) float32 (0-d for a single 1-D view)."""
-        d = self._fused_novelty(x) if self.fast_path else None
+        d = self.fused_novelty(x) if self.fast_path else None
         if d is not None:
             return d
         require_learned(self.readout.n_learned)
         return self.readout.novelty(self.encoder(x))
 
-    def _fused_novelty(self, x) -> torch.Tensor | None:
+    def fused_novelty(self, x) -> torch.Tensor | None:
         """The fused FlyHash + Hamming stored-memory novelty, or None where it does not apply
         (nothing learned included: the plain path then raises)."""
         enc, mem = self.encoder, self.readout

@@ -125,7 +125,8 @@ class SparseBinaryProjection(nn.Module):
         per set of buffers: code (nnz,) uint16 = PN index | 2**15 on each row's last entry,
         nonempty (N_KC,) uint8 = fan-in > 0; scratch = xp (2**15 + N_PN,) uint64, last
         (N_KC + 1,) uint64, a (2, N_KC) int16 (int32 when 255·max fan-in ≥ 2**15), hist
-        (2, 255·max fan-in + 1) int32, tied (N_KC,) int64. Small, to stay in cache."""
+        (2, 255·max fan-in + 1) int32, tied (N_KC,) int64, mask (64·⌈N_KC/64⌉,) uint8 (its
+        tail stays 0). Small, to stay in cache."""
         ptr, ind = self.indptr, self.indices
         key = (ptr, ind, ptr._version, ind._version)
         old = self._step_cache
@@ -137,7 +138,8 @@ class SparseBinaryProjection(nn.Module):
             n, top = self.n_kc, 255 * int(fan.max(initial=0))  # top: the largest activation
             scratch = (np.empty(2**15 + self.n_pn, np.uint64), np.empty(n + 1, np.uint64),
                        np.empty((2, n), np.int16 if top < 2**15 else np.int32),
-                       np.empty((2, top + 1), np.int32), np.empty(n, np.int64))
+                       np.empty((2, top + 1), np.int32), np.empty(n, np.int64),
+                       np.zeros(-(-n // 64) * 64, np.uint8))
             self._step_cache = (key, code, (fan > 0).astype(np.uint8), scratch)
         return self._step_cache[1:]
 

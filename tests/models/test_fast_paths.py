@@ -140,7 +140,7 @@ def test_fused_novelty_equals_the_plain_path_for_every_stored_memory(readout):
     for step in range(3):  # novelty after each learn sees the newly stored codes
         for mb in (fast, plain):
             mb.learn(_pair(step, 5))
-        assert (fast._fused_novelty(_pair(9)) is not None) == hamming
+        assert (fast.fused_novelty(_pair(9)) is not None) == hamming
         for x in (_pair(9), _pair(step, 5), _pair(10, 1), _pair(11, 12)):  # 12: plain path
             np.testing.assert_array_equal(fast.novelty(x).numpy(), plain.novelty(x).numpy())
     for mb in (fast, plain):
@@ -171,7 +171,7 @@ def test_the_app_model_takes_the_fused_path_for_the_left_right_pair():
         cfg = compose("config", overrides=["encoder.n_kc=2000"])
     model = build_model(cfg, n_pn=N_PN, seed=0)
     model.learn(_pair(1, 25))
-    assert model.fast_path and model._fused_novelty(_pair(2)) is not None
+    assert model.fast_path and model.fused_novelty(_pair(2)) is not None
     plain = MushroomBody(model.encoder, StoredMemory(), fast_path=False)
     plain.learn(_pair(1, 25))
     np.testing.assert_array_equal(model.novelty(_pair(2)).numpy(), plain.novelty(_pair(2)).numpy())
@@ -186,5 +186,5 @@ def test_fused_path_survives_pickling_and_deep_copies():
     mb.learn(_pair(1, 4))
     d = mb.novelty(_pair(2)).numpy()
     for other in (pickle.loads(pickle.dumps(mb)), copy.deepcopy(mb)):
-        assert other._fused_novelty(_pair(2)) is not None
+        assert other.fused_novelty(_pair(2)) is not None
         np.testing.assert_array_equal(other.novelty(_pair(2)).numpy(), d)
