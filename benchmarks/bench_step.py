@@ -4,7 +4,10 @@
     python benchmarks/bench_step.py --worlds apartment_textured apartment   # both apartments
 
 One step = render (TinyRenderer at ``render_size``²) + physics (12 substeps of 1/120 s) + vision
-(33², blur, fields) + encode L and R + novelty against the 25 stored codes. Each row times the
+(33², blur, fields) + the MB step: encode L and R + novelty against the 25 stored codes. FlyHash
+with a stored memory takes the fused call (one compiled call from pixels to novelties, as the
+closed loop does): its row gives the MB step only; the "plain path" row (``fast_path=False``)
+splits it into encode and novelty. Each row times the
 steps of whole :func:`mbnav.nav.run_trial` runs of the paper route (the robot really follows the
 route, so the camera sees what a trial sees), through thin timing wrappers around the simulation,
 the vision pipeline and the model. The phases are timed in this thread's CPU time
@@ -44,7 +47,7 @@ from mbnav.sim import Simulation, make_world
 from mbnav.sim.build import build
 from mbnav.sim.camera import Camera
 
-PHASES = ("render", "physics", "vision", "encode", "novelty")
+PHASES = ("render", "physics", "vision", "encode", "novelty", "mb")
 
 
 class _Clock:
@@ -105,7 +108,8 @@ class _TimedVision:
 
 
 class _TimedModel:
-    """The model's novelty split into encode (encoder) and novelty (readout)."""
+    """The model's novelty as the MB step, split into encode (encoder) and novelty (readout)
+    where the model takes the plain path."""
 
     def __init__(self, model: MushroomBody, clock: _Clock):
         self._model, self._clock = model, clock
@@ -118,9 +122,14 @@ class _TimedModel:
 
     def novelty(self, x):
         t0 = time.thread_time()
+        d = self._model.fused_novelty(x) if self._model.fast_path else None
+        if d is not None:
+            self._clock.add("mb", t0)
+            return d
         codes = self._model.encode(x)
         t1 = self._clock.add("encode", t0)
         d = self._model.readout.novelty(codes)
+        self._clock.add("mb", t0)
         self._clock.add("novelty", t1)
         return d
 
@@ -129,9 +138,13 @@ def _models(n_kc: int) -> dict:
     n = f"encoder.n_kc={n_kc}"
     models = {"perfect memory": ["encoder=perfect"],
               f"FlyHash κ=0.05 N={n_kc}": ["encoder=flyhash", "encoder.kappa=0.05", n],
+              f"FlyHash κ=0.05 N={n_kc}, plain path": ["encoder=flyhash", "encoder.kappa=0.05", n],
               f"FlyHash κ=0.1 N={n_kc}": ["encoder=flyhash", "encoder.kappa=0.1", n],
               f"LSH N={n_kc}": ["encoder=lsh", n]}
-    return {name: build_model(compose(o), 726, seed=0) for name, o in models.items()}
+    out = {name: build_model(compose(o), 726, seed=0) for name, o in models.items()}
+    for name, model in out.items():
+        model.fast_path = not name.endswith("plain path")
+    return out
 
 
 def time_trial(sim, training, vision, model) -> dict:
@@ -207,14 +220,16 @@ def main() -> None:
           f"'step wall' in wall time; load average {os.getloadavg()[0]:.1f} on "
           f"{os.cpu_count()} cores\n")
     print("| world | render size | model | render | physics | vision | encode L+R | novelty "
-          "| step CPU | step wall | wall range | p95 wall | final distance (m) |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+          "| MB step | step CPU | step wall | wall range | p95 wall | final distance (m) |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for world, size in ((w, s) for s in a.render_sizes for w in a.worlds):
         with Simulation(0, render_size=size, world=world) as sim:
             training = train(sim, route, vision)
             for name, r in time_rows(sim, training, vision, _models(a.n_kc), a.repeats).items():
                 lo, hi = r["range"]
-                print(f"| {world} | {size} | {name} | " + " | ".join(f"{r[k]:.3f}" for k in PHASES)
+                cells = ["fused" if k in ("encode", "novelty") and r["encode"] == 0 < r["mb"]
+                         else f"{r[k]:.3f}" for k in PHASES]
+                print(f"| {world} | {size} | {name} | " + " | ".join(cells)
                       + f" | **{r['step_cpu']:.3f}** | {r['step']:.3f} | {lo:.2f}–{hi:.2f} "
                       f"| {r['p95']:.3f} "
                       f"| {r['final_distance']:.2f} |")
