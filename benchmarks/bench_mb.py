@@ -12,8 +12,8 @@ one run on one thread:
   (Euclidean on the pixels for perfect memory);
 * package: ``MushroomBody.novelty``, the closed loop's call: for FlyHash one fused compiled
   call from pixels to packed codes and novelties (``flyhash_novelty`` of mbnav.models.kernels);
-* plain: ``MushroomBody(..., fast_path=False).novelty``: the encoder's compiled codes kernel,
-  then the stored memory's packing and popcount (the package's step before the fused call);
+* plain: ``MushroomBody(..., fast_path=False).novelty``: the encoder's compiled codes kernel
+  (the same sums, k-WTA to bool codes), then the stored memory's packing and popcount;
 * previous: the package's path before the compiled kernel (a float64 sparse mat-vec of two
   packed images, numpy k-WTA and numpy popcount), written here;
 * LSH: the same step with the LSH encoder at equal N_KC.

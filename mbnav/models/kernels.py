@@ -3,11 +3,13 @@
 ``flyhash_codes`` fuses, for a few uint8 images, what :mod:`mbnav.models.projections` and
 :mod:`mbnav.models.kwta` do in several numpy/torch passes:
 
-1. activations a = W·x over the CSR indices of W, two images at a time: the pixels of the pair
+1. activations a = W·x over the CSR entries of W, two images at a time: the pixels of the pair
    are packed as x₀ + 2³²·x₁ in one uint64 table, so one gather and one add serve both images
    (exact: a sum of at most N_PN pixels of 255 never reaches 2³²). The sums run as one flat
-   loop over the indices, storing the running total at the row of each index; a row's
-   activation is the difference of two stored totals, so no branch waits on a row's end;
+   loop over the entries, keeping the running total at the end of each row; a row's
+   activation is the difference of two kept totals, so no branch waits on a row's end. W is
+   read as one uint16 per entry: the PN index, bit 15 marking a row's last entry, so a pass
+   moves 2 bytes per entry (N_PN ≤ 2¹⁵);
 2. k-WTA by counting: a histogram of the activations gives the k-th largest value t; every KC
    with a > t wins, and the remaining places among the KCs with a = t go to the highest
    priorities (the tied priorities are sorted; ties are few). This is the order of the keys
@@ -17,11 +19,10 @@
 :func:`mbnav.models.distances.hamming_packed` computes it in numpy.
 
 ``flyhash_novelty`` is the closed loop's whole MB step in one call: pixels → packed codes →
-least Hamming distance to the stored packed codes. Its sums read W as one uint16 per CSR entry
-(the PN index, bit 15 marking a row's last entry) instead of an index and a row id, so a pass
-moves 2 bytes per entry instead of 8; its k-WTA (the same histogram rule) writes the winners
-straight into uint64 words in :func:`mbnav.models.distances.pack_bits`'s bit order, and the
-popcount and minimum follow without leaving the kernel.
+least Hamming distance to the stored packed codes. Same sums; its k-WTA (the same histogram
+rule) writes the winners straight into uint64 words in
+:func:`mbnav.models.distances.pack_bits`'s bit order, and the popcount and minimum follow
+without leaving the kernel.
 
 The kernels are compiled on first use and cached on disk (``cache=True``): a fresh process
 loads them in about a second instead of compiling them again.
@@ -31,29 +32,6 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
-
-
-@njit(cache=True, nogil=True, boundscheck=False)
-def _pair_sums(x, b, rowid, indices, fan, xp, last, a):
-    """a[0], a[1] (int32) = W·x[b], W·x[b + 1] (a[1] untouched when b is the last image)."""
-    two = b + 1 < x.shape[0]
-    for i in range(x.shape[1]):
-        v = np.uint64(x[b, i])
-        if two:
-            v |= np.uint64(x[b + 1, i]) << np.uint64(32)
-        xp[i] = v
-    s = np.uint64(0)
-    for t in range(indices.shape[0]):
-        s += xp[indices[t]]
-        last[rowid[t]] = s
-    prev = np.uint64(0)
-    for j in range(fan.shape[0]):
-        cur = last[j] if fan[j] else prev
-        d = cur - prev
-        prev = cur
-        a[0, j] = np.int32(d & np.uint64(0xFFFFFFFF))
-        if two:
-            a[1, j] = np.int32(d >> np.uint64(32))
 
 
 @njit(cache=True, nogil=True, boundscheck=False)
@@ -88,23 +66,21 @@ def _top_k(row, k, priority, out):
 
 
 @njit(cache=True, nogil=True, boundscheck=False)
-def flyhash_sums(x, rowid, indices, fan, out):
-    """out (B, N_KC) int32 = W·x for uint8 x (B, N_PN); W as CSR (indices, fan) + rowid."""
-    xp = np.empty(x.shape[1], np.uint64)
-    last = np.empty(fan.shape[0], np.uint64)
+def flyhash_sums(x, code, nonempty, xp, last, a, out):
+    """out (B, N_KC) int32 = W·x for uint8 x (B, N_PN); W as ``code`` and ``nonempty`` (see
+    :func:`_pair_sums_flagged`); xp, last, a scratch as for :func:`flyhash_novelty`."""
     for b in range(0, x.shape[0], 2):
-        _pair_sums(x, b, rowid, indices, fan, xp, last, out[b:b + 2])
+        _pair_sums_flagged(x, b, code, nonempty, xp, last, a)
+        for r in range(min(2, x.shape[0] - b)):
+            out[b + r] = a[r]
 
 
 @njit(cache=True, nogil=True, boundscheck=False)
-def flyhash_codes(x, rowid, indices, fan, k, priority, out):
-    """out (B, N_KC) bool = kWTA_k(W·x) for uint8 x (B, N_PN), ties to the higher priority."""
-    n = fan.shape[0]
-    xp = np.empty(x.shape[1], np.uint64)
-    last = np.empty(n, np.uint64)
-    a = np.empty((2, n), np.int32)
+def flyhash_codes(x, code, nonempty, k, priority, xp, last, a, out):
+    """out (B, N_KC) bool = kWTA_k(W·x) for uint8 x (B, N_PN), ties to the higher priority;
+    W and scratch as for :func:`flyhash_sums`."""
     for b in range(0, x.shape[0], 2):
-        _pair_sums(x, b, rowid, indices, fan, xp, last, a)
+        _pair_sums_flagged(x, b, code, nonempty, xp, last, a)
         for r in range(min(2, x.shape[0] - b)):
             _top_k(a[r], k, priority, out[b + r])
 

@@ -52,8 +52,10 @@ class SparseBinaryProjection(nn.Module):
     - ``F.embedding_bag(mode='sum')`` (:meth:`forward`): each KC's bag sums the pixels of its
       fan-in, for the whole batch in one pass over the indices (its cost hardly grows with B);
     - for a few uint8 inputs (the closed loop's left/right pair), the compiled kernels of
-      :mod:`mbnav.models.kernels` (:meth:`integer_sums`, :meth:`codes`): two images per pass
-      over the indices, exact integer sums, and for :meth:`codes` the k-WTA fused in.
+      :mod:`mbnav.models.kernels` (:meth:`integer_sums`, :meth:`codes`, :meth:`novelty`): two
+      images per pass over the indices, exact integer sums, for :meth:`codes` the k-WTA fused
+      in, and for :meth:`novelty` the packing and the Hamming novelty too. They share scratch
+      buffers, kept between calls (under a lock: the kernels release the GIL).
 
     Both give exact integer sums for uint8 pixels, so a code never depends on the batch it
     came in. Non-integer inputs always take the embedding-bag path.
@@ -67,13 +69,12 @@ class SparseBinaryProjection(nn.Module):
         indptr, indices = bernoulli_csr(n_kc, n_pn, theta, rng)
         self.register_buffer("indptr", torch.from_numpy(indptr))
         self.register_buffer("indices", torch.from_numpy(indices))
-        self._rows_cache: tuple | None = None
         self._step_cache: tuple | None = None
         self._step_lock = threading.Lock()
 
     def __getstate__(self) -> dict:
         state = self.__dict__.copy()
-        state["_rows_cache"] = state["_step_cache"] = None  # derived: rebuilt on use
+        state["_step_cache"] = None  # derived arrays and scratch: rebuilt on use
         del state["_step_lock"]
         return state
 
@@ -86,28 +87,19 @@ class SparseBinaryProjection(nn.Module):
         """(N_KC,) int number of PNs feeding each KC."""
         return self.indptr[1:] - self.indptr[:-1]
 
-    def kernel_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(rowid, indices, fan) as contiguous numpy arrays for :mod:`mbnav.models.kernels`:
-        the row (KC) of every index (nnz,) int32, the indices (nnz,) int32 and the fan-ins
-        (N_KC,) int32. Derived once per set of buffers (a reloaded state dict rebuilds them)."""
-        key = tuple((t.data_ptr(), t.numel(), t._version) for t in (self.indptr, self.indices))
-        if self._rows_cache is None or self._rows_cache[0] != key:
-            fan = np.ascontiguousarray(self.fan_in.numpy(), dtype=np.int32)
-            rowid = np.repeat(np.arange(self.n_kc, dtype=np.int32), fan)
-            indices = np.ascontiguousarray(self.indices.numpy(), dtype=np.int32)
-            self._rows_cache = (key, (rowid, indices, fan))
-        return self._rows_cache[1]
-
     def _small(self, x: np.ndarray) -> bool:
-        return x.dtype == np.uint8 and x.shape[0] <= self.SMALL_BATCH and x.shape[1] == self.n_pn
+        return (x.dtype == np.uint8 and x.shape[0] <= self.SMALL_BATCH
+                and x.shape[1] == self.n_pn <= 1 << 15)
 
     def integer_sums(self, x: np.ndarray) -> np.ndarray | None:
         """Exact (B, N_KC) int32 activations of a few uint8 inputs ``x`` (B, N_PN), two images
-        per pass; None when B > SMALL_BATCH (or x is not uint8)."""
+        per pass; None when B > SMALL_BATCH, x is not uint8 or N_PN > 2**15."""
         if not self._small(x):
             return None
         out = np.empty((x.shape[0], self.n_kc), np.int32)
-        kernels.flyhash_sums(np.ascontiguousarray(x), *self.kernel_arrays(), out)
+        code, nonempty, scratch = self._step_arrays()
+        with self._step_lock:  # the scratch is shared; the kernel releases the GIL
+            kernels.flyhash_sums(np.ascontiguousarray(x), code, nonempty, *scratch[:3], out)
         return out
 
     def codes(self, x: np.ndarray, k: int, priority: np.ndarray) -> np.ndarray | None:
@@ -116,8 +108,11 @@ class SparseBinaryProjection(nn.Module):
         if not self._small(x):
             return None
         out = np.empty((x.shape[0], self.n_kc), np.bool_)
-        kernels.flyhash_codes(np.ascontiguousarray(x), *self.kernel_arrays(), k,
-                              np.ascontiguousarray(priority, dtype=np.int32), out)
+        code, nonempty, scratch = self._step_arrays()
+        with self._step_lock:
+            kernels.flyhash_codes(np.ascontiguousarray(x), code, nonempty, k,
+                                  np.ascontiguousarray(priority, dtype=np.int32), *scratch[:3],
+                                  out)
         return out
 
     def _step_arrays(self) -> tuple:
@@ -132,9 +127,9 @@ class SparseBinaryProjection(nn.Module):
         old = self._step_cache
         if (old is None or old[0][0] is not ptr or old[0][1] is not ind
                 or old[0][2:] != key[2:]):
-            _, indices, fan = self.kernel_arrays()
-            code = indices.astype(np.uint16)
-            code[np.cumsum(fan.astype(np.int64))[fan > 0] - 1] |= np.uint16(1 << 15)
+            fan = self.fan_in.numpy().astype(np.int64)
+            code = self.indices.numpy().astype(np.uint16)
+            code[np.cumsum(fan)[fan > 0] - 1] |= np.uint16(1 << 15)
             n, top = self.n_kc, 255 * int(fan.max(initial=0))  # top: the largest activation
             scratch = (np.empty(2**15 + self.n_pn, np.uint64), np.empty(n + 1, np.uint64),
                        np.empty((2, n), np.int16 if top < 2**15 else np.int32),
@@ -149,8 +144,8 @@ class SparseBinaryProjection(nn.Module):
         ``x`` (B, N_PN): kWTA_k(W·x) packed as :func:`mbnav.models.distances.pack_bits` packs,
         and the least Hamming distance to the packed ``stored`` codes (M, words) uint64, in one
         compiled call (:func:`mbnav.models.kernels.flyhash_novelty`) on scratch buffers kept
-        between calls. None when :meth:`codes` would be, or N_PN > 2**15."""
-        if not self._small(x) or self.n_pn > 1 << 15:
+        between calls. None when :meth:`codes` would be."""
+        if not self._small(x):
             return None
         words = -(-self.n_kc // 64)
         packed = np.empty((x.shape[0], words), np.uint64)
