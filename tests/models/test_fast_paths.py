@@ -188,3 +188,17 @@ def test_fused_path_survives_pickling_and_deep_copies():
     for other in (pickle.loads(pickle.dumps(mb)), copy.deepcopy(mb)):
         assert other.fused_novelty(_pair(2)) is not None
         np.testing.assert_array_equal(other.novelty(_pair(2)).numpy(), d)
+
+
+def test_more_than_2_to_the_15_pixels_take_the_embedding_bag():
+    """The compiled kernels index pixels in 15 bits; wider inputs fall back, same results."""
+    n_pn = 2**15 + 3
+    enc = FlyHash(n_pn, 300, kappa=0.1, fan_in=20.0, seed=7)
+    x = np.random.default_rng(0).integers(0, 256, (2, n_pn), dtype=np.uint8)
+    assert enc.projection.codes(x, enc.k, enc.priority.numpy()) is None
+    mb = MushroomBody(enc, StoredMemory())
+    mb.learn(x[:1])
+    assert mb.fused_novelty(x) is None
+    np.testing.assert_array_equal(enc(x).numpy(), naive_codes(enc, x))
+    np.testing.assert_array_equal(mb.novelty(x).numpy(),
+                                  naive_novelty(naive_codes(enc, x[:1]), naive_codes(enc, x)))
