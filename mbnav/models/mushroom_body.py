@@ -71,7 +71,7 @@ class MushroomBody(nn.Module):
         if not (hasattr(enc, "packed_novelty") and type(mem) is StoredMemory):
             return None
         items = mem.hamming_items()
-        if items is None or items.shape[1] != -(-enc.n_out // 64):
+        if items is None or mem.n != enc.n_out:  # the plain path raises on a width mismatch
             return None
         arr, was_1d = as_pixels(x, enc.n_pn)
         res = enc.packed_novelty(arr, items)

@@ -202,3 +202,13 @@ def test_more_than_2_to_the_15_pixels_take_the_embedding_bag():
     np.testing.assert_array_equal(enc(x).numpy(), naive_codes(enc, x))
     np.testing.assert_array_equal(mb.novelty(x).numpy(),
                                   naive_novelty(naive_codes(enc, x[:1]), naive_codes(enc, x)))
+
+
+def test_codes_of_another_width_in_the_memory_are_refused_on_both_paths():
+    enc = FlyHash(N_PN, 2000, kappa=0.05, seed=8)
+    for fast_path in (True, False):
+        mb = MushroomBody(enc, StoredMemory(), fast_path=fast_path)
+        mb.readout.learn(np.random.default_rng(0).random((3, 1990)) < 0.05)  # same word count
+        assert mb.fused_novelty(_pair(1)) is None
+        with pytest.raises(ValueError, match="codes.shape"):
+            mb.novelty(_pair(1))
