@@ -10,11 +10,15 @@ et al. 2016), built from the package's axis-aligned boxes and drawn as one textu
   over the field plus ``density`` per m² in the 2 m wide bands along both sides of every trail
   (below). Each is a cluster of one or two boxes (bushes: two), all named ``tussock_<k>`` or
   ``bush_<k>`` (a collision names the clump): tussocks 0.1-0.4 m across and 0.1-0.6 m tall,
-  bushes 0.3-0.6 m across and 0.4-0.8 m tall; dark olive to brown (grey level 0.08-0.35);
+  below the camera (0.6 m); a third of the clumps (``BUSH_FRACTION``) are bushes 0.7-1.5 m across
+  and 0.7-1.5 m tall, which rise above the camera and break the horizon where they stand near the
+  robot, as tussocks do for an ant's eye 1 cm above the ground; dark olive to brown (grey level
+  0.08-0.35);
 * **trails**: the waypoint routes of :data:`TRAILS` (defined in
   :data:`mbnav.nav.planner.WAYPOINT_ROUTES`). No tussock's footprint comes within
   :data:`TRAIL_GAP` of a trail's polyline, so the robot (radius 0.28 m) drives them through gaps
-  in the clutter, 0.1 m or more from every box, on every seed;
+  in the clutter, 0.1 m or more from every box, on every seed. A clump's centre lies at least
+  TRAIL_GAP plus the largest core's half-diagonal (1.06 m), 1.86 m in all, from every trail;
 * **skyline**: a square ring of 12 decor panels (visual only), three per side at distances
   ``skyline_radius`` + 0, 0.8 and 1.6 m (shuffled per side), 4-6.5 m tall, overlapping their
   neighbours by 2 m, reaching 1 m below the ground so that no sky shows between the floor's
@@ -50,6 +54,12 @@ N_TUSSOCKS, DENSITY, SKYLINE_RADIUS = 180, 0.3, 13.5
 TEXTURE_CONTRAST, TEXEL_SIZE = 1.0, 0.04
 FLOOR = (0.40, 0.38, 0.28)
 SKY_PANEL = (0.55, 0.57, 0.55)
+#: Sizes (m) of the clumps: width (across) and height ranges, uniform.
+TUSSOCK_WIDTH, TUSSOCK_HEIGHT = (0.1, 0.4), (0.1, 0.6)
+BUSH_WIDTH, BUSH_HEIGHT = (0.7, 1.5), (0.7, 1.5)
+BUSH_FRACTION = 0.35
+#: Largest half-diagonal of a clump's core: cores are drawn this much further from the trails.
+_CORE_REACH = max(TUSSOCK_WIDTH[1], BUSH_WIDTH[1]) / math.sqrt(2)
 
 
 def trail_points(name: str) -> np.ndarray:
@@ -81,12 +91,12 @@ def _check(name: str, value, ok: bool, allowed: str) -> None:
 def _clump(rng, k: int, x: float, y: float, bush: bool) -> list[Box]:
     """One tussock (1-3 boxes) or bush (2-3 boxes) centred near (x, y)."""
     if bush:
-        w, h = rng.uniform(0.3, 0.6), rng.uniform(0.4, 0.8)
+        w, h = rng.uniform(*BUSH_WIDTH), rng.uniform(*BUSH_HEIGHT)
         g = rng.uniform(0.08, 0.2)
         rgb = (g * 0.8, g * 1.1, g * 0.6)
         name, mat, parts = f"bush_{k:03d}", "bush", 2
     else:
-        w, h = rng.uniform(0.1, 0.4), rng.uniform(0.1, 0.6)
+        w, h = rng.uniform(*TUSSOCK_WIDTH), rng.uniform(*TUSSOCK_HEIGHT)
         g = rng.uniform(0.12, 0.35)
         rgb = (g * 1.05, g, g * 0.6)
         name, mat, parts = f"tussock_{k:03d}", "tussock", int(rng.integers(1, 3))
@@ -107,7 +117,7 @@ def _clutter(rng, n_tussocks: int, density: float) -> list[Box]:
     centres = []
     while len(centres) < n_tussocks:  # uniform, off the trails
         p = rng.uniform(lo, hi, size=(2 * n_tussocks, 2))
-        keep = p[_trail_distance(p) > TRAIL_GAP + 0.45]  # 0.45: the largest half-diagonal
+        keep = p[_trail_distance(p) > TRAIL_GAP + _CORE_REACH]
         centres += [tuple(q) for q in keep[: n_tussocks - len(centres)]]
     band_area = sum(2 * BAND * float(np.hypot(*np.diff(trail_points(t), axis=0).T).sum())
                     for t in TRAILS)
@@ -116,11 +126,11 @@ def _clutter(rng, n_tussocks: int, density: float) -> list[Box]:
     while len(band) < n_band:
         p = rng.uniform(lo, hi, size=(4000, 2))
         d = _trail_distance(p)
-        keep = p[(d > TRAIL_GAP + 0.45) & (d < TRAIL_GAP + BAND)]
+        keep = p[(d > TRAIL_GAP + _CORE_REACH) & (d < TRAIL_GAP + BAND)]
         band += [tuple(q) for q in keep[: n_band - len(band)]]
     boxes = []
     for k, (x, y) in enumerate(centres + band):
-        boxes += _clump(rng, k, float(x), float(y), bush=bool(rng.random() < 0.2))
+        boxes += _clump(rng, k, float(x), float(y), bush=bool(rng.random() < BUSH_FRACTION))
     # cores keep TRAIL_GAP by construction; lobes that reach into a trail's gap are dropped
     samples = _trail_samples()
     return [b for b in boxes if _footprint_distance(b, samples) > TRAIL_GAP]

@@ -13,7 +13,15 @@ from mbnav.nav.planner import WAYPOINT_ROUTES, plan_route
 from mbnav.nav.pursuit import replay
 from mbnav.nav.route import V_TRAIN
 from mbnav.sim import Simulation, make_world
-from mbnav.sim.tussocks import HALF, TRAILS, tussocks
+from mbnav.sim.tussocks import (
+    BUSH_HEIGHT,
+    BUSH_WIDTH,
+    HALF,
+    TRAILS,
+    TUSSOCK_HEIGHT,
+    TUSSOCK_WIDTH,
+    tussocks,
+)
 
 ROBOT = 0.28
 
@@ -40,8 +48,13 @@ def test_layout_is_deterministic_by_seed_and_within_its_ranges():
     clumps = {o.name for o in a.obstacles}
     assert len(clumps) >= 200 and all(n.startswith(("tussock_", "bush_")) for n in clumps)
     for o in a.obstacles:
-        assert 0.05 <= o.xmax - o.xmin <= 0.6 and 0.05 <= o.zmax <= 0.8, o
+        wide, tall = (BUSH_WIDTH, BUSH_HEIGHT) if o.name.startswith("bush_") else (
+            TUSSOCK_WIDTH, TUSSOCK_HEIGHT)
+        assert 0.5 * wide[0] - 1e-9 <= o.xmax - o.xmin <= wide[1] + 1e-9, o  # lobes: 0.5-0.8 w
+        assert 0.5 * tall[0] - 1e-9 <= o.zmax <= tall[1] + 1e-9, o
         assert max(np.abs(o.center[:2])) < HALF
+    bushes = [o for o in a.obstacles if o.name.startswith("bush_")]
+    assert sum(o.zmax > 0.6 for o in bushes) > 20  # above the camera (0.6 m): a broken horizon
     assert len(a.decor) == 12 and all(d.material == "treeline" for d in a.decor)
 
 
@@ -88,7 +101,7 @@ def test_trail_routes_are_planned_through_gaps_and_every_seed_keeps_them_clear(r
             assert all(w.is_free(float(x), float(y), ROBOT + 0.1) for x, y, _ in poses[::5])
             near = [o for o in w.obstacles if any(o.distance(float(x), float(y)) < 2.0
                                                   for x, y, _ in poses[::25])]
-            assert len(near) >= 20  # clutter lines the trail
+            assert len(near) >= 15  # clutter lines the trail (clump centres 1.86 m out or more)
 
 
 def test_training_drive_is_collision_free_with_physics(sim, routes):
