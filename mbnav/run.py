@@ -146,14 +146,14 @@ def _training(cfg: DictConfig, sim, route, vision, v_train: float):
     """Training along ``route``; with ``route.train_name`` set, the views are those of that other
     route (driven at its own speed, or ``trial.v_train``) while the start, the path and the end
     that trials are scored against stay ``route``'s: the "memory of another route" control."""
-    from mbnav.nav import get_route, train
+    from mbnav.nav import train
 
     kw = dict(snapshot_interval=cfg.trial.snapshot_interval, cache_dir=_cache_dir(cfg))
     training = train(sim, route, vision, **kw)
     other = cfg.route.get("train_name")
     if other is None or other == route.name:
         return training
-    learned = get_route(other)
+    learned = _route(cfg, other)
     if cfg.trial.v_train is not None:
         learned = learned.scaled(v_train)
     return dataclasses.replace(training, views=train(sim, learned, vision, **kw).views)
@@ -177,19 +177,20 @@ def _writable(folder: Path, key: str = "hydra.run.dir") -> Path:
     return folder
 
 
-def _route(cfg: DictConfig):
-    """``route.name``: a scripted route (mbnav.nav.ROUTES), or a planned one
-    (mbnav.nav.planner.WAYPOINT_ROUTES) planned on this config's world and seed."""
+def _route(cfg: DictConfig, name: str | None = None):
+    """Route ``name`` (default ``route.name``): a scripted route (mbnav.nav.ROUTES), or a planned
+    one (mbnav.nav.planner.WAYPOINT_ROUTES) planned on this config's world and seed."""
     from mbnav.nav import ROUTES, get_route
     from mbnav.nav.planner import WAYPOINT_ROUTES
 
-    if cfg.route.name in WAYPOINT_ROUTES and cfg.route.name not in ROUTES:
+    name = cfg.route.name if name is None else name
+    if name in WAYPOINT_ROUTES and name not in ROUTES:
         from mbnav.fitness.routes import resolve_route
         from mbnav.sim import make_world
 
         world = make_world(cfg.world.name, cfg.world.seed, **world_options(cfg))
-        return resolve_route(cfg.route.name, world)
-    return get_route(cfg.route.name)
+        return resolve_route(name, world)
+    return get_route(name)
 
 
 def _scaled_route(cfg: DictConfig, control_dt: float):
@@ -216,6 +217,7 @@ def run(cfg: DictConfig, run_dir: str | Path | None = None) -> dict:
 
     from mbnav.analysis import save_run_figures, wilson_interval
     from mbnav.nav import ROUTES, Noise, Vision
+    from mbnav.nav.planner import WAYPOINT_ROUTES
 
     run_dir = _writable(Path(run_dir) if run_dir is not None else _output_dir())
     cache_dir = _cache_dir(cfg)
@@ -225,9 +227,10 @@ def run(cfg: DictConfig, run_dir: str | Path | None = None) -> dict:
     vision = _keyed(cfg, ("vision",), Vision, **cfg.vision)
     n_pn = int(cfg.vision.size * cfg.vision.field_width)
     probe = build_model(cfg, n_pn, cfg.seed)             # bad model settings fail before training
-    if cfg.route.get("train_name") not in (None, *ROUTES):
-        raise ValueError(f"route.train_name={cfg.route.train_name!r} is invalid: must be null "
-                         f"or one of {sorted(ROUTES)}")
+    if cfg.route.get("train_name") not in (None, *ROUTES, *WAYPOINT_ROUTES):
+        raise ValueError(f"route.train_name={cfg.route.train_name!r} is invalid: must be null, "
+                         f"a scripted route {sorted(ROUTES)} or a planned one "
+                         f"{sorted(set(WAYPOINT_ROUTES) - set(ROUTES))}")
     route, v_train = _scaled_route(cfg, cfg.physics.control_dt)
     v_test = float(cfg.trial.v_test) if cfg.trial.v_test is not None else 0.4 * v_train
     params_of = lambda i: trial_params(  # noqa: E731

@@ -48,6 +48,21 @@ def test_train_name_must_be_a_route(tmp_path):
         run(cfg, run_dir=tmp_path)
 
 
+@pytest.mark.slow
+def test_train_name_takes_a_planned_route(tmp_path):
+    """The control on the tussock world: trials of tussock_east with tussock_north's views."""
+    with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
+        cfg = compose("config", overrides=[
+            "encoder=perfect", "trials=1", "world=tussocks", "route=tussock_east",
+            "route.train_name=tussock_north", "figures=false", f"cache_dir={tmp_path / 'c'}"])
+    out = run(cfg, run_dir=tmp_path / "run")
+    row = out["rows"][0]
+    assert row["route.train_name"] == "tussock_north" and row["route.name"] == "tussock_east"
+    assert not row["success"]
+    views = np.load(tmp_path / "run" / "training.npz")["views"]
+    assert len(views) == 53   # tussock_north's 53 views (tussock_east has 52)
+
+
 def test_diagnose_perfect_memory_steers_back(tmp_path, capsys):
     from mbnav.diagnose import main
 
