@@ -38,6 +38,7 @@ from .performance import (
     plot_success_vs_item_bits,
     plot_success_vs_memory,
     plot_success_vs_nkc,
+    plot_success_vs_nkc_by_world,
 )
 from .readouts import plot_readouts, readout_table, variant_label
 from .stats import success_table, wilson_interval
@@ -76,6 +77,7 @@ __all__ = [
     "plot_success_vs_item_bits",
     "plot_success_vs_memory",
     "plot_success_vs_nkc",
+    "plot_success_vs_nkc_by_world",
     "select_model",
     "to_markdown",
     "draw_world",

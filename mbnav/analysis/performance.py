@@ -117,6 +117,25 @@ def plot_success_vs_nkc(df: pd.DataFrame, hue: str = "model") -> Figure:
     return fig
 
 
+def plot_success_vs_nkc_by_world(results: dict[str, pd.DataFrame], hue: str = "model") -> Figure:
+    """Fig. 4A for several worlds side by side, with the same axes: ``results`` maps a panel
+    title (a world and route) to its trials; every panel shows the same N_KC ticks."""
+    if not results:
+        raise ValueError("results={} is invalid: must name at least one world's trials")
+    values = sorted({float(v) for df in results.values() if NKC in df.columns
+                     for v in df[NKC].dropna().unique()})
+    fig = Figure(figsize=(5.5 * len(results), 4))
+    axes = np.atleast_1d(fig.subplots(1, len(results), sharex=True, sharey=True))
+    for ax, (title, df) in zip(axes, results.items(), strict=True):
+        plot_success_vs(df, x=NKC, hue=hue, ax=ax, xlabel="$N_{KC}$ (hash length)")
+        ax.set_title(title, fontsize=10)
+        if values:
+            ax.xaxis.set_minor_formatter(NullFormatter())
+            ax.set_xticks(values, [f"{int(v):,}" for v in values], fontsize=6)
+    fig.tight_layout()
+    return fig
+
+
 def plot_success_vs_item_bits(df: pd.DataFrame, hue: str = "model") -> Figure:
     """Fig. 4B: success against bits per stored item — measured (solid) and entropy bound (dashed).
 

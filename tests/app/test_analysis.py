@@ -199,6 +199,21 @@ def test_success_table_matches_wilson(df):
         an.success_table(df, ["nope"])
 
 
+def test_plot_success_vs_nkc_by_world_shares_axes(df):
+    other = df.copy()
+    other["success"] = ~other["success"].astype(bool)
+    fig = an.plot_success_vs_nkc_by_world({"apartment": df, "tussocks": other})
+    a, b = fig.axes[:2]
+    assert [a.get_title(), b.get_title()] == ["apartment", "tussocks"]
+    assert a.get_ylim() == b.get_ylim() and a.get_xlim() == b.get_xlim()
+    for ax, d in ((a, df), (b, other)):
+        fh = d[d["model"] == "FlyHash κ=0.1"]
+        np.testing.assert_allclose(_curve(ax, "FlyHash κ=0.1").get_ydata(),
+                                   fh.groupby("encoder.n_kc")["success"].mean().to_numpy())
+    with pytest.raises(ValueError, match="^results={} is invalid"):
+        an.plot_success_vs_nkc_by_world({})
+
+
 def test_plot_success_vs_nkc_data(df):
     fig = an.plot_success_vs_nkc(df)
     ax = fig.axes[0]
