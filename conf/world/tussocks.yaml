@@ -1,5 +1,6 @@
 # An ant-like outdoor field (mbnav.sim.tussocks): flat grassy ground, a few hundred grass tussocks
-# and bushes 0.1-0.6 m across and 0.1-0.8 m tall, trails kept free of them (route=tussock_east,
+# (0.1-0.4 m across, 0.1-0.6 m tall) and bushes (a third: 0.7-1.5 m across and tall, above the
+# 0.6 m camera), trails kept free of them (route=tussock_east,
 # route=tussock_north), a distant treeline skyline at every heading and open sky (no ceiling).
 # seed draws the clutter, the skyline's panel order and every texture (world.seed=3).
 defaults:
