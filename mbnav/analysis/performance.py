@@ -109,12 +109,16 @@ def plot_success_vs_nkc(df: pd.DataFrame, hue: str = "model") -> Figure:
     fig = plot_success_vs(df, x=NKC, hue=hue, xlabel="$N_{KC}$ (hash length)")
     ax = fig.axes[0]
     ax.set_title("route following success vs $N_{KC}$")
-    values = sorted(df[NKC].dropna().unique()) if NKC in df.columns else []
+    _nkc_ticks(ax, sorted(df[NKC].dropna().unique()) if NKC in df.columns else [], 7)
+    return fig
+
+
+def _nkc_ticks(ax, values, fontsize: int) -> None:
+    """One labelled tick per N_KC value (none: matplotlib's log ticks stay)."""
     if values:
         ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_xticks([float(v) for v in values], [f"{int(v):,}" for v in values],
-                      fontsize=7)
-    return fig
+                      fontsize=fontsize)
 
 
 def plot_success_vs_nkc_by_world(results: dict[str, pd.DataFrame], hue: str = "model") -> Figure:
@@ -129,9 +133,7 @@ def plot_success_vs_nkc_by_world(results: dict[str, pd.DataFrame], hue: str = "m
     for ax, (title, df) in zip(axes, results.items(), strict=True):
         plot_success_vs(df, x=NKC, hue=hue, ax=ax, xlabel="$N_{KC}$ (hash length)")
         ax.set_title(title, fontsize=10)
-        if values:
-            ax.xaxis.set_minor_formatter(NullFormatter())
-            ax.set_xticks(values, [f"{int(v):,}" for v in values], fontsize=6)
+        _nkc_ticks(ax, values, 6)
     fig.tight_layout()
     return fig
 
