@@ -29,8 +29,8 @@ from mbnav import DEFAULT_WORLD
 from mbnav.nav import Vision, get_route, train
 from mbnav.sim import Simulation
 
-PIPELINES = [(256, "linear"), (48, "area"), (33, "area"), (64, "linear"), (96, "linear"),
-             (132, "linear"), (256, "area")]
+PIPELINES = [(256, "linear"), (48, "area"), (40, "area"), (36, "area"), (33, "area"),
+             (64, "linear"), (96, "linear"), (132, "linear"), (256, "area")]
 
 
 def _views(size: int, interpolation: str, poses: np.ndarray, world_seed: int,
