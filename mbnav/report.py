@@ -11,6 +11,9 @@ Reads a run or multirun folder with ``mbnav.analysis.load_results`` and writes t
 * ``memory_vs_mbon_*.png`` — sparse FlyHash (κ ∈ {0.05, 0.1}) with both readouts, if present;
 * ``capacity_false_familiar.png`` — formula vs measured false familiarity on the run's route
   views (builds small models; ``--no-capacity`` skips it);
+* ``ladder.png`` — for a sweep over several levels of the ladder's knob (``noise.image``, e.g.
+  ``experiment=ladder``): success against N_KC at each level. The figures above are then drawn
+  at the knob's lowest level only, and summary.md adds the ladder's two tables;
 
 and ``summary.md``: success per configuration, Tables 1 and 2, and for every figure the command
 that regenerates it.
@@ -26,6 +29,7 @@ import tempfile
 from pathlib import Path
 
 from mbnav import analysis as an
+from mbnav.analysis import ladder
 from mbnav.analysis.summary import config_table, to_markdown
 from mbnav.checks import check_int, fail
 
@@ -95,7 +99,24 @@ def capacity_figure(results: Path) -> tuple[dict[str, tuple], object]:
     return {"capacity_false_familiar.png": (an.plot_false_familiar(table), caption)}, table
 
 
-def _markdown(results: Path, df, captions: dict[str, str], cmd: str, capacity) -> str:
+def ladder_section(df, knob: str = ladder.KNOB) -> tuple[dict[str, tuple], list[str]]:
+    """The ladder's figure and its two tables as markdown lines, if ``df`` holds two or more
+    levels of ``knob``; else ({}, [])."""
+    if knob not in df.columns or df[knob].nunique() < 2:
+        return {}, []
+    levels = ", ".join(f"{v:g}" for v in sorted(df[knob].unique()))
+    figs = {"ladder.png": (ladder.plot_ladder(df, knob),
+                           f"success against N_KC at each level of {knob} ({levels})")}
+    lines = [f"## Difficulty ladder: {knob} = {levels}", "",
+             "Successes / trials (median final distance):", "",
+             to_markdown(ladder.ladder_table(df, knob)), "",
+             "Where success falls to 50% (linear between the measured levels):", "",
+             to_markdown(ladder.fifty_percent_table(df, knob)), ""]
+    return figs, lines
+
+
+def _markdown(results: Path, df, captions: dict[str, str], cmd: str, capacity,
+              ladder_lines: list[str] = ()) -> str:
     lines = [f"# mbnav results: {results}", "",
              f"{len(df)} trials in {df['run_dir'].nunique()} run folder(s). "
              f"Regenerate this page and its figures with: `{cmd}`", "",
@@ -110,7 +131,7 @@ def _markdown(results: Path, df, captions: dict[str, str], cmd: str, capacity) -
                 "random_views", "random", "route"]
         lines += ["## MBON false familiarity: formula vs measured", "",
                   to_markdown(capacity[cols]), ""]
-    lines += ["## Figures", ""]
+    lines += [*ladder_lines, "## Figures", ""]
     for name, caption in captions.items():
         lines += [f"### {name}", "", f"![{caption}]({name})", "",
                   f"{caption}. Regenerate: `{cmd}`", ""]
@@ -125,7 +146,15 @@ def write_report(results_dir: str | Path, out: str | Path | None = None,
     df = an.load_results(results)
     out = Path(out) if out is not None else results / "report"
     out.mkdir(parents=True, exist_ok=True)
-    figs = {**paper_figures(df, n_per_group, frame), **memory_figures(df)}
+    ladder_figs, ladder_lines = ladder_section(df)
+    base = df
+    if ladder_figs:             # the paper's figures at the knob's lowest level, not pooled
+        lowest = df[ladder.KNOB].min()
+        base = df[df[ladder.KNOB] == lowest]
+    figs = {**paper_figures(base, n_per_group, frame), **memory_figures(base)}
+    if ladder_figs:
+        figs = {k: (f, f"{c} ({ladder.KNOB} = {lowest:g})") for k, (f, c) in figs.items()}
+        figs.update(ladder_figs)
     table = None
     if capacity:
         cap, table = capacity_figure(results)
@@ -141,7 +170,7 @@ def write_report(results_dir: str | Path, out: str | Path | None = None,
         cmd += " --no-capacity"
     if frame != "world":
         cmd += f" --frame {frame}"
-    (out / "summary.md").write_text(_markdown(results, df, captions, cmd, table))
+    (out / "summary.md").write_text(_markdown(results, df, captions, cmd, table, ladder_lines))
     return [out / "summary.md", *(out / n for n in captions)]
 
 

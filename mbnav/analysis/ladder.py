@@ -4,6 +4,8 @@ The knob is a config key that makes the task harder (``noise.image`` by default,
 noise in grey levels). :func:`plot_ladder` draws one panel per model, success against N_KC,
 one line per level; :func:`fifty_percent_levels` gives, per model and N_KC, the level at which
 success falls to 50 %, interpolated linearly between the measured levels.
+:func:`ladder_table` and :func:`fifty_percent_table` are the two tables of the ladder's results
+page (``python -m mbnav.report`` writes them for any sweep that varies the knob).
 
 >>> import pandas as pd
 >>> df = pd.DataFrame({"model": ["LSH"] * 4, "encoder.n_kc": [1000] * 4,
@@ -63,6 +65,44 @@ def fifty_percent_levels(df: pd.DataFrame, knob: str = KNOB,
             if len(rows):
                 out[model][int(n)] = crossing(rows[knob], rows["rate"])
     return out
+
+
+def ladder_table(df: pd.DataFrame, knob: str = KNOB) -> pd.DataFrame:
+    """One row per model and N_KC, one column per level of ``knob``: "successes/n (median final
+    distance m)", as the ladder's results page shows it. Perfect memory (no N_KC) has "—"."""
+    _check(df, knob)
+    table = success_table(df, ["model", NKC, knob])
+    rows = []
+    for (model, n_kc), t in table.groupby(["model", NKC], dropna=False, sort=True):
+        row = {"model": model, NKC: "—" if pd.isna(n_kc) else f"{int(n_kc):,}"}
+        for _, r in t.sort_values(knob).iterrows():
+            cell = f"{r['successes']}/{r['n']}"
+            if "median_final_distance" in r:
+                cell += f" ({r['median_final_distance']:.2f} m)"
+            row[f"{knob} = {r[knob]:g}"] = cell
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def fifty_percent_table(df: pd.DataFrame, knob: str = KNOB, n_kcs=None) -> pd.DataFrame:
+    """:func:`fifty_percent_levels` as a table, one row per model and one column per N_KC (every
+    N_KC in ``df`` by default). Cells: the level, "below 50% at every level" (``-inf``: already at
+    or below 50% at the first level) or "above 50% at every level" (``inf``)."""
+    _check(df, knob)
+    if n_kcs is None:
+        n_kcs = sorted(int(v) for v in df[NKC].dropna().unique()) if NKC in df else []
+    first, last = (f"{v:g}" for v in (df[knob].min(), df[knob].max()))
+
+    def cell(v: float) -> str:
+        if v == -math.inf:
+            return f"at or below 50% from {knob} = {first}"
+        if v == math.inf:
+            return f"above 50% up to {knob} = {last}"
+        return f"{v:.0f}"
+
+    levels = fifty_percent_levels(df, knob, n_kcs)
+    return pd.DataFrame([{"model": m, **{f"N_KC = {n:,}": cell(v) for n, v in by.items()}}
+                         for m, by in levels.items()])
 
 
 def plot_ladder(df: pd.DataFrame, knob: str = KNOB, unit: str = "grey levels") -> Figure:

@@ -7,7 +7,13 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from mbnav.analysis.ladder import crossing, fifty_percent_levels, plot_ladder
+from mbnav.analysis.ladder import (
+    crossing,
+    fifty_percent_levels,
+    fifty_percent_table,
+    ladder_table,
+    plot_ladder,
+)
 
 
 def _trials(rates: dict, n: int = 20) -> pd.DataFrame:
@@ -53,3 +59,17 @@ def test_plot_ladder_draws_a_panel_per_hash_model():
 def test_plot_ladder_names_a_missing_column():
     with pytest.raises(ValueError, match=r"^column='noise.motor' is invalid"):
         plot_ladder(_trials({("LSH", 250, 0.0): 1.0}), knob="noise.motor")
+
+
+def test_ladder_table_and_fifty_percent_table():
+    rates = {("LSH", 1000, 0.0): 1.0, ("LSH", 1000, 64.0): 0.5, ("LSH", 8000, 0.0): 1.0,
+             ("LSH", 8000, 64.0): 0.9, ("perfect", None, 0.0): 0.4, ("perfect", None, 64.0): 0.0}
+    df = _trials(rates)
+    table = ladder_table(df)
+    assert list(table.columns) == ["model", "encoder.n_kc", "noise.image = 0", "noise.image = 64"]
+    assert table.iloc[0].tolist() == ["LSH", "1,000", "20/20 (0.10 m)", "10/20 (1.55 m)"]
+    assert table.iloc[2].tolist() == ["perfect", "—", "8/20 (3.00 m)", "0/20 (3.00 m)"]
+    levels = fifty_percent_table(df).set_index("model")
+    assert levels.loc["LSH", "N_KC = 1,000"] == "64"
+    assert levels.loc["LSH", "N_KC = 8,000"] == "above 50% up to noise.image = 64"
+    assert levels.loc["perfect", "N_KC = 1,000"] == "at or below 50% from noise.image = 0"

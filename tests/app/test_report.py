@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from conftest import TINY_GRID
+from conftest import TINY_COMMON, TINY_GRID
 
 from mbnav import report
 
@@ -78,3 +78,30 @@ def test_report_on_a_hydra_multirun_from_the_command_line(tmp_path):
     assert {"fig4a_success_vs_nkc.png", "summary.md"} <= {p.name for p in paths}
     md = (sweep / "report" / "summary.md").read_text()
     assert "| LSH |" in md and "| FlyHash κ=0.1 |" in md
+
+
+def test_report_of_a_ladder_sweep_adds_its_figure_and_tables(tmp_path):
+    """Real runs at two levels of noise.image: the report adds ladder.png and both tables, and
+    draws the paper's figures at the lowest level only."""
+    from hydra import compose, initialize_config_dir
+
+    from mbnav.run import CONF_DIR, run
+
+    root = tmp_path / "ladder"
+    grid = [(enc, level) for enc in (["encoder=lsh", "encoder.n_kc=300"], ["encoder=perfect"])
+            for level in (0.0, 128.0)]
+    with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
+        for i, (enc, level) in enumerate(grid):
+            cfg = compose("config", overrides=[*enc, *TINY_COMMON, "trials=2",
+                                               f"noise.image={level}", "figures=false",
+                                               f"cache_dir={tmp_path / 'cache'}"])
+            run(cfg, run_dir=root / str(i))
+    paths = report.write_report(root, capacity=False)
+    assert "ladder.png" in {p.name for p in paths}
+    md = (root / "report" / "summary.md").read_text()
+    section = md.split("## Difficulty ladder: noise.image = 0, 128")[1].split("## Figures")[0]
+    lsh = next(ln for ln in section.splitlines() if ln.startswith("| LSH | 300 |"))
+    assert re.fullmatch(r"\| LSH \| 300 \| [0-2]/2 \(\d+\.\d\d m\) \| [0-2]/2 \(\d+\.\d\d m\) \|",
+                        lsh)
+    assert "Where success falls to 50%" in section and "N_KC = 300" in section
+    assert "success rate vs N_KC, 95% Wilson intervals (noise.image = 0)" in md
