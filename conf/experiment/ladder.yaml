@@ -1,7 +1,7 @@
 # @package _global_
 # A difficulty ladder: success against N_KC at four levels of sensor noise, so that the encoders
 # can be compared where they differ (results: docs/ladder.md).
-#   python -m mbnav.run -m experiment=ladder                    # 68 jobs x 20 trials on joblib
+#   python -m mbnav.run -m experiment=ladder                    # 68 jobs x 100 trials (33 min, 2 cores)
 #   python -m mbnav.run -m experiment=ladder world=apartment_textured
 # The knob is noise.image: Gaussian noise of sd sigma grey levels added to every pixel of each
 # 48x48 render (clipped to [0, 255]), before the area resize to 33x33 and the 7x7 blur, which
@@ -11,7 +11,7 @@
 defaults:
   - override /readout: memory
 
-trials: 20
+trials: 100
 
 hydra:
   sweeper:
