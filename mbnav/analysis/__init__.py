@@ -41,7 +41,7 @@ from .performance import (
     plot_success_vs_nkc_by_world,
 )
 from .readouts import plot_readouts, readout_table, variant_label
-from .stats import success_table, wilson_interval
+from .stats import mcnemar_exact, paired_success, success_table, wilson_interval
 from .summary import config_table, to_markdown
 from .tables import (
     model_size_table,
@@ -90,6 +90,8 @@ __all__ = [
     "plot_final_positions",
     "plot_trajectories",
     "save_run_figures",
+    "mcnemar_exact",
+    "paired_success",
     "success_table",
     "plot_readouts",
     "readout_table",

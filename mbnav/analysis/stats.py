@@ -12,6 +12,14 @@ p̂ = 0 or 1, which matters here: many configurations succeed in 0 % or 100 % of
 
 >>> tuple(round(v, 4) for v in wilson_interval(8, 10))
 (0.4902, 0.9433)
+
+Two cells of one sweep are *paired*: trial i of every cell starts from the same pose with the
+same noise seed (``np.random.default_rng([seed, i])``). :func:`paired_success` compares two
+cells pair by pair, with McNemar's exact test on the pairs where they disagree; it can tell
+apart cells whose Wilson intervals overlap.
+
+>>> round(mcnemar_exact(6, 28), 5)
+0.0002
 """
 
 from __future__ import annotations
@@ -67,3 +75,50 @@ def success_table(
             row["median_final_distance"] = float(np.median(g["final_distance"]))
         rows.append(row)
     return pd.DataFrame(rows)
+
+
+def mcnemar_exact(only_a: int, only_b: int) -> float:
+    """Two-sided exact McNemar p-value for ``only_a`` and ``only_b`` discordant pairs.
+
+    Under the null hypothesis each discordant pair goes either way with probability 1/2, so
+    p = min(1, 2·P(X ≤ min(only_a, only_b))) with X ~ Binomial(only_a + only_b, 1/2); p = 1
+    with no discordant pair."""
+    for name, v in (("only_a", only_a), ("only_b", only_b)):
+        if int(v) != v or v < 0:
+            raise ValueError(f"{name}={v} is invalid: must be an integer >= 0")
+    n, k = int(only_a) + int(only_b), min(int(only_a), int(only_b))
+    if n == 0:
+        return 1.0
+    tail = sum(math.comb(n, i) for i in range(k + 1)) / 2.0 ** n
+    return min(1.0, 2.0 * tail)
+
+
+def paired_success(df: pd.DataFrame, a: str, b: str, on: str = "trial",
+                   success: str = "success", model: str = "model") -> dict:
+    """Compare two cells trial by trial: rows of ``df`` whose ``model`` is ``a`` and ``b`` (one
+    configuration each: select the N_KC or level first), paired by ``on`` (the trial index).
+
+    Returns ``{"pairs", "both", "only_a", "only_b", "neither", "p"}``: the counts of pairs where
+    both, only one or neither succeeded, and McNemar's exact two-sided p (:func:`mcnemar_exact`).
+    ValueError if a cell is missing, holds a trial twice, or the cells share no trial."""
+    for c in (on, success, model):
+        if c not in df.columns:
+            raise ValueError(f"column={c!r} is invalid: must be one of {list(df.columns)}")
+    cells = {}
+    for name in (a, b):
+        rows = df[df[model] == name]
+        if rows.empty:
+            raise ValueError(f"{model}={name!r} is invalid: must be one of "
+                             f"{sorted(df[model].unique())}")
+        dup = rows[on][rows[on].duplicated()]
+        if len(dup):
+            raise ValueError(f"{model}={name!r} is invalid: it holds {on}={dup.iloc[0]} more "
+                             "than once (several configurations); select one configuration first")
+        cells[name] = rows.set_index(on)[success].astype(bool)
+    left, right = cells[a].align(cells[b], join="inner")
+    if left.empty:
+        raise ValueError(f"{on} is invalid: {model}={a!r} and {model}={b!r} share no {on}")
+    only_a, only_b = int((left & ~right).sum()), int((~left & right).sum())
+    return {"pairs": len(left), "both": int((left & right).sum()), "only_a": only_a,
+            "only_b": only_b, "neither": int((~left & ~right).sum()),
+            "p": mcnemar_exact(only_a, only_b)}

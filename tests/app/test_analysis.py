@@ -377,3 +377,42 @@ def test_route_views_are_the_learned_views(tiny_results):
         np.testing.assert_array_equal(views, z["views"])
         assert len(views) == len(z["snapshot_poses"])
     assert views.dtype == np.uint8 and views.shape[1] == 726
+
+
+def test_mcnemar_exact_is_the_two_sided_binomial_tail():
+    from math import comb
+
+    assert an.mcnemar_exact(0, 0) == 1.0 and an.mcnemar_exact(4, 4) == 1.0
+    assert an.mcnemar_exact(0, 5) == pytest.approx(2 / 32)
+    assert an.mcnemar_exact(6, 28) == pytest.approx(2 * sum(comb(34, i) for i in range(7)) / 2**34)
+    assert an.mcnemar_exact(28, 6) == an.mcnemar_exact(6, 28)
+    with pytest.raises(ValueError, match=r"^only_b=-1 is invalid: must be an integer >= 0$"):
+        an.mcnemar_exact(1, -1)
+
+
+def test_paired_success_counts_pairs_by_trial():
+    ok_a = [True, True, True, False, True, False]
+    ok_b = [True, False, False, False, True, True]
+    rows = [{"model": m, "trial": i, "success": s}
+            for m, col in (("A", ok_a), ("B", ok_b)) for i, s in enumerate(col)]
+    rows.append({"model": "B", "trial": 9, "success": True})      # unpaired: left out
+    out = an.paired_success(pd.DataFrame(rows), "A", "B")
+    assert out == {"pairs": 6, "both": 2, "only_a": 2, "only_b": 1, "neither": 1,
+                   "p": an.mcnemar_exact(2, 1)}
+    twice = pd.DataFrame(rows + [{"model": "A", "trial": 0, "success": False}])
+    with pytest.raises(ValueError, match=r"^model='A' is invalid: it holds trial=0 more than"):
+        an.paired_success(twice, "A", "B")
+    with pytest.raises(ValueError, match=r"^model='C' is invalid: must be one of \['A', 'B'\]"):
+        an.paired_success(pd.DataFrame(rows), "A", "C")
+
+
+def test_paired_success_on_real_runs(df):
+    """Trial i of every cell starts from the same pose, so the real cells pair up trial by trial."""
+    out = an.paired_success(df, "PerfectMemory", "LSH")
+    assert out["pairs"] == 3
+    assert out["both"] + out["only_a"] + out["only_b"] + out["neither"] == 3
+    assert 0.0 < out["p"] <= 1.0
+    run = {m: df.loc[df["model"] == m, "run_dir"].iloc[0] for m in ("PerfectMemory", "LSH")}
+    for i in range(3):
+        a, b = (an.trial_arrays(run[m], i) for m in ("PerfectMemory", "LSH"))
+        assert (a["x"][0], a["y"][0], a["theta"][0]) == (b["x"][0], b["y"][0], b["theta"][0])
