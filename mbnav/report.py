@@ -30,7 +30,7 @@ from pathlib import Path
 
 from mbnav import analysis as an
 from mbnav.analysis import ladder
-from mbnav.analysis.summary import config_table, to_markdown
+from mbnav.analysis.summary import config_table, paired_table, to_markdown
 from mbnav.checks import check_int, fail
 
 CAPACITY_KCS = [25, 50, 100, 200, 400]
@@ -121,11 +121,18 @@ def _markdown(results: Path, df, captions: dict[str, str], cmd: str, capacity,
              f"{len(df)} trials in {df['run_dir'].nunique()} run folder(s). "
              f"Regenerate this page and its figures with: `{cmd}`", "",
              "## Success per configuration (95% Wilson intervals)", "",
-             to_markdown(config_table(df)), "",
-             "## Table 1 — model sizes in bits (mbnav.theory, N_PN = 726, κ = 0.05)", "",
-             to_markdown(an.model_size_table()), "",
-             "## Table 2 — operations per view and per stored item (mbnav.theory)", "",
-             to_markdown(an.operation_table()), ""]
+             to_markdown(config_table(df)), ""]
+    paired = paired_table(df)
+    if paired is not None:
+        lines += ["## Each configuration against perfect memory, trial by trial", "",
+                  "Trial i of every cell starts from the same pose, so each cell pairs up with "
+                  "perfect memory's: how many pairs both succeed, only one of them, and McNemar's "
+                  "exact p on the pairs where they differ (mbnav.analysis.paired_success).", "",
+                  to_markdown(paired), ""]
+    lines += ["## Table 1 — model sizes in bits (mbnav.theory, N_PN = 726, κ = 0.05)", "",
+              to_markdown(an.model_size_table()), "",
+              "## Table 2 — operations per view and per stored item (mbnav.theory)", "",
+              to_markdown(an.operation_table()), ""]
     if capacity is not None:
         cols = ["kappa", "n_kc", "m", "predicted", "predicted_fixed_k", "control",
                 "random_views", "random", "route"]

@@ -42,7 +42,7 @@ from .performance import (
 )
 from .readouts import plot_readouts, readout_table, variant_label
 from .stats import mcnemar_exact, paired_success, success_table, wilson_interval
-from .summary import config_table, to_markdown
+from .summary import config_table, paired_table, to_markdown
 from .tables import (
     model_size_table,
     operation_table,
@@ -72,6 +72,7 @@ __all__ = [
     "add_item_bits",
     "binary_entropy",
     "config_table",
+    "paired_table",
     "load_summary",
     "plot_success_vs",
     "plot_success_vs_item_bits",

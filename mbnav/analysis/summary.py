@@ -5,7 +5,7 @@ from __future__ import annotations
 import pandas as pd
 
 from .load import RUN_COLUMN, TRIAL_COLUMN
-from .stats import success_table
+from .stats import paired_success, success_table
 
 # Per-trial columns: they vary between trials of one configuration, so never define one.
 TRIAL_VARYING = {TRIAL_COLUMN, "seed", "trial_seed", "world.seed", "noise.seed", "rng_seed"}
@@ -39,6 +39,39 @@ def config_table(df: pd.DataFrame, confidence: float = 0.95) -> pd.DataFrame:
         table = table.merge(med.rename(columns={"time_per_step_s": "median_step_s"}), on=by,
                             how="left")
     return table
+
+
+def paired_table(df: pd.DataFrame, reference: str = "PerfectMemory") -> pd.DataFrame | None:
+    """Every configuration against ``reference`` trial by trial (:func:`.stats.paired_success`).
+
+    Trial i of every cell of a sweep starts from the same pose, so a cell and the reference pair
+    up by trial index. A cell is compared with the reference's cell that has its values of the
+    axes along which the reference itself varies (e.g. ``noise.image`` in a ladder). Columns:
+    the configuration's axes, ``pairs``, ``both``, ``only_<reference>``, ``only_model`` and
+    McNemar's exact ``p``. None if ``df`` has no ``reference`` rows or no trial index."""
+    if reference not in set(df["model"]) or TRIAL_COLUMN not in df.columns:
+        return None
+    axes = [c for c in config_columns(df) if c not in ("encoder._target_", "readout._target_")]
+    ref = df[df["model"] == reference]
+    match = [c for c in axes if ref[c].astype(str).nunique(dropna=False) > 1]
+    rows = []
+    for key, cell in df[df["model"] != reference].groupby(["model", *axes], dropna=False,
+                                                          sort=True):
+        values = dict(zip(["model", *axes], key, strict=True))
+        mine = ref
+        for c in match:
+            mine = mine[mine[c].astype(str) == str(values[c])]
+        if mine.empty:
+            continue
+        try:
+            out = paired_success(pd.concat([cell, mine]), values["model"], reference,
+                                 on=TRIAL_COLUMN)
+        except ValueError:          # several reference configurations, or no common trial
+            continue
+        rows.append({**values, "pairs": out["pairs"], "both": out["both"],
+                     f"only_{reference}": out["only_b"], "only_model": out["only_a"],
+                     "p": out["p"]})
+    return pd.DataFrame(rows) if rows else None
 
 
 def _fmt(v: object) -> str:

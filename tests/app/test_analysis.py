@@ -416,3 +416,14 @@ def test_paired_success_on_real_runs(df):
     for i in range(3):
         a, b = (an.trial_arrays(run[m], i) for m in ("PerfectMemory", "LSH"))
         assert (a["x"][0], a["y"][0], a["theta"][0]) == (b["x"][0], b["y"][0], b["theta"][0])
+
+
+def test_paired_table_pairs_every_configuration_with_perfect_memory(df):
+    table = an.paired_table(df)
+    assert len(table) == len(TINY_GRID) - 1               # every cell but perfect memory itself
+    assert set(table["pairs"]) == {3}
+    counts = table[["both", "only_PerfectMemory", "only_model"]].sum(axis=1)
+    assert (counts <= 3).all() and table["p"].between(0, 1).all()
+    mbon = table[table["model"] == "FlyHash κ=0.1 + MBON"].iloc[0]
+    assert mbon["p"] == an.mcnemar_exact(mbon["only_model"], mbon["only_PerfectMemory"])
+    assert an.paired_table(df[df["model"] != "PerfectMemory"]) is None

@@ -46,6 +46,9 @@ def test_summary_tables_and_commands(written, tiny_results):
     rows = [ln for ln in success.splitlines() if ln.startswith("| ") and "model" not in ln]
     assert len(rows) == len(TINY_GRID)
     assert any("FlyHash κ=0.1 + MBON" in r and "| 300 |" in r for r in rows)
+    paired = md.split("## Each configuration against perfect memory")[1].split("\n## ")[0]
+    assert len([ln for ln in paired.splitlines() if ln.startswith("| FlyHash")
+                or ln.startswith("| LSH")]) == len(TINY_GRID) - 1
     assert "Table 1" in md and "| 23,232,000 |" in md        # 726 · 32,000 bits of binary W
     assert re.search(r"\| PerfectMemory \| – \| 0 \| 0 \| 0 \| 0 \| 727 \| 1451 \|", md)
 
@@ -104,4 +107,7 @@ def test_report_of_a_ladder_sweep_adds_its_figure_and_tables(tmp_path):
     assert re.fullmatch(r"\| LSH \| 300 \| [0-2]/2 \(\d+\.\d\d m\) \| [0-2]/2 \(\d+\.\d\d m\) \|",
                         lsh)
     assert "Where success falls to 50%" in section and "N_KC = 300" in section
+    paired = md.split("## Each configuration against perfect memory")[1].split("\n## ")[0]
+    rows = [ln for ln in paired.splitlines() if ln.startswith("| LSH |")]
+    assert len(rows) == 2 and all("| 2 |" in r for r in rows)   # one per level, 2 pairs each
     assert "success rate vs N_KC, 95% Wilson intervals (noise.image = 0)" in md
