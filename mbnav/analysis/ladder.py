@@ -86,8 +86,8 @@ def ladder_table(df: pd.DataFrame, knob: str = KNOB) -> pd.DataFrame:
 
 def fifty_percent_table(df: pd.DataFrame, knob: str = KNOB, n_kcs=None) -> pd.DataFrame:
     """:func:`fifty_percent_levels` as a table, one row per model and one column per N_KC (every
-    N_KC in ``df`` by default). Cells: the level, "below 50% at every level" (``-inf``: already at
-    or below 50% at the first level) or "above 50% at every level" (``inf``)."""
+    N_KC in ``df`` by default). Cells: the level, "at or below 50% from <knob> = <first level>"
+    (``-inf``) or "above 50% up to <knob> = <last level>" (``inf``)."""
     _check(df, knob)
     if n_kcs is None:
         n_kcs = sorted(int(v) for v in df[NKC].dropna().unique()) if NKC in df else []

@@ -29,10 +29,14 @@ def config_columns(df: pd.DataFrame) -> list[str]:
     return cols
 
 
+def _axes(df: pd.DataFrame) -> list[str]:
+    """The grid axes that name a configuration (the class paths repeat the model's name)."""
+    return [c for c in config_columns(df) if c not in ("encoder._target_", "readout._target_")]
+
+
 def config_table(df: pd.DataFrame, confidence: float = 0.95) -> pd.DataFrame:
     """Success per configuration: model, the varying grid axes, n, rate and Wilson interval."""
-    by = ["model", *[c for c in config_columns(df) if c not in ("encoder._target_",
-                                                               "readout._target_")]]
+    by = ["model", *_axes(df)]
     table = success_table(df, by, confidence)
     if "time_per_step_s" in df.columns:
         med = df.groupby(by, dropna=False)["time_per_step_s"].median().reset_index()
@@ -51,7 +55,7 @@ def paired_table(df: pd.DataFrame, reference: str = "PerfectMemory") -> pd.DataF
     McNemar's exact ``p``. None if ``df`` has no ``reference`` rows or no trial index."""
     if reference not in set(df["model"]) or TRIAL_COLUMN not in df.columns:
         return None
-    axes = [c for c in config_columns(df) if c not in ("encoder._target_", "readout._target_")]
+    axes = _axes(df)
     ref = df[df["model"] == reference]
     match = [c for c in axes if ref[c].astype(str).nunique(dropna=False) > 1]
     rows = []
@@ -61,12 +65,10 @@ def paired_table(df: pd.DataFrame, reference: str = "PerfectMemory") -> pd.DataF
         mine = ref
         for c in match:
             mine = mine[mine[c].astype(str) == str(values[c])]
-        if mine.empty:
-            continue
         try:
             out = paired_success(pd.concat([cell, mine]), values["model"], reference,
                                  on=TRIAL_COLUMN)
-        except ValueError:          # several reference configurations, or no common trial
+        except ValueError:   # no reference cell here, several of them, or no common trial
             continue
         rows.append({**values, "pairs": out["pairs"], "both": out["both"],
                      f"only_{reference}": out["only_b"], "only_model": out["only_a"],
