@@ -2,7 +2,7 @@
 
     python benchmarks/bench_physics.py [--repeats 5] [--periods 100]
 
-For each (physics step, solver iterations, friction model) the table gives:
+For each (physics step, solver iterations, friction model, static bodies) the table gives:
 
 * tracking: the worst relative error of the travelled speed and of the yaw rate over the
   commands of tests/test_sim_robot.py (2 s of driving after 1 s of spin-up, flat floor), and
@@ -13,8 +13,10 @@ For each (physics step, solver iterations, friction model) the table gives:
 * trajectory: the largest distance (m) between the training path of the paper route under
   this setting and under the first row's.
 
-The first row is the previous default (24 steps of 1/240 s, 10 iterations, pyramid friction),
-the second today's default.
+The first row is an earlier default (24 steps of 1/240 s, 10 iterations, pyramid friction,
+static bodies as PyBullet's fixed-base multibodies), the second the next default, and the third
+today's: the second with the static world built as rigid bodies (mbnav.sim.build.RIGID_STATIC).
+A last line says whether the second and third rows drive the same training path to the last bit.
 """
 
 from __future__ import annotations
@@ -24,23 +26,27 @@ import time
 
 import numpy as np
 
+import mbnav.sim.build as build
 import mbnav.sim.simulation as simulation
 from mbnav.nav import Vision, get_route, train
 from mbnav.sim import Simulation
 
 COMMANDS = [(0.2, 0.0), (0.414, 0.0), (0.166, 0.5), (0.166, -0.5), (0.1, 1.0), (0.0, 1.0),
             (0.0, -0.5), (0.33, 0.6)]
-SETTINGS = [(1 / 240, 10, False), (1 / 120, 15, False), (1 / 120, 10, False),
-            (1 / 120, 12, False), (1 / 120, 15, True), (1 / 60, 15, False)]
+# (physics step, solver iterations, cone friction, static bodies as rigid bodies)
+SETTINGS = [(1 / 240, 10, False, False), (1 / 120, 15, False, False), (1 / 120, 15, False, True),
+            (1 / 120, 10, False, True), (1 / 120, 12, False, True), (1 / 120, 15, True, True),
+            (1 / 60, 15, False, True)]
 
 
-def _make(dt: float, iterations: int, cone: bool, world: str) -> Simulation:
-    old = simulation.SOLVER_ITERATIONS, simulation.CONE_FRICTION
+def _make(dt: float, iterations: int, cone: bool, rigid: bool, world: str) -> Simulation:
+    old = simulation.SOLVER_ITERATIONS, simulation.CONE_FRICTION, build.RIGID_STATIC
     simulation.SOLVER_ITERATIONS, simulation.CONE_FRICTION = iterations, cone
+    build.RIGID_STATIC = rigid
     try:
         return Simulation(0, world=world, physics_dt=dt)
     finally:
-        simulation.SOLVER_ITERATIONS, simulation.CONE_FRICTION = old
+        simulation.SOLVER_ITERATIONS, simulation.CONE_FRICTION, build.RIGID_STATIC = old
 
 
 def tracking(sim: Simulation) -> tuple[float, float]:
@@ -75,13 +81,15 @@ def main(argv=None) -> None:
         a.repeats, a.periods = 1, 5
     route, vision = get_route("paper"), Vision()
     rows, sims = [], []
-    for dt, it, cone in SETTINGS:
-        with _make(dt, it, cone, "empty") as flat:
+    for dt, it, cone, rigid in SETTINGS:
+        with _make(dt, it, cone, rigid, "empty") as flat:
             rel, tol = tracking(flat)
-        sim = _make(dt, it, cone, "apartment")
+        sim = _make(dt, it, cone, rigid, "apartment")
         sims.append((sim, train(sim, route, vision)))
         rows.append({"setting": f"1/{round(1 / dt)} s x {round(0.1 / dt)}, {it} it, "
-                     + ("cone" if cone else "pyramid"), "rel": rel, "tol": tol, "cpu": []})
+                     + ("cone" if cone else "pyramid")
+                     + (", rigid static" if rigid else ", multibody static"),
+                     "rel": rel, "tol": tol, "cpu": []})
     for _ in range(a.repeats):  # interleaved, so every setting sees the same machine load
         for row, (sim, tr) in zip(rows, sims, strict=True):
             sim.reset(*tr.start)
@@ -101,6 +109,9 @@ def main(argv=None) -> None:
         print(f"| {row['setting']} | {row['rel']:.3f} | {row['tol']:.2f} | {cpu:.3f} "
               f"| {cpu / base:.2f} | {shift:.3f} |")
         sim.close()
+    same = np.array_equal(sims[1][1].path, sims[2][1].path)
+    print(f"\nrigid against multibody static bodies (rows 2 and 3): the same training path to the "
+          f"last bit: {'yes' if same else 'NO'}")
 
 
 if __name__ == "__main__":

@@ -5,6 +5,13 @@ the floor is a thin slab (the only body a wheel may touch without it counting as
 the ceiling a slab just above the walls. A world with ``texture`` set is drawn instead as one
 textured mesh over collision-only boxes (:func:`build_textured`, :mod:`mbnav.sim.textures`).
 
+Every static body is a rigid body in maximal coordinates (``useMaximalCoordinates``), not a
+fixed-base multibody, which is PyBullet's default for ``createMultiBody``. Bullet steps every
+multibody's kinematics and bounding boxes each physics step, even with a fixed base and no links,
+so the static world cost about a third of a control period's physics. The poses of the robot,
+its contacts (with the floor and with furniture it hits) and the images are the same to the last
+bit either way (tests/sim/test_sim_world.py; ``benchmarks/bench_physics.py`` times both).
+
 Creation order is draw order. TinyRenderer draws bodies in the order they were created and runs
 its (costly) fragment shader on every pixel that passes the depth test at that moment, so a big
 wall drawn before the sofa in front of it is shaded twice where they overlap. Bodies are
@@ -22,6 +29,16 @@ import pybullet as p
 from mbnav.sim import textures
 from mbnav.sim.world import Box, World
 
+#: Build static bodies as rigid bodies (True) or as fixed-base multibodies (False: the same
+#: trajectories and images, slower physics; kept to test and time that).
+RIGID_STATIC = True
+
+
+def _static_body(client: int, **kwargs) -> int:
+    """``createMultiBody`` of a massless (static) body, as set by RIGID_STATIC."""
+    return p.createMultiBody(baseMass=0, useMaximalCoordinates=RIGID_STATIC,
+                             physicsClientId=client, **kwargs)
+
 
 def _body(client: int, box: Box, collide: bool) -> int:
     he = box.half_extents
@@ -29,8 +46,8 @@ def _body(client: int, box: Box, collide: bool) -> int:
     vis = p.createVisualShape(p.GEOM_BOX, halfExtents=he, rgbaColor=rgba, physicsClientId=client)
     col = (p.createCollisionShape(p.GEOM_BOX, halfExtents=he, physicsClientId=client)
            if collide else -1)
-    return p.createMultiBody(baseMass=0, baseCollisionShapeIndex=col, baseVisualShapeIndex=vis,
-                             basePosition=box.center, physicsClientId=client)
+    return _static_body(client, baseCollisionShapeIndex=col, baseVisualShapeIndex=vis,
+                        basePosition=box.center)
 
 
 def _largest_face(box: Box) -> float:
@@ -127,15 +144,13 @@ def _collision_body(client: int, boxes: list[Box]) -> int:
         b = boxes[0]
         col = p.createCollisionShape(p.GEOM_BOX, halfExtents=b.half_extents,
                                      physicsClientId=client)
-        uid = p.createMultiBody(baseMass=0, baseCollisionShapeIndex=col, basePosition=b.center,
-                                physicsClientId=client)
+        uid = _static_body(client, baseCollisionShapeIndex=col, basePosition=b.center)
     else:
         col = p.createCollisionShapeArray([p.GEOM_BOX] * len(boxes),
                                           halfExtents=[b.half_extents for b in boxes],
                                           collisionFramePositions=[b.center for b in boxes],
                                           physicsClientId=client)
-        uid = p.createMultiBody(baseMass=0, baseCollisionShapeIndex=col,
-                                basePosition=[0, 0, 0], physicsClientId=client)
+        uid = _static_body(client, baseCollisionShapeIndex=col, basePosition=[0, 0, 0])
     _hide(client, uid)
     return uid
 
@@ -167,15 +182,14 @@ def build_textured(client: int, world: World, texture_dir=None) -> tuple[int, di
             names[_collision_body(client, [b])] = b.name
     col = p.createCollisionShape(p.GEOM_BOX, halfExtents=floor.half_extents,
                                  physicsClientId=client)
-    floor_id = p.createMultiBody(baseMass=0, baseCollisionShapeIndex=col,
-                                 basePosition=floor.center, physicsClientId=client)
+    floor_id = _static_body(client, baseCollisionShapeIndex=col, basePosition=floor.center)
     _hide(client, floor_id)
     _floor_friction(client, floor_id)
     png, obj = textures.load_or_build(world_faces(world), world.seed, world.texture["texel"],
                                       world.texture["contrast"], texture_dir)
     vis = p.createVisualShape(p.GEOM_MESH, fileName=str(obj), rgbaColor=[1, 1, 1, 1],
                               physicsClientId=client)
-    body = p.createMultiBody(baseMass=0, baseVisualShapeIndex=vis, physicsClientId=client)
+    body = _static_body(client, baseVisualShapeIndex=vis)
     tex = p.loadTexture(str(png), physicsClientId=client)
     p.changeVisualShape(body, -1, textureUniqueId=tex, physicsClientId=client)
     return floor_id, names

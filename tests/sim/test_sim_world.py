@@ -148,3 +148,35 @@ def test_eye_in_a_face_plane_looking_along_it_renders():
             "print('ok')\n")
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert p.returncode == 0 and p.stdout.strip().endswith("ok"), p.stderr[-2000:]
+
+
+@pytest.mark.parametrize("world", ["apartment", "apartment_textured", "tussocks"])
+def test_rigid_static_bodies_change_no_trajectory_contact_or_pixel(world, monkeypatch):
+    """Static bodies are rigid bodies only to save physics time (mbnav.sim.build): wavy drives
+    that hit furniture give the same poses, contacts and images, to the last bit, as with
+    static bodies built as fixed-base multibodies (PyBullet's default)."""
+    import mbnav.sim.build as build
+
+    def drive(rigid: bool):
+        monkeypatch.setattr(build, "RIGID_STATIC", rigid)
+        rng = np.random.default_rng(7)
+        with Simulation(0, world=world) as sim:
+            xmin, xmax, ymin, ymax = sim.world.bounds
+            poses, hits, images = [], [], []
+            for _ in range(3):
+                while True:
+                    x, y = rng.uniform(xmin, xmax), rng.uniform(ymin, ymax)
+                    if sim.world.is_free(x, y, 0.6):
+                        break
+                sim.reset(x, y, rng.uniform(-np.pi, np.pi))
+                for w in rng.normal(0.0, 0.6, 60):
+                    hits += sim.step(0.6, w)
+                    poses.append(sim.pose())
+                images.append(sim.render())
+        return np.array(poses), hits, np.stack(images)
+
+    rigid, multibody = drive(True), drive(False)
+    assert rigid[1], "the drives should hit something"
+    np.testing.assert_array_equal(rigid[0], multibody[0])
+    assert rigid[1] == multibody[1]
+    np.testing.assert_array_equal(rigid[2], multibody[2])
