@@ -2,6 +2,7 @@
 
     python benchmarks/bench_step.py [--n-kc 32000] [--render-sizes 48 64] [--repeats 5] [--smoke]
     python benchmarks/bench_step.py --worlds apartment_textured apartment   # both apartments
+    python benchmarks/bench_step.py --static rigid multibody   # static bodies: today's and before
 
 One step = render (TinyRenderer at ``render_size``²) + physics (12 substeps of 1/120 s) + vision
 (33², blur, fields) + the MB step: encode L and R + novelty against the 25 stored codes. FlyHash
@@ -18,8 +19,10 @@ every row is timed in ``repeats`` runs, interleaved with the other rows, and the
 median over runs of each column, with the range of the wall step over runs.
 
 ``--worlds`` times each world in the same run (default: the default world, the textured
-apartment). A second table times the flat apartment's render alone at the paper route's poses
-with its bodies
+apartment). ``--static rigid multibody`` builds each world twice, its static bodies as rigid
+bodies (today's default, :data:`mbnav.sim.build.RIGID_STATIC`) and as fixed-base multibodies
+(before), and interleaves the runs of both, so the ratio of their steps comes from one run. A
+second table times the flat apartment's render alone at the paper route's poses with its bodies
 created small first (the default, :func:`mbnav.sim.build.build`) and as listed, and checks that
 both give the same pixels.
 
@@ -38,6 +41,7 @@ import numpy as np
 import pybullet as p
 import torch
 
+import mbnav.sim.build as build_module
 from mbnav import DEFAULT_WORLD
 from mbnav.models import MushroomBody
 from mbnav.nav import Vision, get_route, run_trial, train
@@ -134,14 +138,18 @@ class _TimedModel:
         return d
 
 
-def _models(n_kc: int) -> dict:
+def _overrides(n_kc: int) -> dict:
+    """{row name: config overrides of its model}."""
     n = f"encoder.n_kc={n_kc}"
-    models = {"perfect memory": ["encoder=perfect"],
-              f"FlyHash κ=0.05 N={n_kc}": ["encoder=flyhash", "encoder.kappa=0.05", n],
-              f"FlyHash κ=0.05 N={n_kc}, plain path": ["encoder=flyhash", "encoder.kappa=0.05", n],
-              f"FlyHash κ=0.1 N={n_kc}": ["encoder=flyhash", "encoder.kappa=0.1", n],
-              f"LSH N={n_kc}": ["encoder=lsh", n]}
-    out = {name: build_model(compose(o), 726, seed=0) for name, o in models.items()}
+    return {"perfect memory": ["encoder=perfect"],
+            f"FlyHash κ=0.05 N={n_kc}": ["encoder=flyhash", "encoder.kappa=0.05", n],
+            f"FlyHash κ=0.05 N={n_kc}, plain path": ["encoder=flyhash", "encoder.kappa=0.05", n],
+            f"FlyHash κ=0.1 N={n_kc}": ["encoder=flyhash", "encoder.kappa=0.1", n],
+            f"LSH N={n_kc}": ["encoder=lsh", n]}
+
+
+def _models(n_kc: int) -> dict:
+    out = {name: build_model(compose(o), 726, seed=0) for name, o in _overrides(n_kc).items()}
     for name, model in out.items():
         model.fast_path = not name.endswith("plain path")
     return out
@@ -163,16 +171,18 @@ def time_trial(sim, training, vision, model) -> dict:
     return row
 
 
-def time_rows(sim, training, vision, models: dict, repeats: int) -> dict:
-    """{model name: median over ``repeats`` interleaved runs of each column, plus the step's
-    range over runs}."""
-    for model in models.values():  # warm-up: caches, the CSR view, allocator
-        run_trial(sim, model, training, vision=vision, v_test=0.4 * training.route.speed(),
-                  alpha=PAPER_ALPHA)
-    runs = {name: [] for name in models}
+def time_rows(sims: dict, vision, models: dict, repeats: int) -> dict:
+    """{(sim label, model name): median over ``repeats`` interleaved runs of each column, plus
+    the step's range over runs}; ``sims`` maps a label to (simulation, training)."""
+    for sim, training in sims.values():
+        for model in models.values():  # warm-up: caches, the CSR view, allocator
+            run_trial(sim, model, training, vision=vision, v_test=0.4 * training.route.speed(),
+                      alpha=PAPER_ALPHA)
+    runs = {(label, name): [] for label in sims for name in models}
     for _ in range(repeats):
-        for name, model in models.items():
-            runs[name].append(time_trial(sim, training, vision, model))
+        for (label, name), rs in runs.items():
+            sim, training = sims[label]
+            rs.append(time_trial(sim, training, vision, models[name]))
     out = {}
     for name, rs in runs.items():
         out[name] = {k: float(np.median([r[k] for r in rs])) for k in rs[0]}
@@ -208,10 +218,12 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=5, help="timed test runs per row")
     ap.add_argument("--worlds", nargs="+", default=[DEFAULT_WORLD],
                     help="worlds to time (e.g. apartment_textured apartment)")
+    ap.add_argument("--static", nargs="+", default=["rigid"], choices=["rigid", "multibody"],
+                    help="how static bodies are built (rigid: today's default)")
     ap.add_argument("--smoke", action="store_true", help="tiny sizes: checks that it runs")
     a = ap.parse_args()
     if a.smoke:
-        a.n_kc, a.render_sizes, a.repeats = 500, [48], 1
+        a.n_kc, a.render_sizes, a.repeats, a.static = 500, [48], 1, ["rigid", "multibody"]
     torch.set_num_threads(1)
     cv2.setNumThreads(1)
     route, vision = get_route("paper"), Vision()
@@ -219,20 +231,43 @@ def main() -> None:
           "interleaved runs (one thread); phases and 'step CPU' in this thread's CPU time, "
           f"'step wall' in wall time; load average {os.getloadavg()[0]:.1f} on "
           f"{os.cpu_count()} cores\n")
-    print("| world | render size | model | render | physics | vision | encode L+R | novelty "
-          "| MB step | step CPU | step wall | wall range | p95 wall | final distance (m) |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("| world | render size | static bodies | model | render | physics | vision | encode L+R "
+          "| novelty | MB step | step CPU | step wall | wall range | p95 wall "
+          "| final distance (m) |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    ratios = []
     for world, size in ((w, s) for s in a.render_sizes for w in a.worlds):
-        with Simulation(0, render_size=size, world=world) as sim:
-            training = train(sim, route, vision)
-            for name, r in time_rows(sim, training, vision, _models(a.n_kc), a.repeats).items():
-                lo, hi = r["range"]
-                cells = ["fused" if k in ("encode", "novelty") and r["encode"] == 0 < r["mb"]
-                         else f"{r[k]:.3f}" for k in PHASES]
-                print(f"| {world} | {size} | {name} | " + " | ".join(cells)
-                      + f" | **{r['step_cpu']:.3f}** | {r['step']:.3f} | {lo:.2f}–{hi:.2f} "
-                      f"| {r['p95']:.3f} "
-                      f"| {r['final_distance']:.2f} |")
+        sims = {}
+        for static in a.static:
+            build_module.RIGID_STATIC = static == "rigid"
+            try:
+                sim = Simulation(0, render_size=size, world=world)
+            finally:
+                build_module.RIGID_STATIC = True
+            sims[static] = (sim, train(sim, route, vision))
+        training = sims[a.static[0]][1]
+        rows = time_rows(sims, vision, _models(a.n_kc), a.repeats)
+        for (static, name), r in rows.items():
+            lo, hi = r["range"]
+            cells = ["fused" if k in ("encode", "novelty") and r["encode"] == 0 < r["mb"]
+                     else f"{r[k]:.3f}" for k in PHASES]
+            print(f"| {world} | {size} | {static} | {name} | " + " | ".join(cells)
+                  + f" | **{r['step_cpu']:.3f}** | {r['step']:.3f} | {lo:.2f}–{hi:.2f} "
+                  f"| {r['p95']:.3f} "
+                  f"| {r['final_distance']:.2f} |")
+        if len(sims) == 2:
+            for name in _overrides(a.n_kc):
+                rig, mul = rows[("rigid", name)], rows[("multibody", name)]
+                same = rig["final_distance"] == mul["final_distance"]
+                ratios.append(f"{world} {size}² {name}: step rigid / multibody "
+                              f"{rig['step_cpu'] / mul['step_cpu']:.2f}, physics "
+                              f"{rig['physics'] / mul['physics']:.2f}, same final distance: "
+                              f"{'yes' if same else 'NO'}")
+        for sim, _ in sims.values():
+            sim.close()
+    if ratios:
+        print("\nIn the same run (CPU time, medians):\n")
+        print("\n".join(f"- {r}" for r in ratios))
     print("\nrender alone at the paper route's poses in the flat apartment (whose boxes are "
           "bodies: the creation order matters), CPU ms (median of 5 interleaved rounds)\n")
     print("| render size | small first (default) | as listed | ratio | same pixels |")
