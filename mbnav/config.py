@@ -40,6 +40,7 @@ class LSHConfig:
     n_pn: int = MISSING
     n_kc: int = MISSING
     seed: int = MISSING
+    exact_signs: bool = MISSING
 
 
 @dataclass

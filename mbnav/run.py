@@ -117,6 +117,10 @@ def _cache_dir(cfg: DictConfig) -> str | None:
     return str(start / Path(cfg.cache_dir).expanduser())
 
 
+#: Config keys added after results were recorded, with their defaults (see trial_params).
+ADDED_KEYS = {"encoder.exact_signs": False}
+
+
 def trial_params(cfg: DictConfig, trial: int, n_pn: int, n_out: int, v_train: float,
                  v_test: float) -> dict:
     """Every parameter of trial ``trial``, flattened, with the run-time ``???`` values filled."""
@@ -128,6 +132,11 @@ def trial_params(cfg: DictConfig, trial: int, n_pn: int, n_out: int, v_train: fl
                 p[f"{part}.{k}"] = v
     p["trial.v_train"] = v_train
     p["trial.v_test"] = v_test
+    # A key added after runs were recorded is left out at its default, which is what those
+    # runs did: their folders still resume, and their tables gain no column.
+    for key, default in ADDED_KEYS.items():
+        if key in p and p[key] == default:
+            del p[key]
     return p
 
 

@@ -8,3 +8,6 @@ _target_: mbnav.models.LSH
 n_pn: ???
 n_kc: 8000
 seed: ???
+# true: the signs of the exact W.x, the same on every machine; false (the results pages): the
+# float32 product's signs, which can differ from CPU to CPU where W.x is within rounding of 0.
+exact_signs: false

@@ -21,7 +21,11 @@ from torch import nn
 from mbnav.checks import check_int, check_real
 from mbnav.models._validate import as_pixels, check_kappa
 from mbnav.models.kwta import kwta, tie_priority
-from mbnav.models.projections import DenseGaussianProjection, SparseBinaryProjection
+from mbnav.models.projections import (
+    DenseGaussianProjection,
+    SparseBinaryProjection,
+    exact_positive,
+)
 
 
 def _float_tensor(x: np.ndarray) -> torch.Tensor:
@@ -121,21 +125,43 @@ class LSH(nn.Module):
 
     About half the bits are set on generic inputs (κ = 0.5). W is a float32 (N_KC, N_PN) buffer
     drawn by ``torch.Generator().manual_seed(seed)``.
+
+    W·x is a float32 product from the BLAS (oneMKL in PyTorch's x86 wheels), which picks its
+    kernel, and so its order of additions, by CPU: an entry within rounding of 0 can change sign
+    from one machine to another, and a closed-loop trial then parts from there (more often the
+    more KCs). ``exact_signs=True`` takes the sign of the exact product instead
+    (:func:`mbnav.models.projections.exact_positive`: the float32 product, then an exact
+    recount of the entries within its error bound, about 0.1% of them), the same on every
+    machine. The default, False, keeps the float32 signs that the results pages were computed
+    with.
     """
 
     binary = True
     kappa = 0.5
 
-    def __init__(self, n_pn: int, n_kc: int, seed: int = 0):
+    def __init__(self, n_pn: int, n_kc: int, seed: int = 0, exact_signs: bool = False):
         super().__init__()
         self.n_pn = check_int("n_pn", n_pn, 1)
         self.n_kc = self.n_out = check_int("n_kc", n_kc, 1)
         self.seed = check_int("seed", seed, 0)
+        if not isinstance(exact_signs, (bool, np.bool_)):
+            raise ValueError(f"exact_signs={exact_signs!r} is invalid: must be true or false")
+        self.exact_signs = bool(exact_signs)
         self.projection = DenseGaussianProjection(self.n_pn, self.n_kc, self.seed)
+        self._row_norms = (None, None)  # (W's identity and version, its rows' norms)
 
     def forward(self, x) -> torch.Tensor:
         arr, was_1d = as_pixels(x, self.n_pn)
-        y = self.projection(_float_tensor(arr)) > 0  # (B, N_KC) bool
+        xt = _float_tensor(arr)
+        a = self.projection(xt)
+        if self.exact_signs:
+            w = self.projection.weight
+            key = (w.data_ptr(), w._version)  # a loaded state dict bumps the version
+            if self._row_norms[0] != key:
+                self._row_norms = (key, torch.linalg.vector_norm(w.double(), dim=1))
+            y = exact_positive(w, xt, a, self._row_norms[1])
+        else:
+            y = a > 0  # (B, N_KC) bool
         return y[0] if was_1d else y
 
     def to_dense(self) -> torch.Tensor:
@@ -146,7 +172,8 @@ class LSH(nn.Module):
         return 64 * self.n_pn * self.n_kc
 
     def extra_repr(self) -> str:
-        return f"n_pn={self.n_pn}, n_kc={self.n_kc}"
+        extra = ", exact_signs=True" if self.exact_signs else ""
+        return f"n_pn={self.n_pn}, n_kc={self.n_kc}{extra}"
 
 
 class PerfectMemory(nn.Module):

@@ -6,6 +6,7 @@ and held in registered buffers (never Parameters). Same seed → bit-identical W
 
 from __future__ import annotations
 
+import math
 import threading
 
 import numpy as np
@@ -187,3 +188,44 @@ class DenseGaussianProjection(nn.Module):
 
     def to_dense(self) -> torch.Tensor:
         return self.weight.clone()
+
+
+#: Unit roundoff of float32 and of float64.
+U32, U64 = 2.0 ** -24, 2.0 ** -53
+
+
+def _gamma(n: int, u: float) -> float:
+    """γ_n = n·u / (1 − n·u): the relative error bound of an n-term dot product."""
+    return n * u / (1.0 - n * u)
+
+
+def exact_positive(weight: torch.Tensor, x: torch.Tensor, a: torch.Tensor,
+                   row_norms: torch.Tensor | None = None) -> torch.Tensor:
+    """(B, N_KC) bool: whether the exact W·x is > 0, given a = W·x computed in float32.
+
+    ``weight`` (N_KC, N_PN) and ``x`` (B, N_PN) are float32; ``a`` is their product from any
+    float32 routine, in any order of additions, with or without fused multiply-adds (BLAS
+    kernels differ between CPUs). Its error is at most γ_n·Σ_j |W_ij·x_j| ≤
+    γ_n·‖W_i‖₂·‖x‖₂ (n = N_PN, u = 2⁻²⁴), so an entry farther from 0 than that bound already
+    has the exact sign. The few others are summed again in float64, where a product of two
+    float32 numbers is exact, and an entry still within float64's bound of 0 is summed by
+    :func:`math.fsum`, which rounds correctly and so keeps the exact sign (and an exact 0).
+    The result depends only on W and x: it is the same on every IEEE machine.
+    """
+    n = weight.shape[1]
+    if row_norms is None:
+        row_norms = torch.linalg.vector_norm(weight.double(), dim=1)
+    x64 = x.double()
+    scale = torch.linalg.vector_norm(x64, dim=1)[:, None] * row_norms[None, :] * (1 + 1e-9)
+    positive = a > 0
+    undecided = a.double().abs() <= _gamma(n, U32) * scale
+    if not bool(undecided.any()):
+        return positive
+    b, i = torch.nonzero(undecided, as_tuple=True)
+    products = weight[i].double() * x64[b]  # exact
+    sums = products.sum(dim=1)
+    decided = sums.abs() > _gamma(n, U64) * scale[b, i]
+    positive[b, i] = torch.where(decided, sums > 0, torch.zeros_like(decided))
+    for k in torch.nonzero(~decided).flatten().tolist():
+        positive[b[k], i[k]] = math.fsum(products[k].tolist()) > 0
+    return positive

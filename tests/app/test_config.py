@@ -262,3 +262,21 @@ def test_v_train_too_fast_for_the_route_is_one_line():
                                          r"that route=living lasts"):
         _scaled_route(make(["route=living", "trial.v_train=1.9", "physics.control_dt=1.0",
                             "physics.physics_dt=0.1"]), 1.0)
+
+
+def test_lsh_exact_signs_key_reaches_the_encoder():
+    cfg = make(["encoder=lsh", "encoder.n_kc=300", "encoder.exact_signs=true"])
+    model = build_model(cfg, n_pn=726, seed=5)
+    assert isinstance(model.encoder, LSH) and model.encoder.exact_signs
+    assert not build_model(make(["encoder=lsh", "encoder.n_kc=300"]), n_pn=726,
+                           seed=5).encoder.exact_signs
+
+
+def test_a_default_added_key_leaves_the_recorded_params_as_they_were():
+    """Runs recorded before encoder.exact_signs existed hold no such key: at its default it is
+    left out of a trial's params, so their folders resume; set, it is recorded."""
+    base = ["encoder=lsh", "encoder.n_kc=300"]
+    p = trial_params(make(base), 0, 726, 300, 0.5, 0.2)
+    assert "encoder.exact_signs" not in p and p["encoder.n_kc"] == 300
+    p = trial_params(make([*base, "encoder.exact_signs=true"]), 0, 726, 300, 0.5, 0.2)
+    assert p["encoder.exact_signs"] is True

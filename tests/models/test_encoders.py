@@ -207,3 +207,53 @@ def test_bad_construction(make, param):
 def test_bad_input(make, x, param):
     with pytest.raises(ValueError, match=rf"^{param}=.* is invalid: must be "):
         make()(x)
+
+
+def _exact_positive_reference(w: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """W·x > 0 exactly: each product of two float32 numbers is exact in float64, and math.fsum
+    rounds their sum correctly, so it keeps the exact sum's sign (and an exact 0)."""
+    w64, x64 = w.astype(np.float64), x.astype(np.float64)
+    return np.array([[math.fsum((row * xb).tolist()) > 0 for row in w64] for xb in x64])
+
+
+def test_lsh_exact_signs_are_the_exact_products_signs():
+    """exact_signs=True gives the sign of the exact W·x on every entry, including entries that
+    float32 rounding cannot decide: rows made orthogonal to an input (W·x within rounding of 0)
+    and a row whose exact product is 0."""
+    n_pn = 64
+    enc = LSH(n_pn, 200, seed=3, exact_signs=True)
+    plain = LSH(n_pn, 200, seed=3)
+    x = np.random.default_rng(1).uniform(0, 255, (4, n_pn)).astype(np.float32)
+    x[:, 1], x[:, 3] = x[:, 0], x[:, 2]
+    w = enc.projection.weight.numpy().copy()
+    for r in range(30):  # rows orthogonal to input r % 4, up to float32 rounding
+        xb = x[r % 4].astype(np.float64)
+        row = w[r].astype(np.float64)
+        w[r] = (row - (row @ xb) / (xb @ xb) * xb).astype(np.float32)
+    w[30] = 0.0
+    w[30, :4] = (1.5, -1.5, 0.25, -0.25)  # x's entries 0 = 1 and 2 = 3: exactly 0
+    for e in (enc, plain):  # in place: the encoder must notice that W changed
+        e.projection.weight.copy_(torch.from_numpy(w))
+    a = torch.from_numpy(x) @ enc.projection.weight.t()
+    near = a[np.arange(30) % 4, np.arange(30)].abs()
+    assert (near < 1e-2).all()  # within float32 rounding of 0
+    want = _exact_positive_reference(w, x)
+    got = enc(x).numpy()
+    np.testing.assert_array_equal(got, want)
+    assert not got[:, 30].any()
+    # far from 0 the float32 signs are already exact
+    far = (a.abs() > 1.0).numpy()
+    np.testing.assert_array_equal(plain(x).numpy()[far], got[far])
+
+
+def test_lsh_exact_signs_agree_with_float32_on_views_and_are_fenced():
+    x = images(6)
+    exact, plain = LSH(726, 4000, seed=2, exact_signs=True), LSH(726, 4000, seed=2)
+    got, ref = exact(x), plain(x)
+    assert got.dtype == torch.bool and got.shape == ref.shape
+    assert (got != ref).float().mean() < 1e-3
+    np.testing.assert_array_equal(got.numpy(), _exact_positive_reference(
+        exact.projection.weight.numpy(), x.astype(np.float32)))
+    assert "exact_signs=True" in repr(exact)
+    with pytest.raises(ValueError, match=r"exact_signs='yes' is invalid: must be true or false"):
+        LSH(726, 100, exact_signs="yes")
