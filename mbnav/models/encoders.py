@@ -21,11 +21,7 @@ from torch import nn
 from mbnav.checks import check_int, check_real
 from mbnav.models._validate import as_pixels, check_kappa
 from mbnav.models.kwta import kwta, tie_priority
-from mbnav.models.projections import (
-    DenseGaussianProjection,
-    SparseBinaryProjection,
-    exact_positive,
-)
+from mbnav.models.projections import DenseGaussianProjection, SparseBinaryProjection
 
 
 def _float_tensor(x: np.ndarray) -> torch.Tensor:
@@ -148,20 +144,12 @@ class LSH(nn.Module):
             raise ValueError(f"exact_signs={exact_signs!r} is invalid: must be true or false")
         self.exact_signs = bool(exact_signs)
         self.projection = DenseGaussianProjection(self.n_pn, self.n_kc, self.seed)
-        self._row_norms = (None, None)  # (W's identity and version, its rows' norms)
 
     def forward(self, x) -> torch.Tensor:
         arr, was_1d = as_pixels(x, self.n_pn)
         xt = _float_tensor(arr)
         a = self.projection(xt)
-        if self.exact_signs:
-            w = self.projection.weight
-            key = (w.data_ptr(), w._version)  # a loaded state dict bumps the version
-            if self._row_norms[0] != key:
-                self._row_norms = (key, torch.linalg.vector_norm(w.double(), dim=1))
-            y = exact_positive(w, xt, a, self._row_norms[1])
-        else:
-            y = a > 0  # (B, N_KC) bool
+        y = self.projection.exact_positive(xt, a) if self.exact_signs else a > 0  # (B, N_KC)
         return y[0] if was_1d else y
 
     def to_dense(self) -> torch.Tensor:

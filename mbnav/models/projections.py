@@ -189,6 +189,14 @@ class DenseGaussianProjection(nn.Module):
     def to_dense(self) -> torch.Tensor:
         return self.weight.clone()
 
+    def exact_positive(self, x: torch.Tensor, a: torch.Tensor) -> torch.Tensor:
+        """:func:`exact_positive` of this W, with its rows' norms kept until W changes."""
+        key = (self.weight.data_ptr(), self.weight._version)  # loading W bumps the version
+        if getattr(self, "_norms_key", None) != key:
+            self._norms_key = key
+            self._row_norms = torch.linalg.vector_norm(self.weight.double(), dim=1)
+        return exact_positive(self.weight, x, a, self._row_norms)
+
 
 #: Unit roundoff of float32 and of float64.
 U32, U64 = 2.0 ** -24, 2.0 ** -53

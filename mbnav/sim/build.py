@@ -8,7 +8,7 @@ textured mesh over collision-only boxes (:func:`build_textured`, :mod:`mbnav.sim
 Every static body is a rigid body in maximal coordinates (``useMaximalCoordinates``), not a
 fixed-base multibody, which is PyBullet's default for ``createMultiBody``. Bullet steps every
 multibody's kinematics and bounding boxes each physics step, even with a fixed base and no links,
-so the static world cost about a third of a control period's physics. The poses of the robot,
+so the static world cost about two-fifths of a control period's physics. The poses of the robot,
 its contacts (with the floor and with furniture it hits) and the images are the same to the last
 bit either way (tests/sim/test_sim_world.py; ``benchmarks/bench_physics.py`` times both).
 
