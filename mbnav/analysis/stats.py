@@ -8,7 +8,8 @@ z = Φ⁻¹(1 − a/2) and p̂ = k/n:
     (low, high) = (centre − half, centre + half)
 
 Unlike the normal (Wald) interval it stays inside [0, 1] and is not degenerate at
-p̂ = 0 or 1, which matters here: many configurations succeed in 0 % or 100 % of trials.
+p̂ = 0 or 1, which matters here: many configurations succeed in 0 % or 100 % of trials. It is
+scipy's ``binomtest(k, n).proportion_ci(confidence, method="wilson")``.
 
 >>> tuple(round(v, 4) for v in wilson_interval(8, 10))
 (0.4902, 0.9433)
@@ -16,7 +17,8 @@ p̂ = 0 or 1, which matters here: many configurations succeed in 0 % or 100 % of
 Two cells of one sweep are *paired*: trial i of every cell starts from the same pose with the
 same noise seed (``np.random.default_rng([seed, i])``). :func:`paired_success` compares two
 cells pair by pair, with McNemar's exact test on the pairs where they disagree; it can tell
-apart cells whose Wilson intervals overlap.
+apart cells whose Wilson intervals overlap. The exact McNemar test is scipy's two-sided
+``binomtest`` of the discordant pairs against p = 1/2.
 
 >>> round(mcnemar_exact(6, 28), 5)
 0.0002
@@ -24,11 +26,9 @@ apart cells whose Wilson intervals overlap.
 
 from __future__ import annotations
 
-import math
-from statistics import NormalDist
-
 import numpy as np
 import pandas as pd
+from scipy.stats import binomtest
 
 
 def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
@@ -39,14 +39,10 @@ def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[f
         raise ValueError(f"n={n} is invalid: must be an integer >= 1")
     if int(successes) != successes or not 0 <= successes <= n:
         raise ValueError(f"successes={successes} is invalid: must be an integer in [0, n={n}]")
-    n = int(n)
-    p = successes / n
-    z = NormalDist().inv_cdf(1.0 - (1.0 - confidence) / 2.0)
-    denom = 1.0 + z * z / n
-    centre = (p + z * z / (2 * n)) / denom
-    half = z / denom * math.sqrt(p * (1.0 - p) / n + z * z / (4 * n * n))
-    low = 0.0 if successes == 0 else max(0.0, centre - half)
-    high = 1.0 if successes == n else min(1.0, centre + half)
+    n, k = int(n), int(successes)
+    ci = binomtest(k, n).proportion_ci(confidence_level=confidence, method="wilson")
+    low = 0.0 if k == 0 else max(0.0, float(ci.low))
+    high = 1.0 if k == n else min(1.0, float(ci.high))
     return low, high
 
 
@@ -81,16 +77,15 @@ def mcnemar_exact(only_a: int, only_b: int) -> float:
     """Two-sided exact McNemar p-value for ``only_a`` and ``only_b`` discordant pairs.
 
     Under the null hypothesis each discordant pair goes either way with probability 1/2, so
-    p = min(1, 2·P(X ≤ min(only_a, only_b))) with X ~ Binomial(only_a + only_b, 1/2); p = 1
-    with no discordant pair."""
+    p = min(1, 2·P(X ≤ min(only_a, only_b))) with X ~ Binomial(only_a + only_b, 1/2)
+    (scipy's two-sided ``binomtest``); p = 1 with no discordant pair."""
     for name, v in (("only_a", only_a), ("only_b", only_b)):
         if int(v) != v or v < 0:
             raise ValueError(f"{name}={v} is invalid: must be an integer >= 0")
     n, k = int(only_a) + int(only_b), min(int(only_a), int(only_b))
     if n == 0:
         return 1.0
-    tail = sum(math.comb(n, i) for i in range(k + 1)) / 2.0 ** n
-    return min(1.0, 2.0 * tail)
+    return min(1.0, float(binomtest(k, n, p=0.5, alternative="two-sided").pvalue))
 
 
 def paired_success(df: pd.DataFrame, a: str, b: str, on: str = "trial",
