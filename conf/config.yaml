@@ -23,6 +23,8 @@ figures: true    # write trajectories.png and final_positions.png (mbnav.analysi
 frame: world     # figures in the world frame (x, y), or "paper": (y, -x), as the paper's figures
 cache_dir: outputs/.cache   # training views (keyed by world, route, camera); relative = to the
                             # folder the command was started in; null = no cache
+fresh: false     # true: move the run folder's earlier trials and files into previous/<UTC time>/
+                 # first (nothing is deleted); a folder holding another config's trials is refused
 
 robot:           # Freight base (mbnav.sim.Simulation arguments)
   wheel_radius: 0.0613

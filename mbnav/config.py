@@ -156,6 +156,7 @@ class Config:
     figures: bool = MISSING
     frame: str = MISSING
     cache_dir: str | None = MISSING
+    fresh: bool = MISSING
 
 
 #: (group, name, schema) of every group option: one line per option.

@@ -117,10 +117,6 @@ def _cache_dir(cfg: DictConfig) -> str | None:
     return str(start / Path(cfg.cache_dir).expanduser())
 
 
-#: Config keys added after results were recorded, with their defaults (see trial_params).
-ADDED_KEYS = {"encoder.exact_signs": False}
-
-
 def trial_params(cfg: DictConfig, trial: int, n_pn: int, n_out: int, v_train: float,
                  v_test: float) -> dict:
     """Every parameter of trial ``trial``, flattened, with the run-time ``???`` values filled."""
@@ -132,21 +128,66 @@ def trial_params(cfg: DictConfig, trial: int, n_pn: int, n_out: int, v_train: fl
                 p[f"{part}.{k}"] = v
     p["trial.v_train"] = v_train
     p["trial.v_test"] = v_test
-    # A key added after runs were recorded is left out at its default, which is what those
-    # runs did: their folders still resume, and their tables gain no column.
-    for key, default in ADDED_KEYS.items():
-        if key in p and p[key] == default:
-            del p[key]
     return p
+
+
+#: The config groups whose option files hold defaults (conf/<group>/<option>.yaml).
+_GROUPS = ("encoder", "readout", "world", "route")
+#: The key that names a group's option in its values (a route's and a world's ``name``).
+_OPTION_KEY = {"encoder": "_target_", "readout": "_target_", "world": "name", "route": "name"}
+
+
+def _yaml_values(path: Path) -> dict:
+    """The values a YAML file of conf/ writes (its defaults list and ``hydra`` left out)."""
+    tree = OmegaConf.to_container(OmegaConf.load(path), resolve=False)
+    return {k: v for k, v in tree.items() if k not in ("defaults", "hydra")}
+
+
+def _option(cfg: DictConfig, group: str) -> str | None:
+    """The option of ``group`` that ``cfg`` was composed from: Hydra's choice in a Hydra job,
+    else the option file whose values name the same target (or world / route) and agree with
+    ``cfg`` on the most keys (ties: the first by name)."""
+    if HydraConfig.initialized():
+        choice = HydraConfig.get().runtime.choices.get(group)
+        if choice:
+            return str(choice)
+    node = cfg.get(group)
+    if not isinstance(node, DictConfig):
+        return None
+    mine = {k: node[k] for k in node if not OmegaConf.is_missing(node, k)}
+    best, score = None, -1
+    for path in sorted((Path(CONF_DIR) / group).glob("*.yaml")):
+        values = _yaml_values(path)
+        key = _OPTION_KEY[group]
+        if values.get(key) != mine.get(key):
+            continue
+        agree = sum(values.get(k) == v for k, v in mine.items())
+        if agree > score:
+            best, score = path.stem, agree
+    return best
+
+
+def config_defaults(cfg: DictConfig) -> dict[str, Any]:
+    """Today's default of every key, flattened, for ``cfg``'s group options: conf/config.yaml
+    and conf/<group>/<option>.yaml as written (no overrides, no experiment; ``???`` left out).
+    A key added to the config after a folder's trials were run counts at this value."""
+    tree = _yaml_values(Path(CONF_DIR) / "config.yaml")
+    for group in _GROUPS:
+        option = _option(cfg, group)
+        path = Path(CONF_DIR) / group / f"{option}.yaml"
+        if option is not None and path.is_file():
+            tree[group] = _yaml_values(path)
+    return {k: v for k, v in res.flatten(tree).items()
+            if not (isinstance(v, str) and (v == "???" or "${" in v))}
 
 
 def _write_world_and_training(run_dir: Path, sim, route, training) -> None:
     world = sim.world.to_dict()
     world["route"] = {"name": route.name, "start": [float(v) for v in route.start],
                       "end": [float(v) for v in training.end], "length": float(training.length)}
-    res.atomic_write_json(run_dir / "world.json", world)
+    res.atomic_write_json(run_dir / res.WORLD_FILE, world)
     path = np.asarray(training.path)
-    res.atomic_save_npz(run_dir / "training.npz", {
+    res.atomic_save_npz(run_dir / res.TRAINING_FILE, {
         "path": path, "t": path[:, 0], "x": path[:, 1], "y": path[:, 2], "theta": path[:, 3],
         "snapshot_poses": np.asarray(training.snapshot_poses), "views": np.asarray(training.views)})
 
@@ -220,6 +261,9 @@ def run(cfg: DictConfig, run_dir: str | Path | None = None) -> dict:
     Returns ``{"run_dir", "rows", "summary", "computed"}`` (``computed``: the trials this call
     ran; the others were on disk); writes the files of docs/architecture.md. The folder is
     locked meanwhile (:class:`mbnav.results.RunLock`): a second process waits, then resumes.
+    The folder belongs to one config (``config.json``, :func:`mbnav.results.claim`): a run of
+    another is refused in one line before anything is computed, unless ``fresh=true`` moves
+    the earlier files aside; keys added to the config since count at :func:`config_defaults`.
     """
     _config.validate(cfg)
     import torch
@@ -246,8 +290,13 @@ def run(cfg: DictConfig, run_dir: str | Path | None = None) -> dict:
         cfg, i, n_pn, probe.encoder.n_out, v_train, v_test)
     noise = Noise(**cfg.noise)
     with res.RunLock(run_dir):       # a second process on this folder waits here
+        defaults = config_defaults(cfg)
+        default = lambda key: defaults.get(key, res.ABSENT)  # noqa: E731
+        recorded = res.claim(run_dir, params_of(0), default, fresh=bool(cfg.get("fresh")))
         store = res.TrialStore(run_dir)
-        rows, note = store.done_and_beyond(params_of, cfg.trials)
+        rows, note = store.done_and_beyond(params_of, cfg.trials, default)
+        if recorded != res.trial_defining(params_of(0)):  # first run, or keys added since
+            res.write_config(run_dir, params_of(0))
         todo = [i for i in range(cfg.trials) if i not in rows]
         sim = build_sim(cfg)
         try:
@@ -269,7 +318,7 @@ def run(cfg: DictConfig, run_dir: str | Path | None = None) -> dict:
         summary["params"] = {k: v for k, v in params_of(0).items() if k != "encoder.seed"}
         if note:
             summary["note"] = note
-        res.atomic_write_json(run_dir / "summary.json", summary)
+        res.atomic_write_json(run_dir / res.SUMMARY_FILE, summary)
         if cfg.figures:
             save_run_figures(run_dir, frame=cfg.frame)
     return {"run_dir": run_dir, "rows": ordered, "summary": summary, "computed": todo}

@@ -272,11 +272,11 @@ def test_lsh_exact_signs_key_reaches_the_encoder():
                            seed=5).encoder.exact_signs
 
 
-def test_a_default_added_key_leaves_the_recorded_params_as_they_were():
-    """Runs recorded before encoder.exact_signs existed hold no such key: at its default it is
-    left out of a trial's params, so their folders resume; set, it is recorded."""
+def test_an_added_key_is_recorded_in_the_params_at_its_value():
+    """encoder.exact_signs is in every LSH trial's params, at its default too (folders recorded
+    before it existed resume through mbnav.run.config_defaults, tests/app/test_run_folder.py)."""
     base = ["encoder=lsh", "encoder.n_kc=300"]
     p = trial_params(make(base), 0, 726, 300, 0.5, 0.2)
-    assert "encoder.exact_signs" not in p and p["encoder.n_kc"] == 300
+    assert p["encoder.exact_signs"] is False and p["encoder.n_kc"] == 300
     p = trial_params(make([*base, "encoder.exact_signs=true"]), 0, 726, 300, 0.5, 0.2)
     assert p["encoder.exact_signs"] is True
