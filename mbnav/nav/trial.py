@@ -84,7 +84,9 @@ def _novelty(model, left: np.ndarray, right: np.ndarray) -> tuple[float, float]:
     return float(d[0]), float(d[1])
 
 
-def _start(sim, training: Training, noise: Noise, rng) -> None:
+def place_start(sim, training: Training, noise: Noise, rng) -> None:
+    """``sim.reset`` at the route's start, moved by the start noise drawn from ``rng`` (a draw
+    that lands in furniture is redrawn, up to 100 times); the trial loop and mbnav.env share it."""
     x, y, th = training.start
     if noise.start_pose > 0 or noise.start_heading > 0:
         for _ in range(100):  # redraw starts that land in furniture
@@ -96,6 +98,19 @@ def _start(sim, training: Training, noise: Noise, rng) -> None:
                        f"drawn around {training.start[:2]} lands on free floor (none of 100 did)")
         x, y, th = x + dx, y + dy, th + rng.normal(0.0, noise.start_heading)
     sim.reset(x, y, th)
+
+
+def noisy_render(sim, noise: Noise, rng) -> np.ndarray:
+    """``sim.render()`` plus the image noise drawn from ``rng``, clipped to [0, 255] uint8."""
+    rgb = sim.render()
+    if noise.image > 0:
+        rgb = np.clip(rgb + rng.normal(0.0, noise.image, rgb.shape), 0, 255).astype(np.uint8)
+    return rgb
+
+
+def motor_noise(noise: Noise, rng) -> float:
+    """One period's ω noise (rad/s) drawn from ``rng``; 0.0 and no draw when σ_motor is 0."""
+    return rng.normal(0.0, noise.motor) if noise.motor > 0 else 0.0
 
 
 def run_trial(sim, model, training: Training, *, vision: Vision, v_test: float, alpha: float,
@@ -115,17 +130,14 @@ def run_trial(sim, model, training: Training, *, vision: Vision, v_test: float, 
     scan = getattr(getattr(model, "readout", None), "scan", None)
     scan = Scan(*scan) if scan is not None else None
     extra, scan_w = 0, 0.0
-    _start(sim, training, noise, rng)
+    place_start(sim, training, noise, rng)
     poses = np.empty((n + 1, 3))
     cmds = np.empty((n, 4))  # v, ω, d_L, d_R
     hits = []
     poses[0] = sim.pose()
     t0 = time.perf_counter()
     for k in range(n):
-        rgb = sim.render()
-        if noise.image > 0:
-            rgb = np.clip(rgb + rng.normal(0.0, noise.image, rgb.shape), 0, 255).astype(np.uint8)
-        f = vision.fields(rgb)
+        f = vision.fields(noisy_render(sim, noise, rng))
         dl, dr = _novelty(model, f["left"], f["right"])
         if scan is None:
             w = steer(dl, dr, alpha)
@@ -134,7 +146,7 @@ def run_trial(sim, model, training: Training, *, vision: Vision, v_test: float, 
                 scan_w = scan.omega(scan.best_offset(sim, model, vision), sim.control_dt)
                 extra += scan.samples
             w = scan_w
-        w += rng.normal(0.0, noise.motor) if noise.motor > 0 else 0.0
+        w += motor_noise(noise, rng)
         hits += [((k + 1) * sim.control_dt, h) for h in sim.step(v_test, w)]
         cmds[k] = (v_test, w, dl, dr)
         poses[k + 1] = sim.pose()
