@@ -1,0 +1,269 @@
+"""mbnav's worlds as a Gymnasium environment: follow a learned route from a noisy start.
+
+    import gymnasium as gym, mbnav.env                  # importing registers the id
+    env = gym.make("mbnav/RouteFollowing-v0", world="tussocks")   # or "mbnav.env:mbnav/..."
+    obs, info = env.reset(seed=0)
+    obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+
+An episode is one closed-loop trial of :func:`mbnav.nav.run_trial`: the world, the route and
+every default (noise, speeds, duration, camera, vision) come from the app's composed config
+(:func:`mbnav.run.compose`), so ``overrides`` take the same strings as ``python -m mbnav.run``.
+The route is driven once at construction (:func:`mbnav.nav.train`; ``env.unwrapped.training``
+holds its views, path and end), and it is what reward and distances are measured against.
+
+* **observation** ``Dict``: ``view`` (size, size) uint8, the blurred grey view the mushroom body
+  sees (33×33), and its ``left`` / ``middle`` / ``right`` fields (size·field_width,) uint8 (726
+  PNs), from the render with the image noise added (:class:`mbnav.nav.Vision`).
+* **action** ``Box`` float64 (v m/s, ω rad/s, counter-clockwise positive) within ±(0.696 m/s,
+  3.97 rad/s), the Freight's one action unit each (:data:`mbnav.nav.route.PAPER_V_UNIT`,
+  ``PAPER_W_UNIT``), widened to ``trial.v_test`` and ``steering.alpha`` if those are larger.
+  Actions outside the box are clipped to it; the motor noise is added to ω after that.
+* **reward**: the progress of the step, the increase of the arc length (m) of the route point
+  nearest the robot; an episode's return is how far along the route it got, minus where it began.
+* **terminated**: the robot is within ``goal_radius`` (default its own radius, 0.28 m) of the
+  route's end (``end_at_goal``), touches anything but the floor (``end_on_collision``), or leaves
+  the world's bounds.
+  **truncated**: the trial's duration (``trial.duration``, default route length / v_test) ran out.
+* **info**: ``t``, ``x``, ``y``, ``theta``, ``v``, ``omega`` (the command applied, noise included),
+  ``distance_to_route``, ``distance_to_goal``, ``progress`` (m), ``collisions`` (names newly
+  touched this step), ``n_collisions``, ``success`` (distance to goal < ``trial.success_radius``,
+  the app's scoring) and ``goal_reached``.
+* **seeds**: the start-pose, image and motor noise are drawn from ``np_random`` in the order
+  run_trial draws them, so ``end_at_goal=False, end_on_collision=False`` and the same generator
+  (``reset(seed=s)`` or ``env.unwrapped.np_random = np.random.default_rng([seed, i])``) give
+  run_trial's trajectory bit for bit (:class:`MushroomBodyAgent`, :func:`run_episode`).
+  ``reset(options={"start": (x, y, θ)})`` starts exactly there (no start noise drawn).
+* ``render_mode="rgb_array"``: :meth:`RouteFollowingEnv.render` returns the camera's RGB frame
+  (render_size², without image noise).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from mbnav.checks import fail, fence
+
+ENV_ID = "mbnav/RouteFollowing-v0"
+#: The worlds and the route each one follows unless told otherwise.
+DEFAULT_ROUTES = {"apartment_textured": "paper", "apartment": "paper",
+                  "tussocks": "tussock_east"}
+
+
+def _names(group: str) -> list[str]:
+    from mbnav.run import CONF_DIR
+
+    return sorted(p.stem for p in (Path(CONF_DIR) / group).glob("*.yaml"))
+
+
+class RouteFollowingEnv(gym.Env):
+    """Route following in one of mbnav's worlds; see the module docstring."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
+
+    def __init__(self, world: str = "apartment_textured", route: str | None = None,
+                 world_seed: int = 0, *, noise: dict | None = None, v_test: float | None = None,
+                 duration: float | None = None, success_radius: float | None = None,
+                 goal_radius: float | None = None, end_at_goal: bool = True,
+                 end_on_collision: bool = True,
+                 overrides: list[str] | tuple[str, ...] = (), render_mode: str | None = None):
+        from mbnav.fence import validate
+        from mbnav.nav import Noise, Vision
+        from mbnav.nav.route import PAPER_V_UNIT, PAPER_W_UNIT
+        from mbnav.run import _scaled_route, _training, build_sim, compose
+
+        if world not in DEFAULT_ROUTES:
+            raise fail("world", world, f"one of {', '.join(DEFAULT_ROUTES)}")
+        route = DEFAULT_ROUTES[world] if route is None else route
+        if route not in _names("route"):
+            raise fail("route", route, f"one of {', '.join(_names('route'))}")
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise fail("render_mode", render_mode, "None or 'rgb_array'")
+        for key, flag in (("end_at_goal", end_at_goal), ("end_on_collision", end_on_collision)):
+            if not isinstance(flag, bool):
+                raise fail(key, flag, "True or False")
+        cfg = compose([f"world={world}", f"route={route}", *overrides])
+        cfg.world.seed = fence("world.seed", world_seed, "world_seed")
+        for key, value in (noise or {}).items():
+            if key not in cfg.noise:
+                raise fail("noise", key, f"a dict with keys among {', '.join(cfg.noise)}")
+            cfg.noise[key] = fence(f"noise.{key}", value, f"noise.{key}")
+        for key, value in (("v_test", v_test), ("duration", duration),
+                           ("success_radius", success_radius)):
+            if value is not None:
+                cfg.trial[key] = fence(f"trial.{key}", value, key)
+        validate(cfg)
+        self.cfg, self.render_mode = cfg, render_mode
+        self.end_at_goal, self.end_on_collision = end_at_goal, end_on_collision
+        self.noise, self.vision = Noise(**cfg.noise), Vision(**cfg.vision)
+        self.sim = build_sim(cfg)
+        try:
+            scaled, v_train = _scaled_route(cfg, cfg.physics.control_dt)
+            self.training = _training(cfg, self.sim, scaled, self.vision, v_train)
+        except Exception:
+            self.sim.close()
+            raise
+        # as mbnav.run: trial.v_test null = 0.4 v_train, trial.duration null = length / v_test
+        self.v_test = float(cfg.trial.v_test) if cfg.trial.v_test is not None else 0.4 * v_train
+        self.duration = (self.training.length / self.v_test if cfg.trial.duration is None
+                         else float(cfg.trial.duration))
+        self.max_steps = max(1, int(round(self.duration / self.sim.control_dt)))
+        self.success_radius = float(cfg.trial.success_radius)
+        self.goal_radius = (self.sim.robot.base_radius if goal_radius is None
+                            else fence("trial.success_radius", goal_radius, "goal_radius"))
+        self.metadata = {**self.metadata, "render_fps": 1.0 / self.sim.control_dt}
+        self.path = np.asarray(self.training.path[:, 1:3], float)
+        self.goal = np.asarray(self.training.end, float)
+        n, n_pn = self.vision.size, self.vision.n_pn
+        grey = {"view": spaces.Box(0, 255, (n, n), np.uint8)}
+        grey |= {k: spaces.Box(0, 255, (n_pn,), np.uint8) for k in ("left", "middle", "right")}
+        self.observation_space = spaces.Dict(grey)
+        high = np.array([max(PAPER_V_UNIT, self.v_test),
+                         max(PAPER_W_UNIT, float(cfg.steering.alpha))])
+        self.action_space = spaces.Box(-high, high, dtype=np.float64)
+        self._steps, self._progress, self._hits = 0, 0.0, 0
+
+    # ---- Gymnasium API -------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        from mbnav.checks import check_finite
+        from mbnav.nav.trial import place_start
+
+        super().reset(seed=seed)
+        start = (options or {}).get("start")
+        if start is None:
+            place_start(self.sim, self.training, self.noise, self.np_random)
+        elif len(start) != 3:
+            raise fail("options['start']", start, "(x, y, theta)")
+        else:
+            self.sim.reset(*(check_finite("options['start']", v) for v in start))
+        self._steps, self._hits = 0, 0
+        dist, self._progress = self._where()
+        return self._observe(), self._info(0.0, 0.0, [], dist)
+
+    def step(self, action):
+        from mbnav.nav.trial import motor_noise
+
+        a = np.asarray(action, float)
+        if a.shape != (2,) or not np.isfinite(a).all():
+            raise fail("action", action, "two finite numbers (v m/s, omega rad/s)")
+        v, w = np.clip(a, self.action_space.low, self.action_space.high).tolist()
+        w += motor_noise(self.noise, self.np_random)
+        hits = self.sim.step(v, w)
+        self._steps += 1
+        self._hits += len(hits)
+        dist, progress = self._where()
+        reward, self._progress = progress - self._progress, progress
+        info = self._info(v, w, hits, dist)
+        x, y, _ = self.sim.pose()
+        terminated = ((self.end_at_goal and info["goal_reached"])
+                      or (self.end_on_collision and bool(hits))
+                      or not self.sim.world.inside(x, y, self.sim.robot.base_radius))
+        truncated = not terminated and self._steps >= self.max_steps
+        return self._observe(), reward, terminated, truncated, info
+
+    def render(self):
+        return self.sim.render() if self.render_mode == "rgb_array" else None
+
+    def close(self):
+        if getattr(self, "sim", None) is not None:
+            self.sim.close()
+
+    # ---- helpers -------------------------------------------------------------------------------
+    def _observe(self) -> dict:
+        from mbnav.nav.trial import noisy_render
+
+        view = self.vision.process(noisy_render(self.sim, self.noise, self.np_random))
+        return {"view": view, **self.vision.split(view)}
+
+    def _where(self) -> tuple[float, float]:
+        """Distance (m) to the route and arc length (m) of its nearest point."""
+        from mbnav.nav.geometry import project
+
+        x, y, _ = self.sim.pose()
+        dist, s = project(np.array([[x, y]]), self.path)
+        return float(dist[0]), float(s[0])
+
+    def _info(self, v: float, w: float, hits: list[str], dist: float) -> dict:
+        x, y, th = self.sim.pose()
+        to_goal = float(np.hypot(x - self.goal[0], y - self.goal[1]))
+        return {"t": self._steps * self.sim.control_dt, "x": x, "y": y, "theta": th, "v": v,
+                "omega": w, "distance_to_route": dist, "distance_to_goal": to_goal,
+                "progress": self._progress, "collisions": list(hits),
+                "n_collisions": self._hits, "success": to_goal < self.success_radius,
+                "goal_reached": to_goal < self.goal_radius}
+
+
+class MushroomBodyAgent:
+    """mbnav's controller as a policy on the env's observations: ``model`` (a MushroomBody)
+    learns the route's views from ``env.unwrapped.training`` (as run_trial does), then each call
+    returns (v_test, ω) with ω = steer(d_L, d_R, α) from the novelties of the left and right
+    fields (α: ``steering.alpha`` of the env's config). A readout with a ``scan`` policy
+    (:class:`mbnav.models.ScanningMBON`) scans through the env's simulator, as run_trial does;
+    call :meth:`reset` at each episode's start (:func:`run_episode` does)."""
+
+    def __init__(self, model, env, alpha: float | None = None):
+        from mbnav.nav.scanning import Scan
+        from mbnav.nav.training import teach
+
+        self.model, self.env = model, env.unwrapped
+        self.alpha = float(self.env.cfg.steering.alpha) if alpha is None else alpha
+        teach(model, self.env.training, self.env.sim, self.env.vision)
+        scan = getattr(getattr(model, "readout", None), "scan", None)
+        self.scan = Scan(*scan) if scan is not None else None
+        self.reset()
+
+    @classmethod
+    def from_config(cls, env, seed: int = 0) -> MushroomBodyAgent:
+        """The app's model for the env's config (``encoder=``, ``readout=`` overrides), encoder
+        seed ``seed`` (the app's trial i uses ``seed + i``)."""
+        from mbnav.run import build_model
+
+        return cls(build_model(env.unwrapped.cfg, env.unwrapped.vision.n_pn, seed), env)
+
+    def reset(self) -> None:
+        self._k, self._scan_w = 0, 0.0
+        self.d_left = self.d_right = float("nan")
+
+    def __call__(self, obs: dict) -> np.ndarray:
+        from mbnav.nav import steer
+        from mbnav.nav.trial import novelties
+
+        d = novelties(self.model, np.stack([obs["left"], obs["right"]]))
+        self.d_left, self.d_right = float(d[0]), float(d[1])
+        if self.scan is None:
+            w = steer(self.d_left, self.d_right, self.alpha)
+        else:
+            if self._k % self.scan.every == 0:
+                sim = self.env.sim
+                best = self.scan.best_offset(sim, self.model, self.env.vision)
+                self._scan_w = self.scan.omega(best, sim.control_dt)
+            w = self._scan_w
+        self._k += 1
+        return np.array([self.env.v_test, w])
+
+
+def run_episode(env, policy, *, seed: int | None = None, options: dict | None = None) -> dict:
+    """One episode of ``policy(obs) -> action``; returns arrays t, x, y, theta (the start and the
+    pose after each step), v, omega (the commands applied), reward, and the last info."""
+    obs, info = env.reset(seed=seed, options=options)
+    if hasattr(policy, "reset"):
+        policy.reset()
+    rows, cmds, rewards = [info], [], []
+    done = False
+    while not done:
+        obs, reward, terminated, truncated, info = env.step(policy(obs))
+        rows.append(info)
+        cmds.append((info["v"], info["omega"]))
+        rewards.append(reward)
+        done = terminated or truncated
+    out = {k: np.array([r[k] for r in rows]) for k in ("t", "x", "y", "theta")}
+    cmds = np.array(cmds, float).reshape(-1, 2)
+    return {**out, "v": cmds[:, 0], "omega": cmds[:, 1], "reward": np.array(rewards),
+            "info": info}
+
+
+if ENV_ID not in gym.registry:
+    gym.register(id=ENV_ID, entry_point="mbnav.env:RouteFollowingEnv")
