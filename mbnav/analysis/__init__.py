@@ -6,8 +6,10 @@ Jupyter as the value of a cell.
 
 ``wilson_interval``, ``save_run_figures`` and ``load_results`` are the helpers ``mbnav.run``
 calls (docs/architecture.md); the rest are the plots and tables the notebooks and
-``python -m mbnav.report`` use. :mod:`.imagestats` measures views (spectra, contrast, RIDF,
-TIDF); only its :func:`~.imagestats.world_stats` builds a simulation (PyBullet, imported there).
+``python -m mbnav.report`` use. :func:`pack_results` (``python -m mbnav.analysis.pack``) packs a
+sweep into the small folder that ships in ``docs/results/``; every reader takes either.
+:mod:`.imagestats` measures views (spectra, contrast, RIDF, TIDF); only its
+:func:`~.imagestats.world_stats` builds a simulation (PyBullet, imported there).
 """
 
 from . import imagestats, worldmap
@@ -19,17 +21,20 @@ from .capacity import (
 )
 from .load import (
     find_run_dirs,
+    is_packed,
     load_results,
     load_run,
     load_summary,
     load_training,
     load_world,
     pick_model,
+    repo_root,
     results_path,
     route_views,
     select_model,
     trial_arrays,
 )
+from .pack import pack_results
 from .performance import (
     add_item_bits,
     add_memory_bits,
@@ -84,6 +89,9 @@ __all__ = [
     "draw_world",
     "final_xy",
     "find_run_dirs",
+    "is_packed",
+    "pack_results",
+    "repo_root",
     "load_results",
     "load_run",
     "load_training",

@@ -2,12 +2,19 @@
 
 A *run folder* holds ``trials.csv`` and/or ``trials/NNNNNN.json`` (+ ``.npz`` arrays),
 ``training.npz``, ``world.json`` and ``summary.json``. A *multirun folder* holds run folders
-at any depth (Hydra numbers them 0, 1, 2 …). Nothing here imports torch or PyBullet.
+at any depth (Hydra numbers them 0, 1, 2 …). A *packed folder* (``pack.json``, written by
+:func:`mbnav.analysis.pack.pack_results`) holds a sweep's trial table and a few trajectories:
+every reader here takes it where it takes the sweep. Its runs' ``run_dir`` are
+``<packed folder>/<run's path in the sweep>``, paths that need not exist: :func:`trial_arrays`,
+:func:`load_world`, :func:`load_training` and :func:`load_summary` read them from the pack.
+Nothing here imports torch or PyBullet.
 """
 
 from __future__ import annotations
 
+import functools
 import logging
+import os
 import re
 from pathlib import Path
 
@@ -21,6 +28,77 @@ log = logging.getLogger(__name__)
 
 RUN_COLUMN = "run_dir"
 TRIAL_COLUMN = "trial"
+
+PACK_FILE = "pack.json"
+PACK_FORMAT = 1
+PACK_TRIALS = "trials.csv.gz"
+PACK_TRAJECTORIES = "trajectories.npz"
+
+
+def is_packed(path: str | Path) -> bool:
+    """True if ``path`` is a packed results folder (it holds ``pack.json``)."""
+    return (Path(path) / PACK_FILE).is_file()
+
+
+def trajectory_key(run_index: int, trial: int, name: str) -> str:
+    """Key of one array of one trial in a pack's ``trajectories.npz``."""
+    return f"r{int(run_index):04d}_t{int(trial):06d}_{name}"
+
+
+@functools.lru_cache(maxsize=8)
+def _pack_index(root: str, mtime_ns: int) -> dict:
+    f = Path(root) / PACK_FILE
+    try:
+        index = loads(f.read_text())
+        if index.get("format") != PACK_FORMAT or not isinstance(index.get("runs"), list):
+            raise KeyError(f"format {index.get('format')!r}, expected {PACK_FORMAT}")
+    except (OSError, ValueError, KeyError, AttributeError) as err:
+        raise _bad_file(f, "a pack index written by mbnav.analysis.pack", err) from None
+    index["by_name"] = {e["name"]: (i, e) for i, e in enumerate(index["runs"])}
+    return index
+
+
+def _index_of(root: Path) -> dict:
+    return _pack_index(str(root.resolve()), (root / PACK_FILE).stat().st_mtime_ns)
+
+
+@functools.lru_cache(maxsize=4)
+def _pack_trajectories(path: str, mtime_ns: int) -> dict[str, np.ndarray]:
+    return load_npz(path)
+
+
+def _packed_run(run_dir: str | Path) -> tuple[Path, int, dict] | None:
+    """(pack root, run index, run entry) if ``run_dir`` names a run of a packed folder."""
+    p = Path(run_dir)
+    if p.is_dir() and is_run_dir(p):
+        return None
+    for root in (p, *p.parents):
+        if is_packed(root):
+            rel = p.resolve().relative_to(root.resolve()).as_posix() if p != root else "."
+            found = _index_of(root)["by_name"].get(rel or ".")
+            if found is None:
+                raise ValueError(f"run_dir={str(run_dir)!r} is invalid: must be a run of the "
+                                 f"packed folder {str(root)!r}")
+            return root, found[0], found[1]
+    return None
+
+
+def _packed_runs(root: Path) -> list[Path]:
+    return [root if e["name"] == "." else root / e["name"] for e in _index_of(root)["runs"]]
+
+
+def _load_packed(root: Path) -> pd.DataFrame:
+    f = root / PACK_TRIALS
+    try:
+        df = pd.read_csv(f, float_precision="round_trip")
+        if "success" not in df.columns or RUN_COLUMN not in df.columns:
+            raise KeyError("no column 'success' or 'run_dir'")
+    except (OSError, EOFError, ValueError, KeyError, UnicodeDecodeError,
+            pd.errors.ParserError) as err:
+        raise _bad_file(f, "a packed trials table written by mbnav.analysis.pack", err) from None
+    base = root.resolve()
+    df[RUN_COLUMN] = [str(base) if r == "." else str(base / r) for r in df[RUN_COLUMN]]
+    return df
 
 
 def is_run_dir(path: str | Path) -> bool:
@@ -38,6 +116,8 @@ def find_run_dirs(path: str | Path) -> list[Path]:
     p = Path(path)
     if not p.is_dir():
         raise ValueError(f"path={str(p)!r} is invalid: must be an existing results folder")
+    if is_packed(p):
+        return _packed_runs(p)
     if is_run_dir(p):
         return [p]
     runs = {q.parent for q in p.rglob("trials.csv")} | {
@@ -94,12 +174,18 @@ def load_results(path: str | Path) -> pd.DataFrame:
     """All trials below ``path`` (a run folder or a multirun folder), one row per trial.
 
     Adds ``run_dir`` (absolute path of the trial's run folder) and, when the files lack it,
-    ``trial`` (index within the run). Raises ValueError if no trials are found.
+    ``trial`` (index within the run). Raises ValueError if no trials are found. ``path`` may be
+    a packed folder (:mod:`mbnav.analysis.pack`): the same rows and columns, plus ``final_x``
+    and ``final_y``.
     """
-    frames = [f for f in (load_run(r) for r in find_run_dirs(path)) if len(f)]
-    if not frames:
-        raise ValueError(f"path={str(path)!r} is invalid: must contain trials.csv or trials/*.json")
-    df = pd.concat(frames, ignore_index=True, sort=False)
+    if Path(path).is_dir() and is_packed(path):
+        df = _load_packed(Path(path))
+    else:
+        frames = [f for f in (load_run(r) for r in find_run_dirs(path)) if len(f)]
+        if not frames:
+            raise ValueError(f"path={str(path)!r} is invalid: must contain trials.csv or "
+                             "trials/*.json")
+        df = pd.concat(frames, ignore_index=True, sort=False)
     if "success" in df.columns:
         df["success"] = df["success"].astype(bool)
     return add_model_columns(df)
@@ -137,16 +223,38 @@ def add_model_columns(df: pd.DataFrame) -> pd.DataFrame:
 
 
 def trial_arrays(run_dir: str | Path, trial: int) -> dict[str, np.ndarray]:
-    """Arrays of one trial (t, x, y, theta, v, omega, d_left, d_right): ``trials/NNNNNN.npz``."""
+    """Arrays of one trial (t, x, y, theta, v, omega, d_left, d_right): ``trials/NNNNNN.npz``
+    (in a packed folder: its ``trajectories.npz``, which holds the first trials of each run)."""
+    packed = _packed_run(run_dir)
+    if packed is not None:
+        root, i, entry = packed
+        if int(trial) not in entry.get("trajectories", []):
+            kept = entry.get("trajectories", [])
+            shown = f"{kept[0]}–{kept[-1]}" if kept else "none"
+            raise ValueError(f"trial={trial} is invalid: must be a trial whose arrays the packed "
+                             f"folder {str(root)!r} keeps for this run (trials {shown})")
+        f = root / PACK_TRAJECTORIES
+        arrays = _pack_trajectories(str(f.resolve()), f.stat().st_mtime_ns)
+        prefix = trajectory_key(i, trial, "")
+        return {k[len(prefix):]: v for k, v in arrays.items() if k.startswith(prefix)}
     f = Path(run_dir) / "trials" / f"{int(trial):06d}.npz"
     if not f.is_file():
         raise ValueError(f"trial={trial} is invalid: no file {f}")
     return load_npz(f)
 
 
+def _packed_file(run_dir: str | Path, kind: str) -> Path | None:
+    """The pack's file of ``kind`` ("world", "training") for a packed run, else None."""
+    packed = _packed_run(run_dir)
+    if packed is None:
+        return None
+    root, _, entry = packed
+    return root / entry[kind] if kind in entry else root / f"no-{kind}"
+
+
 def load_world(run_dir: str | Path) -> dict:
     """``world.json`` of a run (World.to_dict() plus route start and end)."""
-    f = Path(run_dir) / "world.json"
+    f = _packed_file(run_dir, "world") or Path(run_dir) / "world.json"
     if not f.is_file():
         raise ValueError(f"run_dir={str(run_dir)!r} is invalid: it has no world.json")
     return loads(f.read_text())
@@ -154,7 +262,7 @@ def load_world(run_dir: str | Path) -> dict:
 
 def load_training(run_dir: str | Path) -> dict[str, np.ndarray]:
     """``training.npz`` of a run as a dict; adds ``t``/``x``/``y`` split from ``path`` if needed."""
-    f = Path(run_dir) / "training.npz"
+    f = _packed_file(run_dir, "training") or Path(run_dir) / "training.npz"
     if not f.is_file():
         raise ValueError(f"run_dir={str(run_dir)!r} is invalid: it has no training.npz")
     out = load_npz(f)
@@ -165,6 +273,9 @@ def load_training(run_dir: str | Path) -> dict[str, np.ndarray]:
 
 def load_summary(run_dir: str | Path) -> dict:
     """``summary.json`` of a run, or ``{}`` if the run has none yet."""
+    packed = _packed_run(run_dir)
+    if packed is not None:
+        return dict(packed[2].get("summary") or {})
     f = Path(run_dir) / "summary.json"
     return loads(f.read_text()) if f.is_file() else {}
 
@@ -182,19 +293,29 @@ def select_model(df: pd.DataFrame, model: str, with_perfect: bool = False) -> pd
     return df[keep]
 
 
-def results_path(default: str, env: str = "MBNAV_RESULTS") -> Path:
-    """The results folder a notebook reads: ``$MBNAV_RESULTS`` if set, else ``default``.
+def repo_root() -> Path | None:
+    """The source checkout this package runs from (the folder with ``pyproject.toml`` above
+    ``mbnav/``), or None for an installed package."""
+    root = Path(__file__).resolve().parents[2]
+    return root if (root / "pyproject.toml").is_file() and (root / "mbnav").is_dir() else None
 
-    A relative path (e.g. ``outputs/multirun/paper_fig3``) is looked up in the current folder
-    and its parents, so a notebook finds it whether Jupyter runs in the repository root or in
-    ``notebooks/``.
+
+def results_path(default: str | Path, env: str = "MBNAV_RESULTS") -> Path:
+    """The results folder a notebook section reads: ``$<env>`` if set, else ``default``.
+
+    A relative path (e.g. ``docs/results/paper_fig3``) is looked up in the current folder and
+    its parents, then in the checkout the package runs from, so a notebook finds it whether
+    Jupyter runs in the repository root, in ``notebooks/`` or elsewhere. Give each section its
+    own ``env`` when a notebook reads several sweeps. Returns the path as given when nothing
+    matches (``load_results`` then names it).
     """
-    import os
-
+    if not isinstance(env, str) or not env:
+        raise ValueError(f"env={env!r} is invalid: must be a non-empty environment variable name")
     p = Path(os.environ.get(env) or default)
     if p.is_absolute():
         return p
-    for base in (Path.cwd(), *Path.cwd().parents):
+    root = repo_root()
+    for base in (Path.cwd(), *Path.cwd().parents, *([root] if root else [])):
         if (base / p).exists():
             return base / p
     return p
@@ -217,7 +338,7 @@ def route_views(path: str | Path) -> np.ndarray:
     has them.
     """
     for run in find_run_dirs(path):
-        f = run / "training.npz"
+        f = _packed_file(run, "training") or run / "training.npz"
         if f.is_file():
             with np.load(f) as z:
                 if "views" in z.files:
