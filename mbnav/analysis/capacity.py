@@ -151,7 +151,7 @@ def plot_false_familiar(table: pd.DataFrame):
     from matplotlib.ticker import NullFormatter
 
     kappas = sorted(table["kappa"].unique())
-    fig = Figure(figsize=(5.2 * len(kappas), 4.2))
+    fig = Figure(figsize=(4.6 * len(kappas) + 2.6, 4.2), layout="constrained")
     axes = np.atleast_1d(fig.subplots(1, len(kappas), sharey=True))
     for ax, kappa in zip(axes, kappas, strict=True):
         t = table[table["kappa"] == kappa].sort_values("n_kc")
@@ -166,6 +166,6 @@ def plot_false_familiar(table: pd.DataFrame):
         ax.set_title(f"κ = {kappa:g}, m = {int(t['m'].iloc[0])} stored route views")
         ax.grid(alpha=0.3, which="both")
     axes[0].set_ylabel("false-familiar rate P(novelty = 0)")
-    axes[-1].legend(fontsize=7)
-    fig.tight_layout()
+    axes[-1].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0,
+                    frameon=False)
     return fig

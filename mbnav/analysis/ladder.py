@@ -23,7 +23,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 from matplotlib.ticker import NullFormatter
 
-from .performance import NKC, plot_success_vs
+from .performance import NKC, _figure_legend, plot_success_vs
 from .stats import success_table
 
 KNOB = "noise.image"
@@ -111,14 +111,14 @@ def plot_ladder(df: pd.DataFrame, knob: str = KNOB, unit: str = "grey levels") -
     _check(df, knob)
     models = sorted(m for m in df["model"].unique() if df.loc[df["model"] == m, NKC].notna().any())
     flat = df[df[NKC].isna()] if NKC in df.columns else df.iloc[:0]
-    fig = Figure(figsize=(3.2 * max(1, len(models)), 3.6))
+    fig = Figure(figsize=(3.2 * max(1, len(models)) + 1.6, 3.6), layout="constrained")
     axes = fig.subplots(1, max(1, len(models)), sharey=True, squeeze=False)[0]
     levels = sorted(df[knob].unique())
     width = max(len(f"{v:g}") for v in levels)
     for ax, model in zip(axes, models, strict=False):
         part = df[df["model"] == model].copy()
         part["level"] = [f"{knob} = {v:>{width}g}" for v in part[knob]]  # sorts by value
-        plot_success_vs(part, hue="level", ax=ax)
+        plot_success_vs(part, hue="level", ax=ax, legend=False)
         sizes = sorted(part[NKC].dropna().unique())
         ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_xticks([float(v) for v in sizes], [f"{int(v):,}" for v in sizes], fontsize=7)
@@ -129,8 +129,7 @@ def plot_ladder(df: pd.DataFrame, knob: str = KNOB, unit: str = "grey levels") -
                 ax.axhline(r["rate"], ls=":", color=f"C{i}", lw=1)
         ax.set_title(model, fontsize=9)
         ax.set_xlabel("N_KC")
-        ax.legend(fontsize=6)
+    _figure_legend(fig, axes)
     fig.suptitle(f"success against N_KC at each {knob} ({unit}); dotted: perfect memory",
                  fontsize=9)
-    fig.tight_layout()
     return fig

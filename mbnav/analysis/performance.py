@@ -21,6 +21,7 @@ from matplotlib.ticker import NullFormatter
 from mbnav.theory import entropy
 
 from .stats import success_table
+from .trajectories import where_label
 
 N_PN_DEFAULT = 726
 NKC = "encoder.n_kc"
@@ -68,19 +69,30 @@ def _curve(ax, t: pd.DataFrame, x: str, label: str, **kw):
     return cont
 
 
+def legend_outside(ax, fontsize: int = 7, **kw):
+    """The axes' legend to the right of its axes, outside the data (a constrained-layout figure
+    makes room for it); None if nothing is labelled."""
+    handles, labels = ax.get_legend_handles_labels()
+    if not handles:
+        return None
+    return ax.legend(handles, labels, fontsize=fontsize, loc="upper left",
+                     bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0, frameon=False, **kw)
+
+
 def plot_success_vs(df: pd.DataFrame, x: str = NKC, hue: str = "model", logx: bool = True,
                     xlabel: str | None = None, ax=None, flat_missing_x: bool = True,
-                    linestyle: str = "-") -> Figure:
+                    linestyle: str = "-", legend: bool = True) -> Figure:
     """Success rate (Wilson 95 % bars) against column ``x``, one line per value of ``hue``.
 
     Groups with no ``x`` at all (perfect memory has no N_KC) are drawn as a horizontal
     line with a shaded interval when ``flat_missing_x`` (their artists carry ``gid=<label>``).
-    Each curve is an errorbar container whose line has ``label=<hue value>``.
+    Each curve is an errorbar container whose line has ``label=<hue value>``. ``legend``: the
+    legend to the right of the axes, outside the data (:func:`legend_outside`).
     """
     for c in (x, hue):
         if c not in df.columns:
             raise ValueError(f"column={c!r} is invalid: must be one of {list(df.columns)}")
-    fig = ax.figure if ax is not None else Figure(figsize=(6, 4))
+    fig = ax.figure if ax is not None else Figure(figsize=(7.5, 4), layout="constrained")
     ax = ax if ax is not None else fig.subplots()
     table = success_table(df, [hue, x])
     for name, t in table.groupby(hue, sort=True, dropna=False):
@@ -95,12 +107,13 @@ def plot_success_vs(df: pd.DataFrame, x: str = NKC, hue: str = "model", logx: bo
             ax.axhspan(r["low"], r["high"], color=line.get_color(), alpha=0.1, gid=str(name))
     if logx:
         ax.set_xscale("log")
+        ax.xaxis.set_minor_formatter(NullFormatter())   # minor labels overlap on short spans
     ax.set_xlabel(xlabel or x)
     ax.set_ylabel("success rate (95% Wilson interval)")
     ax.set_ylim(-0.05, 1.05)
     ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=7)
-    fig.tight_layout()
+    if legend:
+        legend_outside(ax)
     return fig
 
 
@@ -108,7 +121,9 @@ def plot_success_vs_nkc(df: pd.DataFrame, hue: str = "model") -> Figure:
     """Fig. 4A: success rate against N_KC (log axis), one curve per encoder."""
     fig = plot_success_vs(df, x=NKC, hue=hue, xlabel="$N_{KC}$ (hash length)")
     ax = fig.axes[0]
-    ax.set_title("route following success vs $N_{KC}$")
+    where = where_label(df)
+    ax.set_title("route following success vs $N_{KC}$" + (f" — {where}" if where else ""),
+                 fontsize=10)
     _nkc_ticks(ax, sorted(df[NKC].dropna().unique()) if NKC in df.columns else [], 7)
     return fig
 
@@ -128,14 +143,26 @@ def plot_success_vs_nkc_by_world(results: dict[str, pd.DataFrame], hue: str = "m
         raise ValueError("results={} is invalid: must name at least one world's trials")
     values = sorted({float(v) for df in results.values() if NKC in df.columns
                      for v in df[NKC].dropna().unique()})
-    fig = Figure(figsize=(5.5 * len(results), 4))
+    fig = Figure(figsize=(5.0 * len(results) + 1.8, 4), layout="constrained")
     axes = np.atleast_1d(fig.subplots(1, len(results), sharex=True, sharey=True))
     for ax, (title, df) in zip(axes, results.items(), strict=True):
-        plot_success_vs(df, x=NKC, hue=hue, ax=ax, xlabel="$N_{KC}$ (hash length)")
+        plot_success_vs(df, x=NKC, hue=hue, ax=ax, xlabel="$N_{KC}$ (hash length)",
+                        legend=False)
         ax.set_title(title, fontsize=10)
         _nkc_ticks(ax, values, 6)
-    fig.tight_layout()
+    _figure_legend(fig, axes)
     return fig
+
+
+def _figure_legend(fig: Figure, axes) -> None:
+    """One legend for every panel's labels (first seen first), right of the panels."""
+    seen = {}
+    for ax in axes:
+        for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
+            seen.setdefault(lab, h)
+    if seen:
+        fig.legend(list(seen.values()), list(seen), loc="outside right upper", fontsize=7,
+                   frameon=False)
 
 
 def plot_success_vs_item_bits(df: pd.DataFrame, hue: str = "model") -> Figure:
@@ -145,13 +172,13 @@ def plot_success_vs_item_bits(df: pd.DataFrame, hue: str = "model") -> Figure:
     entropy bound N_KC·H(κ). Perfect memory is one point at 8·N_PN = 5808 bits in both.
     """
     d = add_item_bits(df)
-    fig = Figure(figsize=(11, 4))
+    fig = Figure(figsize=(12, 4), layout="constrained")
     axes = fig.subplots(1, 2, sharey=True)
     for ax, col, title in ((axes[0], "item_bits", "measured: bits per stored item"),
                            (axes[1], "item_entropy_bits", "entropy bound $N_{KC} H(\\kappa)$")):
-        plot_success_vs(d, x=col, hue=hue, ax=ax, xlabel=f"{title}")
+        plot_success_vs(d, x=col, hue=hue, ax=ax, xlabel=f"{title}", legend=False)
         ax.set_title(title)
-    fig.tight_layout()
+    _figure_legend(fig, axes)
     return fig
 
 
@@ -159,7 +186,9 @@ def plot_success_vs_memory(df: pd.DataFrame, hue: str = "model",
                            column: str = "memory_bits") -> Figure:
     """Success against the total memory the readout holds (``memory_bits`` column, log axis)."""
     fig = plot_success_vs(df, x=column, hue=hue, xlabel="total memory (bits)")
-    fig.axes[0].set_title("route following success vs total memory")
+    where = where_label(df)
+    fig.axes[0].set_title("route following success vs total memory"
+                          + (f" — {where}" if where else ""), fontsize=10)
     return fig
 
 

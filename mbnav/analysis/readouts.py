@@ -73,7 +73,7 @@ def readout_table(df: pd.DataFrame) -> pd.DataFrame:
 def plot_readouts(table: pd.DataFrame) -> Figure:
     """Success rate (with Wilson bars) and median final distance against memory bits (log x);
     one colour per variant, solid κ = 0.05 / dashed κ = 0.1, points joined along N_KC."""
-    fig = Figure(figsize=(11, 4.2))
+    fig = Figure(figsize=(13, 4.2), layout="constrained")
     ax1, ax2 = fig.subplots(1, 2)
     variants = sorted(table["variant"].unique())
     kappas = sorted(table[KAPPA].dropna().unique())
@@ -93,6 +93,6 @@ def plot_readouts(table: pd.DataFrame) -> Figure:
         ax.grid(alpha=0.3)
     ax1.set(ylabel="success rate", ylim=(-0.03, 1.03), title="success vs memory")
     ax2.set(ylabel="median final distance (m)", yscale="log", title="final distance vs memory")
-    ax2.legend(fontsize=6, ncol=2, loc="upper right")
-    fig.tight_layout()
+    ax2.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0,
+               frameon=False, ncol=1 if len(variants) * len(kappas) <= 14 else 2)
     return fig

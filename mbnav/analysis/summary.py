@@ -1,7 +1,9 @@
-"""Per-configuration summaries of a results table, and markdown rendering (no extra deps)."""
+"""Per-configuration summaries of a results table, and markdown rendering (pandas' ``to_markdown``,
+which uses tabulate)."""
 
 from __future__ import annotations
 
+import numpy as np
 import pandas as pd
 
 from .load import RUN_COLUMN, TRIAL_COLUMN
@@ -11,7 +13,8 @@ from .stats import paired_success, success_table
 TRIAL_VARYING = {TRIAL_COLUMN, "seed", "trial_seed", "world.seed", "noise.seed", "rng_seed"}
 SCALARS = {"final_distance", "success", "mean_deviation", "max_deviation", "coverage",
            "n_collisions", "steps", "time_per_step_s", "final_x", "final_y", "model",
-           "encoder", "readout"}
+           "encoder", "readout", "extra_renders", "n_views", "silenced_fraction",
+           "false_familiar", "false_familiar_theory"}
 
 
 def config_columns(df: pd.DataFrame) -> list[str]:
@@ -76,21 +79,51 @@ def paired_table(df: pd.DataFrame, reference: str = "PerfectMemory") -> pd.DataF
     return pd.DataFrame(rows) if rows else None
 
 
-def _fmt(v: object) -> str:
-    if v is None or (not isinstance(v, str) and pd.isna(v)):
-        return "–"
-    if isinstance(v, float):
-        if v.is_integer() and abs(v) >= 1:
-            return f"{int(v):,}" if abs(v) >= 1e4 else f"{int(v)}"
-        return f"{v:,.0f}" if abs(v) >= 100 else f"{v:.3g}"
-    if isinstance(v, int) and not isinstance(v, bool):
-        return f"{v:,}" if abs(v) >= 1e4 else str(v)
-    return str(v).replace("|", "\\|")
+def _is_number(v: object) -> bool:
+    return (isinstance(v, (int, float, np.integer, np.floating))
+            and not isinstance(v, (bool, np.bool_)))
+
+
+def _missing(v: object) -> bool:
+    return v is None or v is pd.NA or (isinstance(v, (float, np.floating)) and np.isnan(v))
+
+
+def column_format(values) -> str:
+    """The one format spec for a column's numbers: ``,d`` if every number is a whole number,
+    ``,.0f`` if none is below 100 in size, else ``.3g`` (3 significant digits)."""
+    nums = [float(v) for v in values if _is_number(v) and not _missing(v)]
+    if all(np.isfinite(v) and v.is_integer() for v in nums):
+        return ",d"
+    if all(abs(v) >= 100 or not np.isfinite(v) for v in nums):
+        return ",.0f"
+    return ".3g"
+
+
+def format_column(values) -> list[str]:
+    """A column's cells as text, every number in :func:`column_format`'s format, missing as –."""
+    values = list(values)
+    spec = column_format(values)
+    out = []
+    for v in values:
+        if _missing(v):
+            out.append("–")
+        elif _is_number(v):
+            out.append(format(int(v), spec) if spec == ",d" else format(float(v), spec))
+        else:
+            out.append(str(v).replace("|", "\\|"))
+    return out
 
 
 def to_markdown(table: pd.DataFrame) -> str:
-    """A GitHub-markdown table of ``table`` (floats to 3 significant digits, NaN as –)."""
-    head = "| " + " | ".join(map(str, table.columns)) + " |"
-    rule = "|" + "|".join("---" for _ in table.columns) + "|"
-    body = ["| " + " | ".join(_fmt(v) for v in row) + " |" for row in table.itertuples(index=False)]
-    return "\n".join([head, rule, *body])
+    """A GitHub-markdown table of ``table`` through ``DataFrame.to_markdown``: one number format
+    per column (:func:`column_format`: whole numbers with thousands separators, else 3
+    significant digits or, for columns of large values, whole numbers), missing values as –,
+    numeric columns right-aligned."""
+    text = pd.DataFrame({i: format_column(table[c].astype(object)) for i, c in
+                         enumerate(table.columns)})
+    text.columns = [str(c).replace("|", "\\|") for c in table.columns]
+    align = ["right" if any(_is_number(v) and not _missing(v) for v in table[c].astype(object))
+             else "left" for c in table.columns]
+    if table.empty:
+        return text.to_markdown(index=False, disable_numparse=True)
+    return text.to_markdown(index=False, disable_numparse=True, colalign=align)

@@ -33,6 +33,15 @@ def test_report_writes_every_figure(written):
             assert p.read_bytes()[:4] == b"\x89PNG"
 
 
+def cells(line: str) -> list[str]:
+    """The stripped cells of one markdown table row."""
+    return [c.strip() for c in line.strip().strip("|").split("|")]
+
+
+def section(md: str, heading: str) -> str:
+    return md.split(heading)[1].split("\n## ")[0]
+
+
 def test_summary_tables_and_commands(written, tiny_results):
     out, paths = written
     md = (out / "summary.md").read_text()
@@ -42,15 +51,45 @@ def test_summary_tables_and_commands(written, tiny_results):
         assert f"]({name})" in md
         block = md.split(f"### {name}")[1].split("###")[0]
         assert f"Regenerate: `{cmd}`" in block
-    success = md.split("## Success per configuration")[1].split("##")[0]
-    rows = [ln for ln in success.splitlines() if ln.startswith("| ") and "model" not in ln]
+    success = section(md, "## Success per configuration")
+    rows = [cells(ln) for ln in success.splitlines() if ln.startswith("| ")][1:]
     assert len(rows) == len(TINY_GRID)
-    assert any("FlyHash κ=0.1 + MBON" in r and "| 300 |" in r for r in rows)
-    paired = md.split("## Each configuration against perfect memory")[1].split("\n## ")[0]
+    assert any(r[0] == "FlyHash κ=0.1 + MBON" and "300" in r for r in rows)
+    paired = section(md, "## Each configuration against perfect memory")
     assert len([ln for ln in paired.splitlines() if ln.startswith("| FlyHash")
                 or ln.startswith("| LSH")]) == len(TINY_GRID) - 1
-    assert "Table 1" in md and "| 23,232,000 |" in md        # 726 · 32,000 bits of binary W
-    assert re.search(r"\| PerfectMemory \| – \| 0 \| 0 \| 0 \| 0 \| 727 \| 1451 \|", md)
+    # Table 1 and 2 for what ran: FlyHash κ = 0.1 at 300 and 1200 KCs, LSH at 300, perfect
+    # memory; the MBON column since an MBON ran; no κ = 0.05 and no N_KC that was not run
+    table1 = section(md, "## Table 1")
+    assert "κ = 0.1)" in md.split("## Table 1")[1].splitlines()[0]
+    t1 = [cells(ln) for ln in table1.splitlines() if ln.startswith("| ")]
+    assert t1[0][-1] == "MBON bits"
+    assert [r[:3] for r in t1[1:]] == [["FlyHash κ=0.1", "300", "217,800"],
+                                       ["FlyHash κ=0.1", "1,200", "871,200"],   # 726 · 1200
+                                       ["LSH", "300", "13,939,200"],            # 726 · 300 · 64
+                                       ["PerfectMemory", "–", "0"]]
+    assert "κ=0.05" not in table1
+    t2 = [cells(ln) for ln in section(md, "## Table 2").splitlines() if ln.startswith("| ")]
+    assert t2[-1] == ["PerfectMemory", "–", "0", "0", "0", "0", "727", "1,451", "–"]
+    assert "## MBON false familiarity" in md
+
+
+def test_report_of_one_configuration_draws_only_what_it_has(tiny_results, tmp_path):
+    """One stored-memory FlyHash κ = 0.1 run at 300 KCs: maps and the success table; no curve of
+    one point, no κ = 0.05 rows, no MBON column or capacity section."""
+    run = tiny_results / "1"
+    paths = report.write_report(run, tmp_path / "one", capacity=True)
+    names = {p.name for p in paths}
+    assert names == {"summary.md", "fig3a_trajectories_flyhash_kappa0.1.png",
+                     "fig3b_final_positions_flyhash_kappa0.1.png"}
+    md = (tmp_path / "one" / "summary.md").read_text()
+    assert "no curve of success against N_KC" in md
+    t1 = [cells(ln) for ln in section(md, "## Table 1").splitlines() if ln.startswith("| ")]
+    assert "MBON bits" not in t1[0] and [r[:2] for r in t1[1:]] == [["FlyHash κ=0.1", "300"]]
+    assert "κ=0.05" not in md and "MBON false familiarity" not in md
+    rows = [cells(ln) for ln in section(md, "## Success per configuration").splitlines()
+            if ln.startswith("| ")]
+    assert len(rows) == 2 and rows[1][0] == "FlyHash κ=0.1"
 
 
 def test_cli_runs_and_reports_errors(tiny_results, tmp_path):
@@ -64,7 +103,16 @@ def test_cli_runs_and_reports_errors(tiny_results, tmp_path):
     bad = subprocess.run([sys.executable, "-m", "mbnav.report", str(tmp_path / "nothing")],
                          capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2
-    assert bad.stderr.strip().startswith("error: path=") and bad.stderr.count("\n") == 1
+    assert bad.stderr == (f"mbnav-report: error: RESULTS_DIR={tmp_path / 'nothing'} is invalid: "
+                          "must be a folder that exists\n")
+    version = subprocess.run([sys.executable, "-m", "mbnav.report", "--version"],
+                             capture_output=True, text=True, timeout=60)
+    assert version.returncode == 0 and re.fullmatch(r"mbnav \S+\n", version.stdout)
+    helped = subprocess.run([sys.executable, "-m", "mbnav.report", "--help"],
+                            capture_output=True, text=True, timeout=60)
+    assert helped.stdout.startswith("usage: mbnav-report ")
+    for action in report.parser()._actions:      # every option explains itself
+        assert action.help and action.help != "==SUPPRESS==", action.dest
 
 
 @pytest.mark.slow
@@ -80,7 +128,8 @@ def test_report_on_a_hydra_multirun_from_the_command_line(tmp_path):
     paths = report.write_report(sweep, capacity=False)
     assert {"fig4a_success_vs_nkc.png", "summary.md"} <= {p.name for p in paths}
     md = (sweep / "report" / "summary.md").read_text()
-    assert "| LSH |" in md and "| FlyHash κ=0.1 |" in md
+    names = [cells(ln)[0] for ln in md.splitlines() if ln.startswith("| ")]
+    assert "LSH" in names and "FlyHash κ=0.1" in names
 
 
 def test_report_of_a_ladder_sweep_adds_its_figure_and_tables(tmp_path):
@@ -102,12 +151,14 @@ def test_report_of_a_ladder_sweep_adds_its_figure_and_tables(tmp_path):
     paths = report.write_report(root, capacity=False)
     assert "ladder.png" in {p.name for p in paths}
     md = (root / "report" / "summary.md").read_text()
-    section = md.split("## Difficulty ladder: noise.image = 0, 128")[1].split("## Figures")[0]
-    lsh = next(ln for ln in section.splitlines() if ln.startswith("| LSH | 300 |"))
-    assert re.fullmatch(r"\| LSH \| 300 \| [0-2]/2 \(\d+\.\d\d m\) \| [0-2]/2 \(\d+\.\d\d m\) \|",
-                        lsh)
-    assert "Where success falls to 50%" in section and "N_KC = 300" in section
-    paired = md.split("## Each configuration against perfect memory")[1].split("\n## ")[0]
-    rows = [ln for ln in paired.splitlines() if ln.startswith("| LSH |")]
-    assert len(rows) == 2 and all("| 2 |" in r for r in rows)   # one per level, 2 pairs each
-    assert "success rate vs N_KC, 95% Wilson intervals (noise.image = 0)" in md
+    ladder_part = md.split("## Difficulty ladder: noise.image = 0, 128")[1].split("## Figures")[0]
+    lsh = next(cells(ln) for ln in ladder_part.splitlines() if cells(ln)[:2] == ["LSH", "300"])
+    assert len(lsh) == 4 and all(re.fullmatch(r"[0-2]/2 \(\d+\.\d\d m\)", c) for c in lsh[2:])
+    assert "Where success falls to 50%" in ladder_part and "N_KC = 300" in ladder_part
+    paired = section(md, "## Each configuration against perfect memory")
+    table = [cells(ln) for ln in paired.splitlines() if ln.startswith("| ")]
+    rows = [r for r in table if r[0] == "LSH"]
+    pairs = table[0].index("pairs")
+    assert len(rows) == 2 and all(r[pairs] == "2" for r in rows)  # one per level, 2 pairs each
+    assert "LSH: final positions of 4 trials (noise.image = 0)" in md   # LSH and perfect memory
+    assert "fig4a_success_vs_nkc.png" not in {p.name for p in paths}    # one N_KC: no curve
