@@ -1,0 +1,294 @@
+"""A sweep on a real SLURM controller, on this machine: one node (localhost), its own munged,
+slurmctld and slurmd, started from a temporary folder and stopped at the end.
+
+The test installs Debian's ``slurm-wlm`` and ``munge`` with apt-get when they are missing, so it
+needs root and apt-get; where it cannot set up the cluster (not root, no apt-get, the install
+fails, a daemon does not start) it skips, with the reason and the logs' tail. Once the node is
+idle, a failure is a failure.
+
+The sweep is ``hydra/launcher=slurm`` (conf/hydra/launcher/slurm.yaml): two jobs of one SLURM
+job array, two trials each. Its rows and trajectories must equal those of the same sweep on the
+joblib launcher, and a rerun with one more trial must resume each job's folder on the cluster.
+Everything the daemons use (config, munge key and socket, state, spool, logs) lives in the
+temporary folder and is reached through ``SLURM_CONF``; nothing is written to /etc/slurm, and a
+munged or slurmd the machine already runs is left alone (other socket, other ports).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+pytestmark = pytest.mark.slow
+
+PACKAGES = ["slurm-wlm", "munge"]
+DAEMONS = ["munged", "slurmctld", "slurmd"]
+SBIN = Path("/usr/sbin")
+PARTITION = "mbnav"
+# Tiny sweep: the living-room route, 2 s trials (20 control steps), two hash lengths.
+SWEEP = ["route=living", "figures=false", "trial.duration=2", "encoder.n_kc=300,400"]
+TIMING = ["time_per_step_s"]          # the only columns that differ between machines and runs
+# sbatch forwards the caller's environment: strip what a surrounding SLURM job would set.
+FOREIGN = ("SLURM_", "SBATCH_", "SALLOC_", "SRUN_")
+
+
+def _tail(path: Path, n: int = 15) -> str:
+    if not path.is_file():
+        return f"{path.name}: missing"
+    lines = path.read_text(errors="replace").splitlines()[-n:]
+    return f"{path.name}: " + " | ".join(lines)
+
+
+def _install() -> None:
+    """apt-get install the packages unless their daemons are already there; skip on failure."""
+    if all((SBIN / d).is_file() for d in DAEMONS) and shutil.which("sbatch", path="/usr/bin"):
+        return
+    if shutil.which("apt-get") is None:
+        pytest.skip("SLURM is not installed and there is no apt-get to install it")
+    env = {**os.environ, "DEBIAN_FRONTEND": "noninteractive"}
+    install = ["apt-get", "install", "-y", "-q", *PACKAGES]
+    p = subprocess.run(install, env=env, capture_output=True, text=True, timeout=900)
+    if p.returncode != 0:                      # a fresh machine may have no package lists yet
+        subprocess.run(["apt-get", "update", "-q"], env=env, capture_output=True, timeout=600)
+        p = subprocess.run(install, env=env, capture_output=True, text=True, timeout=900)
+    if p.returncode != 0:
+        pytest.skip(f"apt-get install {' '.join(PACKAGES)} failed: "
+                    + " | ".join((p.stdout + p.stderr).splitlines()[-8:]))
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _node_line() -> str:
+    """This machine as slurmd -C sees it, named localhost, with 90% of its memory (a node that
+    reports less memory than slurm.conf says is drained)."""
+    p = subprocess.run([SBIN / "slurmd", "-C"], capture_output=True, text=True, timeout=60)
+    line = next((x for x in p.stdout.splitlines() if x.startswith("NodeName=")), None)
+    if p.returncode != 0 or line is None:
+        pytest.skip(f"slurmd -C failed: {(p.stdout + p.stderr).strip()[-500:]}")
+    mem = int(re.search(r"RealMemory=(\d+)", line).group(1))
+    line = re.sub(r"^NodeName=\S+", "NodeName=localhost NodeAddr=127.0.0.1", line)
+    return re.sub(r"RealMemory=\d+", f"RealMemory={int(0.9 * mem)}", line)
+
+
+def _slurm_conf(root: Path, sock: Path) -> str:
+    return f"""\
+ClusterName=mbnavtest
+SlurmctldHost=localhost
+SlurmUser=root
+SlurmdUser=root
+AuthType=auth/munge
+CredType=cred/munge
+AuthInfo=socket={sock}
+SlurmctldPort={_free_port()}
+SlurmdPort={_free_port()}
+StateSaveLocation={root / "state"}
+SlurmdSpoolDir={root / "spool"}
+SlurmctldPidFile={root / "slurmctld.pid"}
+SlurmdPidFile={root / "slurmd.pid"}
+SlurmctldLogFile={root / "log" / "slurmctld.log"}
+SlurmdLogFile={root / "log" / "slurmd.log"}
+SlurmctldDebug=info
+SlurmdDebug=info
+ProctrackType=proctrack/linuxproc
+TaskPlugin=task/none
+JobAcctGatherType=jobacct_gather/none
+AccountingStorageType=accounting_storage/none
+MpiDefault=none
+SelectType=select/cons_tres
+SelectTypeParameters=CR_Core_Memory
+SchedulerType=sched/backfill
+ReturnToService=2
+{_node_line()} State=UNKNOWN
+PartitionName={PARTITION} Nodes=localhost Default=YES MaxTime=INFINITE State=UP
+"""
+
+
+def _wait(what, timeout: float) -> bool:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if what():
+            return True
+        time.sleep(0.5)
+    return False
+
+
+def _ok(cmd, env) -> bool:
+    return subprocess.run(cmd, env=env, capture_output=True, timeout=30).returncode == 0
+
+
+def _node_state(env) -> str:
+    p = subprocess.run(["sinfo", "-h", "-N", "-n", "localhost", "-o", "%T"], env=env,
+                       capture_output=True, text=True, timeout=30)
+    return p.stdout.strip()
+
+
+def _stop(procs: list[subprocess.Popen]) -> None:
+    for proc in reversed(procs):                     # slurmd, slurmctld, then munged
+        if proc.poll() is None:
+            proc.terminate()
+            try:
+                proc.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait(timeout=10)
+
+
+@pytest.fixture(scope="module")
+def slurm():
+    """A one-node SLURM cluster on localhost; yields the environment its clients need."""
+    if sys.platform != "linux":
+        pytest.skip("the SLURM test runs on Linux only")
+    if os.geteuid() != 0:
+        pytest.skip("the SLURM test needs root (apt-get install, daemons as SlurmUser=root)")
+    _install()
+    # A short path: the munge socket must fit a Unix socket's 108 bytes.
+    root = Path(tempfile.mkdtemp(prefix="mbnav-slurm-"))
+    for d in ("munge", "state", "spool", "log"):
+        (root / d).mkdir(mode=0o700)
+    key, sock = root / "munge" / "munge.key", root / "munge" / "munge.socket"
+    key.write_bytes(os.urandom(1024))
+    key.chmod(0o400)
+    conf = root / "slurm.conf"
+    conf.write_text(_slurm_conf(root, sock))
+    env = {k: v for k, v in os.environ.items() if not k.startswith(FOREIGN)}
+    env["SLURM_CONF"] = str(conf)
+    env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env.get('PATH', '')}"
+    logs = [root / "log" / f for f in ("munged.log", "slurmctld.log", "slurmd.log")]
+
+    def start(cmd, name):
+        out = open(root / "log" / f"{name}.out", "w")
+        try:
+            return subprocess.Popen(cmd, env=env, stdout=out, stderr=subprocess.STDOUT)
+        finally:
+            out.close()
+
+    def give_up(why: str):
+        _stop(procs)
+        outs = [root / "log" / f"{d}.out" for d in DAEMONS]
+        pytest.skip(f"{why}; " + " || ".join(_tail(f) for f in [*logs, *outs]))
+
+    procs: list[subprocess.Popen] = []
+    t0 = time.monotonic()
+    procs.append(start([SBIN / "munged", "-F", "--force", f"--socket={sock}",
+                        f"--key-file={key}", f"--log-file={logs[0]}",
+                        f"--pid-file={root / 'munge' / 'munged.pid'}",
+                        f"--seed-file={root / 'munge' / 'munged.seed'}"], "munged"))
+    if not _wait(lambda: _ok(["munge", "-S", str(sock), "-n"], env), 30):
+        give_up("munged did not start")
+    procs.append(start([SBIN / "slurmctld", "-D", "-i", "-f", str(conf)], "slurmctld"))
+    if not _wait(lambda: _ok(["scontrol", "ping"], env), 60):
+        give_up("slurmctld did not answer scontrol ping")
+    procs.append(start([SBIN / "slurmd", "-D", "-N", "localhost", "-f", str(conf)], "slurmd"))
+    if not _wait(lambda: _node_state(env) == "idle", 90):
+        give_up(f"the node is not idle (sinfo: {_node_state(env)!r})")
+    print(f"one-node SLURM up in {time.monotonic() - t0:.1f} s: {conf}")
+    try:
+        yield env
+    finally:
+        subprocess.run(["scancel", "--user=root"], env=env, capture_output=True, timeout=30)
+        _wait(lambda: not subprocess.run(["squeue", "-h"], env=env, capture_output=True,
+                                         text=True, timeout=30).stdout.strip(), 30)
+        _stop(procs)
+        shutil.rmtree(root, ignore_errors=True)
+
+
+def _multirun(args, cwd, env, timeout=600):
+    env = {k: v for k, v in env.items() if k != "HYDRA_FULL_ERROR"}
+    p = subprocess.run([sys.executable, "-m", "mbnav.run", "-m", *args], cwd=cwd, env=env,
+                       capture_output=True, text=True, timeout=timeout)
+    assert p.returncode == 0, (p.stdout + p.stderr)[-3000:]
+    return p
+
+
+def _runs(sweep: Path) -> list[Path]:
+    return sorted(d for d in sweep.iterdir() if d.is_dir() and not d.name.startswith("."))
+
+
+def _tasks(sweep: Path) -> list[str]:
+    return sorted(d.name for d in (sweep / ".submitit").iterdir()
+                  if d.is_dir() and re.fullmatch(r"\d+_\d+", d.name))
+
+
+def _assert_same_results(a: Path, b: Path) -> None:
+    """Every row (trials.csv, trials/*.json) and every trajectory (trials/*.npz) of sweep ``a``
+    equals that of sweep ``b``, but for the timing, the training-view cache's folder and
+    ``trials`` (a row records the trial count of the command that ran it: 2 for the rows a
+    resumed run kept)."""
+    assert [r.name for r in _runs(a)] == [r.name for r in _runs(b)]
+    skip = [*TIMING, "cache_dir", "trials"]
+    for ra, rb in zip(_runs(a), _runs(b), strict=True):
+        pd.testing.assert_frame_equal(pd.read_csv(ra / "trials.csv").drop(columns=skip),
+                                      pd.read_csv(rb / "trials.csv").drop(columns=skip))
+        rows = sorted((ra / "trials").glob("*.json"))
+        assert [f.name for f in rows] == [f.name for f in sorted((rb / "trials").glob("*.json"))]
+        for f in rows:
+            ja, jb = (json.loads((r / "trials" / f.name).read_text()) for r in (ra, rb))
+            assert {k: v for k, v in ja.items() if k not in skip} == \
+                   {k: v for k, v in jb.items() if k not in skip}, f"{ra.name}/{f.name}"
+            with np.load(f.with_suffix(".npz")) as za, \
+                    np.load(rb / "trials" / f.with_suffix(".npz").name) as zb:
+                assert sorted(za.files) == sorted(zb.files)
+                for k in za.files:
+                    np.testing.assert_array_equal(za[k], zb[k], err_msg=f"{ra.name}/{f.name} {k}")
+
+
+def test_sweep_on_slurm_equals_joblib_and_resumes(slurm, tmp_path):
+    env = slurm
+    on_slurm, on_joblib = tmp_path / "slurm", tmp_path / "joblib"
+    cluster = ["hydra/launcher=slurm", f"hydra.launcher.partition={PARTITION}",
+               "hydra.launcher.timeout_min=10"]
+
+    t0 = time.monotonic()
+    p = _multirun([*cluster, *SWEEP, "trials=2", f"cache_dir={tmp_path / 'cache_slurm'}",
+                   f"hydra.sweep.dir={on_slurm}"], tmp_path, env)
+    t_slurm = time.monotonic() - t0
+    out = p.stdout + p.stderr
+    assert "Submitit 'slurm' sweep output dir" in out
+    assert "2 configurations, 4 trials in" in p.stdout
+
+    # The two jobs ran as the two tasks of one SLURM job array, on this controller
+    # (.submitit/<array> holds the submission, .submitit/<array>_<task> each task's logs).
+    tasks = _tasks(on_slurm)
+    assert len(tasks) == 2 and re.fullmatch(r"(\d+)_0 \1_1", " ".join(tasks)), tasks
+    for task in tasks:
+        log = (on_slurm / ".submitit" / task / f"{task}_0_log.out").read_text()
+        assert f"JobEnvironment(job_id={task}," in log and "Job completed successfully" in log
+    ctld = Path(env["SLURM_CONF"]).parent / "log" / "slurmctld.log"
+    for task in tasks:
+        assert re.search(rf"_job_complete: JobId={task}\(\d+\) WEXITSTATUS 0\n",
+                         ctld.read_text()), _tail(ctld, 30)
+    for run in _runs(on_slurm):
+        hydra = (run / ".hydra" / "hydra.yaml").read_text()
+        assert "SlurmLauncher" in hydra and f"partition: {PARTITION}" in hydra
+
+    t0 = time.monotonic()
+    _multirun([*SWEEP, "trials=3", f"cache_dir={tmp_path / 'cache_joblib'}",
+               f"hydra.sweep.dir={on_joblib}"], tmp_path, env)
+    t_joblib = time.monotonic() - t0
+
+    # One more trial on the cluster: each job resumes its folder and runs trial 2 only.
+    t0 = time.monotonic()
+    _multirun([*cluster, *SWEEP, "trials=3", f"cache_dir={tmp_path / 'cache_slurm'}",
+               f"hydra.sweep.dir={on_slurm}"], tmp_path, env)
+    t_resume = time.monotonic() - t0
+    for run in _runs(on_slurm):
+        assert "2 of 3 trials already done" in (run / "run.log").read_text(), run.name
+    assert len(_tasks(on_slurm)) == 4                     # a second array of two tasks
+    _assert_same_results(on_slurm, on_joblib)
+    print(f"slurm sweep {t_slurm:.1f} s, joblib {t_joblib:.1f} s, slurm resume {t_resume:.1f} s")
