@@ -32,7 +32,9 @@ holds its views, path and end), and it is what reward and distances are measured
   run_trial draws them, so ``end_at_goal=False, end_on_collision=False`` and the same generator
   (``reset(seed=s)`` or ``env.unwrapped.np_random = np.random.default_rng([seed, i])``) give
   run_trial's trajectory bit for bit (:class:`MushroomBodyAgent`, :func:`run_episode`).
-  ``reset(options={"start": (x, y, θ)})`` starts exactly there (no start noise drawn).
+  ``reset(options={"start": (x, y, θ)})`` starts exactly there (no start noise drawn). Each
+  reset first drops the contact points Bullet keeps across a teleport, so an episode depends on
+  its seed and actions only, not on the episodes before it.
 * ``render_mode="rgb_array"``: :meth:`RouteFollowingEnv.render` returns the camera's RGB frame
   (render_size², without image noise).
 """
@@ -116,6 +118,8 @@ class RouteFollowingEnv(gym.Env):
                             else fence("trial.success_radius", goal_radius, "goal_radius"))
         self.metadata = {**self.metadata, "render_fps": 1.0 / self.sim.control_dt}
         self.path = np.asarray(self.training.path[:, 1:3], float)
+        far = np.hypot(*(self.path - self.path[0]).T).argmax()
+        self._park = tuple(float(v) for v in self.training.path[far, 1:4])
         self.goal = np.asarray(self.training.end, float)
         n, n_pn = self.vision.size, self.vision.n_pn
         grey = {"view": spaces.Box(0, 255, (n, n), np.uint8)}
@@ -132,6 +136,7 @@ class RouteFollowingEnv(gym.Env):
         from mbnav.nav.trial import place_start
 
         super().reset(seed=seed)
+        self._forget_contacts()
         start = (options or {}).get("start")
         if start is None:
             place_start(self.sim, self.training, self.noise, self.np_random)
@@ -172,6 +177,20 @@ class RouteFollowingEnv(gym.Env):
             self.sim.close()
 
     # ---- helpers -------------------------------------------------------------------------------
+    def _forget_contacts(self) -> None:
+        """Drop the contact points Bullet keeps across a teleport.
+
+        Bullet keeps a contact point while both of its ends stay within 2 cm, so after a
+        teleport to about where the robot was (a reset right after a step at the start, as
+        check_env does) the old points take part in the next step, and its result depends on what
+        ran before. One collision pass at a training pose far from the start drops them: then a
+        reset steps as in a fresh simulation, and as run_trial's trials do (they end far from
+        their start)."""
+        import pybullet as p
+
+        self.sim.robot.place(*self._park)
+        p.performCollisionDetection(physicsClientId=self.sim.client)
+
     def _observe(self) -> dict:
         from mbnav.nav.trial import noisy_render
 

@@ -134,13 +134,12 @@ def test_termination_truncation_and_collision(cache):
         e.close()
 
 
-def test_mushroom_body_through_env_is_run_trial(env):
+@pytest.mark.parametrize("world", ["apartment", "apartment_textured"])
+def test_mushroom_body_through_env_is_run_trial(world, cache):
     """The same trial (model, start noise, image and motor noise) by run_trial and by the env."""
-    base = env.unwrapped
     noise = Noise(start_pose=0.05, start_heading=0.035, motor=0.05, image=6.0)
-    e = RouteFollowingEnv(world="apartment", noise=vars(noise), duration=8.0,
-                          end_at_goal=False, end_on_collision=False,
-                          overrides=[f"cache_dir={base.cfg.cache_dir}", "encoder.n_kc=500"])
+    e = RouteFollowingEnv(world=world, noise=vars(noise), duration=8.0, end_at_goal=False,
+                          end_on_collision=False, overrides=[cache, "encoder.n_kc=500"])
     sim = build_sim(e.cfg)
     try:
         model = build_model(e.cfg, 726, seed=3)
@@ -157,6 +156,27 @@ def test_mushroom_body_through_env_is_run_trial(env):
     for k in ("x", "y", "theta", "v", "omega"):
         np.testing.assert_array_equal(ep[k], getattr(ref, k), err_msg=k)
     assert np.std(ref.omega) > 0.05 and ref.x[-1] != ref.x[0]
+
+
+def test_steps_do_not_depend_on_earlier_episodes(cache):
+    """A seeded reset and step give the same result after a collision, after a step from the
+    start (check_env's sequence) and in a fresh env: Bullet's contact points are dropped."""
+    e = RouteFollowingEnv(world="apartment_textured", duration=20.0, overrides=[cache])
+    fresh = RouteFollowingEnv(world="apartment_textured", overrides=[cache])
+    try:
+        action = np.array([0.25, -3.5])
+        fresh.reset(seed=123)
+        want = fresh.step(action)[4]
+        e.reset(options={"start": e.training.start})
+        hit = False
+        while not hit:           # blind, into the dining table
+            hit = e.step([PAPER_V_UNIT, 0.0])[2]
+        for _ in range(3):
+            e.reset(seed=123)
+            assert e.step(action)[4] == want
+    finally:
+        e.close()
+        fresh.close()
 
 
 def test_scanning_agent_is_run_trial(cache):
