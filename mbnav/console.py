@@ -56,6 +56,15 @@ class Parser(argparse.ArgumentParser):
                          message)
         if m:
             return f"{m[1]}={m[2]} is invalid: must be one of {m[3]}"
+        m = re.fullmatch(r"argument (\S+?)(?:/\S+)?: expected (.*)", message)
+        if m:
+            return f"{m[1]}=(nothing) is invalid: must be followed by {m[2]}"
+        m = re.fullmatch(r"the following arguments are required: (.*)", message)
+        if m:
+            return f"{m[1]}=(missing) is invalid: must be given"
+        m = re.fullmatch(r"unrecognized arguments: (.*)", message)
+        if m:
+            return f"{m[1]} is invalid: must be an option of {self.prog} (see --help)"
         return message
 
     def error(self, message: str):
@@ -75,11 +84,22 @@ def _writable_ancestor(option: str, path: Path, what: str) -> None:
             break
         parent = parent.parent
     if not parent.is_dir():
-        raise _bad_path(option, path, f"{what} in a folder that exists or can be created "
+        raise _bad_path(option, path, f"{what} that exists or can be created "
                         f"({parent} is not a folder)")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise _bad_path(option, path, f"{what} in a folder that can be written ({parent} "
-                        "cannot be written)")
+    _probe(option, path, parent, what)
+
+
+def _probe(option: str, path, folder: Path, what: str) -> None:
+    """Create and remove a file in ``folder``: the one sure test that it can be written (a
+    permission bit says nothing to root, nor about a read-only file system)."""
+    import tempfile
+
+    try:
+        with tempfile.NamedTemporaryFile(dir=folder, prefix=".mbnav-probe-"):
+            pass
+    except OSError as err:
+        raise _bad_path(option, path, f"{what} that can be written ({folder}: "
+                        f"{err.strerror or err})") from None
 
 
 def output_file(option: str, path: str | os.PathLike, suffixes: tuple[str, ...]) -> Path:
@@ -92,10 +112,9 @@ def output_file(option: str, path: str | os.PathLike, suffixes: tuple[str, ...])
     if p.exists():
         if not p.is_file():
             raise _bad_path(option, path, "a regular file (it is a device, pipe or socket)")
-        if not os.access(p, os.W_OK) or not os.access(p.parent, os.W_OK | os.X_OK):
-            raise _bad_path(option, path, "a file that can be written")
+        _probe(option, path, p.parent, "a file in a folder")
         return p
-    _writable_ancestor(option, p, "a file")
+    _writable_ancestor(option, p, "a file in a folder")
     return p
 
 
@@ -107,8 +126,7 @@ def output_folder(option: str, path: str | os.PathLike) -> Path:
     if p.exists():
         if not p.is_dir():
             raise _bad_path(option, path, "a folder (it is a file)")
-        if not os.access(p, os.W_OK | os.X_OK):
-            raise _bad_path(option, path, "a folder that can be written")
+        _probe(option, path, p, "a folder")
         return p
     _writable_ancestor(option, p, "a folder")
     return p

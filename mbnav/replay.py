@@ -76,17 +76,21 @@ def load_trial(run_dir: str | Path, trial: int) -> tuple[dict, dict[str, np.ndar
     when the folder, the trial or its files are absent, unreadable, corrupt or incomplete."""
     run = Path(run_dir)
     if not run.is_dir():
-        raise ValueError(f"RUN_DIR={str(run_dir)!r} is invalid: no such folder")
+        what = "it is not a folder" if run.exists() else "no such folder"
+        raise ValueError(f"RUN_DIR={str(run_dir)!r} is invalid: must be a run folder written "
+                         f"by mbnav.run ({what})")
     if not os.access(run, os.R_OK | os.X_OK):
         raise ValueError(f"RUN_DIR={str(run_dir)!r} is invalid: must be a folder that can be read")
     if not (run / "trials").is_dir() or not (run / "world.json").is_file():
-        raise ValueError(f"RUN_DIR={str(run_dir)!r} is invalid: not a run folder (no trials/ or "
-                         "world.json; for a multirun, name one of its run folders)")
+        raise ValueError(f"RUN_DIR={str(run_dir)!r} is invalid: must be a run folder written "
+                         "by mbnav.run (it has no trials/ or world.json; for a multirun, name "
+                         "one of its run folders)")
     done = sorted(int(p.stem) for p in (run / "trials").glob("[0-9]*.json") if p.stem.isdigit())
     js, npz = run / "trials" / f"{trial:06d}.json", run / "trials" / f"{trial:06d}.npz"
     if not (js.is_file() and npz.is_file()):
         have = f"trials {done[0]}..{done[-1]} ({len(done)} done)" if done else "no trials"
-        raise ValueError(f"--trial={trial} is invalid: {run} holds {have}")
+        raise ValueError(f"--trial={trial} is invalid: must be a trial on disk ({run} holds "
+                         f"{have})")
     params = _json_file(js, "a trial's parameters")
     missing = [k for k in ("world.name", "world.seed") if k not in params]
     if missing:
@@ -270,7 +274,8 @@ def check_trial(run_dir: str | Path, trial: int) -> tuple[dict, dict[str, np.nda
     world = _json_file(world_json, "the run's world")
     tr = run / "training.npz"
     if not tr.is_file():
-        raise ValueError(f"RUN_DIR={str(run_dir)!r} is invalid: it has no training.npz")
+        raise ValueError(f"RUN_DIR={str(run_dir)!r} is invalid: must be a run folder written "
+                         "by mbnav.run (it has no training.npz)")
     try:
         train = load_npz(tr)
     except PermissionError as err:

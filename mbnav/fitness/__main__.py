@@ -5,25 +5,18 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
 import sys
 
 import pandas as pd
 
 from mbnav import DEFAULT_WORLD
-from mbnav.checks import Int, Rule, check_kappa, fence
+from mbnav.checks import FENCE, SEED_MAX, Int, Rule, check_kappa, fence
+from mbnav.console import Parser, output_folder
 from mbnav.fitness import __doc__ as _DOC
 from mbnav.fitness.cells import CONTROLLERS
 from mbnav.fitness.check import fitness
 from mbnav.fitness.routes import check_routes
-
-
-class _Parser(argparse.ArgumentParser):
-    """argparse with errors in one line (no usage block): ``<prog>: error: <message>``."""
-
-    def error(self, message: str):
-        print(f"{self.prog}: error: {message}", file=sys.stderr)
-        raise SystemExit(2)
-
 
 #: option -> (fence key, attribute): each numeric option is checked against mbnav.checks.FENCE.
 _FENCED = {"--trials": ("trials", "trials"), "--alpha": ("steering.alpha", "alpha"),
@@ -31,13 +24,19 @@ _FENCED = {"--trials": ("trials", "trials"), "--alpha": ("steering.alpha", "alph
            "--success-radius": ("trial.success_radius", "success_radius"),
            "--familiarity-poses": ("familiarity_poses", "familiarity_poses"),
            "--n-kc": ("encoder.n_kc", "n_kc")}
-
-
 _DEGREES = Rule(0.0, 180.0, unit="degrees")
+_WORKERS = Int(1, 1024, "processes")
+
+
+def _worlds() -> list[str]:
+    from mbnav.sim.apartment import WORLDS
+
+    return sorted(WORLDS)
 
 
 def check_args(a: argparse.Namespace) -> None:
-    """ValueError naming the option (``--v-test=0 is invalid: ...``) for the first bad value."""
+    """ValueError naming the option (``--v-test=0 is invalid: ...``) for the first bad value,
+    the output folder included: all before any cell runs."""
     for option, (key, attr) in _FENCED.items():
         fence(key, getattr(a, attr), option)
     check_kappa(a.kappa, a.n_kc, "--kappa", "--n-kc")
@@ -47,33 +46,104 @@ def check_args(a: argparse.Namespace) -> None:
     fence("noise.start_pose", metres, "--start-noise")
     _DEGREES.check("--start-noise", degrees)
     if a.workers is not None:                 # None: every core (mbnav.parallel)
-        Int(1, 1024).check("--workers", a.workers)
+        _WORKERS.check("--workers", a.workers)
+    if a.world not in _worlds():
+        raise ValueError(f"--world={a.world} is invalid: must be one of {_worlds()}")
+    if "flyhash" in a.controllers:            # the model's memory, as mbnav.run checks it
+        _check_memory(a)
+    if a.out is not None:
+        output_folder("--out", a.out)
 
 
-def main(argv=None) -> pd.DataFrame:
-    ap = _Parser(prog="python -m mbnav.fitness", description=_DOC.split("\n")[0])
-    ap.add_argument("--world-seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
-    ap.add_argument("--routes", nargs="+", default=["paper", "dining_sofa"],
+def _check_memory(a: argparse.Namespace) -> None:
+    """--n-kc small enough that the FlyHash model fits (``mbnav.fence.model_bytes``)."""
+    from mbnav.fence import MAX_MODEL_BYTES, model_bytes
+    from mbnav.fitness.cells import model_config
+
+    cfg = model_config("flyhash", n_kc=a.n_kc, kappa=a.kappa, seed=a.seed, world=a.world)
+    flat = {"encoder._target_": cfg.encoder._target_, "encoder.n_kc": a.n_kc,
+            "encoder.fan_in": float(cfg.encoder.fan_in), "vision.size": cfg.vision.size,
+            "vision.field_width": cfg.vision.field_width}
+    need = model_bytes(flat)
+    if need > MAX_MODEL_BYTES:
+        raise ValueError(f"--n-kc={a.n_kc} is invalid: must be small enough for memory: the "
+                         f"model would need about {need / 2**30:.3g} GiB, the limit is "
+                         f"{MAX_MODEL_BYTES / 2**30:.3g} GiB (at these sizes --n-kc <= "
+                         f"{int(MAX_MODEL_BYTES / (need / a.n_kc))})")
+
+
+def _check_route(route: str, world: str, world_seeds) -> None:
+    """``check_routes`` for one ``--routes`` value, its error naming ``--routes``."""
+    try:
+        check_routes([route], world, world_seeds)
+    except ValueError as err:
+        m = re.match(r"^(\S+?)=(.*?) is invalid: (.*)$", str(err))
+        if m is None:
+            raise
+        reason = m[3] if m[1] == "route" else f"{m[1]}={m[2]}: {m[3]}"
+        raise ValueError(f"--routes={route} is invalid: {reason}") from None
+
+
+def _range(key: str) -> str:
+    return FENCE[key].allowed("-")
+
+
+def parser(prog: str = "python -m mbnav.fitness") -> Parser:
+    ap = Parser(prog=prog, description=_DOC.split("\n")[0])
+    ap.add_argument("--world-seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4],
+                    metavar="SEED", help=f"world seeds to build, each an integer in "
+                    f"[0, {SEED_MAX}] (default 0 1 2 3 4)")
+    ap.add_argument("--routes", nargs="+", default=["paper", "dining_sofa"], metavar="ROUTE",
                     help="scripted (mbnav.nav.ROUTES) or planned (mbnav.nav.planner."
-                    "WAYPOINT_ROUTES) route names, or waypoints 'x,y;x,y;...'")
-    ap.add_argument("--trials", type=int, default=10)
-    ap.add_argument("--world", default=DEFAULT_WORLD)
-    ap.add_argument("--alpha", type=float, default=3.97)
-    ap.add_argument("--v-test", type=float, default=None)
-    ap.add_argument("--success-radius", type=float, default=2.0)
+                    "WAYPOINT_ROUTES) route names, or waypoints 'x,y;x,y;...' "
+                    "(default paper dining_sofa)")
+    ap.add_argument("--trials", type=int, default=10,
+                    help=f"trials per controller per cell, {_range('trials')} (default 10)")
+    ap.add_argument("--world", default=DEFAULT_WORLD,
+                    help=f"world name, one of {', '.join(_worlds())} (default {DEFAULT_WORLD})")
+    ap.add_argument("--alpha", type=float, default=3.97,
+                    help=f"steering gain, {_range('steering.alpha')} (default 3.97, the "
+                    "paper's alpha = 1)")
+    ap.add_argument("--v-test", type=float, default=None,
+                    help=f"test speed, {_range('trial.v_test')} (default 0.4 x the route's "
+                    "training speed)")
+    ap.add_argument("--success-radius", type=float, default=2.0,
+                    help=f"final distance counted as success, "
+                    f"{_range('trial.success_radius')} (default 2)")
     ap.add_argument("--start-noise", type=float, nargs=2, default=[0.05, 2.0],
-                    metavar=("METRES", "DEGREES"), help="start-pose sd: position, heading")
-    ap.add_argument("--familiarity-poses", type=int, default=3, help="0 skips the diagnostic")
-    ap.add_argument("--n-kc", type=int, default=16000)
-    ap.add_argument("--kappa", type=float, default=0.5)
-    ap.add_argument("--workers", type=int, default=None, help="processes (default: every core)")
-    ap.add_argument("--controllers", nargs="+", default=list(CONTROLLERS), choices=CONTROLLERS)
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--out", default=None, help="folder for tables and figures")
+                    metavar=("METRES", "DEGREES"),
+                    help=f"start-pose sd: position {_range('noise.start_pose')}, heading "
+                    f"{_DEGREES.allowed()} (default 0.05 2)")
+    ap.add_argument("--familiarity-poses", type=int, default=3,
+                    help=f"poses of the rotational-familiarity diagnostic, "
+                    f"{_range('familiarity_poses')}; 0 skips it (default 3)")
+    ap.add_argument("--n-kc", type=int, default=16000,
+                    help="FlyHash Kenyon cells, an integer >= 2 that fits in memory "
+                    "(default 16000)")
+    ap.add_argument("--kappa", type=float, default=0.5,
+                    help="FlyHash sparsity in (0, 1), with 1 <= round(kappa * n_kc) <= "
+                    "n_kc - 1 (default 0.5)")
+    ap.add_argument("--workers", type=int, default=None,
+                    help=f"processes, {_WORKERS.allowed()} (default: every core)")
+    ap.add_argument("--controllers", nargs="+", default=list(CONTROLLERS), choices=CONTROLLERS,
+                    metavar="CONTROLLER",
+                    help=f"a subset of {', '.join(CONTROLLERS)} (default: all)")
+    ap.add_argument("--seed", type=int, default=0,
+                    help=f"seed of the FlyHash matrices and start noise, {_range('seed')} "
+                    "(default 0)")
+    ap.add_argument("--out", default=None,
+                    help="folder for cells.csv, trials.csv, summary.csv, summary.md and the "
+                    "figures; created if absent (default: nothing written)")
+    return ap
+
+
+def main(argv=None, prog: str = "python -m mbnav.fitness") -> pd.DataFrame:
+    ap = parser(prog)
     a = ap.parse_args(argv)
     try:  # bad input gets one line; errors in the run itself keep their traceback
         check_args(a)
-        check_routes(a.routes, a.world, a.world_seeds)
+        for route in a.routes:
+            _check_route(route, a.world, a.world_seeds)
     except ValueError as e:
         ap.error(str(e))
     return fitness(a.world_seeds, a.routes, a.trials, world=a.world, alpha=a.alpha,
@@ -85,4 +155,4 @@ def main(argv=None) -> pd.DataFrame:
 
 
 if __name__ == "__main__":
-    main()
+    main(sys.argv[1:])

@@ -11,6 +11,7 @@ from pathlib import Path
 import pandas as pd
 
 from mbnav import DEFAULT_WORLD
+from mbnav.console import output_folder
 from mbnav.fitness.cells import (
     CONTROLLERS,
     METRICS,
@@ -22,6 +23,7 @@ from mbnav.fitness.cells import (
 from mbnav.fitness.figures import save_figures
 from mbnav.fitness.routes import check_routes, route_label
 from mbnav.fitness.tables import cell_table, format_cells, format_summary, summary_table
+from mbnav.io import atomic_write_bytes
 from mbnav.parallel import default_workers, map_jobs
 
 
@@ -65,6 +67,8 @@ def fitness(world_seeds=(0, 1, 2, 3, 4), routes=("paper", "dining_sofa"), trials
         raise ValueError(f"controllers={list(controllers)!r} is invalid: must be a non-empty "
                          f"subset of {list(CONTROLLERS)}")
     check_routes(routes, world, world_seeds, v_train)
+    if out is not None:                       # before any cell runs: a bad folder loses nothing
+        output_folder("out", out)
     kw = dict(locals())
     configs = {m: model_config(m, n_kc=n_kc, kappa=kappa, seed=seed, world=world, noise=noise)
                for m in {*(f"pm_{k}" for k in METRICS), *map(_config_of, controllers)}}
@@ -94,11 +98,16 @@ def _job(world_seed, route, kw: dict, configs: dict) -> dict:
     return job
 
 
+def _csv(path: Path, df: pd.DataFrame) -> None:
+    atomic_write_bytes(path, df.to_csv(index=False).encode())
+
+
 def _write(out: Path, results, cells, summary) -> None:
+    """Every table and figure written atomically (a temporary beside it, ``os.replace``)."""
     out.mkdir(parents=True, exist_ok=True)
-    pd.DataFrame([r for res in results for r in res["trials"]]).to_csv(out / "trials.csv",
-                                                                      index=False)
-    cells.to_csv(out / "cells.csv", index=False)
-    summary.to_csv(out / "summary.csv", index=False)
-    (out / "summary.md").write_text(format_cells(cells) + "\n\n" + format_summary(summary) + "\n")
+    _csv(out / "trials.csv", pd.DataFrame([r for res in results for r in res["trials"]]))
+    _csv(out / "cells.csv", cells)
+    _csv(out / "summary.csv", summary)
+    atomic_write_bytes(out / "summary.md",
+                       (format_cells(cells) + "\n\n" + format_summary(summary) + "\n").encode())
     save_figures(results, out)

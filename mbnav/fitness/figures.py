@@ -1,13 +1,16 @@
 """Figures of the fitness check, per world seed × route: views along the route, rotational
 familiarity, trial trajectories on the map, and on-route steering. Matplotlib is imported inside
-the functions (Figure objects, no pyplot state)."""
+the functions (Figure objects, no pyplot state); each PNG is written atomically."""
 
 from __future__ import annotations
 
+import io
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
+
+from mbnav.io import atomic_write_bytes
 
 
 def plot_views(res: dict):
@@ -122,6 +125,8 @@ def save_figures(results: list[dict], out: Path) -> list[Path]:
             if kind in ("familiarity", "steering") and not len(res["familiarity"]["poses"]):
                 continue
             path = out / f"{kind}_{tag}.png"
-            fn(res).savefig(path, dpi=110)
+            buf = io.BytesIO()
+            fn(res).savefig(buf, dpi=110, format="png")
+            atomic_write_bytes(path, buf.getvalue())
             paths.append(path)
     return paths

@@ -98,30 +98,36 @@ def summary_table(cells: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def markdown(table: pd.DataFrame) -> str:
+    """``table`` (cells already formatted as text) as a GitHub Markdown table
+    (``DataFrame.to_markdown``, tabulate), the text of every cell kept as it is."""
+    return table.to_markdown(index=False, tablefmt="github", disable_numparse=True,
+                             stralign="left")
+
+
+SUMMARY_HEADER = ("controller", "success", "95% CI", "< 1 m", "median final dist (m)",
+                  "coverage", "collided", "cells 100%", "rf error (deg)", "rf depth",
+                  "rf restoring", "rf slope", "turn gain", "target", "pass", "first contacts")
+
+
 def format_summary(summary: pd.DataFrame) -> str:
     """Markdown table of ``summary_table``."""
-    head = ("| controller | success | 95% CI | < 1 m | median final dist (m) | coverage | "
-            "collided | cells 100% | rf error (deg) | rf depth | rf restoring | rf slope | "
-            "turn gain | target | pass | first contacts |")
-    lines = [head, "|" + "---|" * 16]
-    for r in summary.itertuples():
-        lines.append(f"| {r.controller} | {r.successes}/{r.trials} = {r.success_rate:.0%} | "
-                     f"{r.ci_low:.0%}–{r.ci_high:.0%} | {r.within_1m:.0%} | "
-                     f"{r.median_final_distance:.2f} | {r.median_coverage:.2f} | "
-                     f"{r.collided:.0%} | {r.cells_all_success}/{r.cells} | "
-                     f"{r.rf_error_deg:.0f} | {r.rf_depth:.2f} | {r.rf_restoring:.2f} | "
-                     f"{r.rf_slope:.2f} | {r.turn_gain:.2f} | "
-                     f"{r.target} | {r.meets_target} | {r.first_contacts} |")
-    return "\n".join(lines)
+    rows = [(r.controller, f"{r.successes}/{r.trials} = {r.success_rate:.0%}",
+             f"{r.ci_low:.0%}–{r.ci_high:.0%}", f"{r.within_1m:.0%}",
+             f"{r.median_final_distance:.2f}", f"{r.median_coverage:.2f}", f"{r.collided:.0%}",
+             f"{r.cells_all_success}/{r.cells}", f"{r.rf_error_deg:.0f}", f"{r.rf_depth:.2f}",
+             f"{r.rf_restoring:.2f}", f"{r.rf_slope:.2f}", f"{r.turn_gain:.2f}", r.target,
+             r.meets_target, r.first_contacts) for r in summary.itertuples()]
+    return markdown(pd.DataFrame(rows, columns=list(SUMMARY_HEADER), dtype=object))
 
 
 def format_cells(cells: pd.DataFrame) -> str:
     """Markdown grid: success rate (median final distance) per world seed × route × controller."""
     ctrls = list(cells.controller.unique())
-    lines = ["| seed | route | " + " | ".join(ctrls) + " |", "|" + "---|" * (2 + len(ctrls))]
+    rows = []
     for (seed, route), d in cells.groupby(["world_seed", "route"], sort=False):
         by = d.set_index("controller")
-        vals = [f"{by.successes[c]}/{by.trials[c]} ({by.median_final_distance[c]:.2f} m)"
-                for c in ctrls]
-        lines.append(f"| {seed} | {route} | " + " | ".join(vals) + " |")
-    return "\n".join(lines)
+        rows.append([str(seed), str(route),
+                     *(f"{by.successes[c]}/{by.trials[c]} ({by.median_final_distance[c]:.2f} m)"
+                       for c in ctrls)])
+    return markdown(pd.DataFrame(rows, columns=["seed", "route", *ctrls], dtype=object))

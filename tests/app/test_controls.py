@@ -71,5 +71,7 @@ def test_diagnose_perfect_memory_steers_back(tmp_path, capsys):
     assert row[1].strip() == "encoder=perfect"
     assert float(row[2]) < 0 < float(row[3]) and row[4].strip() == "100%"
     assert (tmp_path / "familiarity_encoder=perfect.png").is_file()
-    with pytest.raises(ValueError, match="^every=0 is invalid"):
+    with pytest.raises(SystemExit) as exc:   # bad input: one line, exit status 2
         main(["--models", "encoder=perfect", "--every", "0"])
+    assert exc.value.code == 2
+    assert "--every=0 is invalid" in capsys.readouterr().err

@@ -84,14 +84,72 @@ def test_summary_applies_targets():
     assert s.loc["flyhash", "meets_target"] == "yes"  # 80 % >= 80 %
     assert s.loc["pm_l1", "meets_target"] == ""  # no target
     assert s.loc["pm_cosine", "ci_low"] < 0.8 < s.loc["pm_cosine", "ci_high"]
-    assert "| pm_cosine | 8/10 = 80% |" in F.format_summary(s.reset_index())
+    assert ["pm_cosine", "8/10 = 80%"] == _md_cells(F.format_summary(s.reset_index()))[3][:2]
     assert s.loc["pm_l1", "first_contacts"] == "sofa×2, bed×1"
     assert F._merge_counts(["sofa×2, bed×1", "bed×3", ""]) == "bed×4, sofa×2"
 
 
+def _md_cells(text: str) -> list[list[str]]:
+    """The cells of a Markdown table, row by row (header first, the |---| line dropped)."""
+    rows = [[c.strip() for c in line.strip().strip("|").split("|")] for line in text.splitlines()]
+    assert set("".join(rows[1])) <= set("-: "), rows[1]
+    return [rows[0], *rows[2:]]
+
+
+# What the tables printed before they were made with DataFrame.to_markdown (hand-written
+# f-strings), for _grid_cells(): the same cells, number for number.
+OLD_GRID = """| seed | route | pm_euclidean | pm_l1 | pm_cosine | blind | flyhash |
+|---|---|---|---|---|---|---|
+| 0 | paper | 10/10 (0.60 m) | 9/10 (0.59 m) | 8/10 (0.58 m) | 2/10 (0.52 m) | 8/10 (0.58 m) |
+| 0 | planned3 | 10/10 (0.60 m) | 9/10 (0.59 m) | 8/10 (0.58 m) | 2/10 (0.52 m) | 8/10 (0.58 m) |
+| 1 | paper | 10/10 (0.60 m) | 9/10 (0.59 m) | 8/10 (0.58 m) | 2/10 (0.52 m) | 8/10 (0.58 m) |
+| 1 | planned3 | 10/10 (0.60 m) | 9/10 (0.59 m) | 8/10 (0.58 m) | 2/10 (0.52 m) | 8/10 (0.58 m) |"""
+OLD_SUMMARY = """| controller | success | 95% CI | < 1 m | median final dist (m) | coverage | \
+collided | cells 100% | rf error (deg) | rf depth | rf restoring | rf slope | turn gain | target | \
+pass | first contacts |
+|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|
+| pm_euclidean | 40/40 = 100% | 91%–100% | 100% | 0.60 | 0.80 | 0% | 4/4 | 2 | 0.50 | 1.00 | \
+1.23 | 0.88 | >= 95% | yes |  |
+| pm_l1 | 36/40 = 90% | 77%–96% | 90% | 0.59 | 0.81 | 10% | 0/4 | 2 | 0.50 | 1.00 | 1.23 | \
+0.88 |  |  | sofa×8, bed×4 |
+| pm_cosine | 32/40 = 80% | 65%–90% | 80% | 0.58 | 0.82 | 20% | 0/4 | 2 | 0.50 | 1.00 | 1.23 | \
+0.88 | >= 90% | NO | sofa×8, bed×4 |
+| blind | 8/40 = 20% | 10%–35% | 20% | 0.52 | 0.88 | 80% | 0/4 | 2 | 0.50 | 1.00 | 1.23 | nan | \
+<= 10% | NO | sofa×8, bed×4 |
+| flyhash | 32/40 = 80% | 65%–90% | 80% | 0.58 | 0.82 | 20% | 0/4 | 2 | 0.50 | 1.00 | 1.23 | \
+0.88 | >= 80% | yes | sofa×8, bed×4 |"""
+
+
+def _grid_cells() -> pd.DataFrame:
+    """2 seeds × 2 routes × 5 controllers with distinct numbers, a NaN turn gain for blind."""
+    return pd.DataFrame(columns=F.CELL_COLUMNS, data=[
+        {"world_seed": s, "route": r, "controller": c, "trials": 10, "successes": k,
+         "success_rate": k / 10, "median_final_distance": 0.5 + 0.01 * k,
+         "median_mean_deviation": 0.1, "median_coverage": 0.9 - 0.01 * k,
+         "collisions": 10 - k, "within_1m": k / 10,
+         "first_contacts": "sofa×2, bed×1" if k < 10 else "", "rf_error_deg": 5.0 * s,
+         "rf_depth": 0.5, "rf_restoring": 1.0, "rf_slope": 1.234,
+         "turn_gain": 0.876 if c != "blind" else math.nan, "route_length": 4.0, "seconds": 1.0}
+        for s in (0, 1) for r in ("paper", "planned3")
+        for c, k in zip(F.CONTROLLERS, (10, 9, 8, 2, 8), strict=True)])
+
+
+def test_markdown_tables_keep_every_number():
+    """DataFrame.to_markdown gives the same cells as the hand-written tables did, and a valid
+    GitHub table: one header, one |---| line, as many columns in every row."""
+    cells = _grid_cells()
+    for new, old in ((F.format_cells(cells), OLD_GRID),
+                     (F.format_summary(F.summary_table(cells)), OLD_SUMMARY)):
+        assert _md_cells(new) == _md_cells(old)
+        widths = {len(line) for line in new.splitlines()}
+        assert len(widths) == 1                        # aligned: every line as long
+    assert len(_md_cells(F.format_summary(F.summary_table(cells.iloc[:0])))) == 1
+
+
 @pytest.mark.parametrize("kw, name", [({"trials": 0}, "trials"), ({"workers": 0}, "workers"),
                                       ({"world_seeds": []}, "world_seeds"),
-                                      ({"controllers": ["pm_foo"]}, "controllers")])
+                                      ({"controllers": ["pm_foo"]}, "controllers"),
+                                      ({"out": "/etc/passwd/x"}, "out")])
 def test_fitness_bad_arguments(kw, name):
     args = {"world_seeds": [0], "routes": ["paper"], "trials": 1, **kw}
     with pytest.raises(ValueError, match=rf"^{name}=.* invalid"):
@@ -129,11 +187,12 @@ def test_fitness_controller_subset(tmp_path, world):
     assert (tmp_path / "trajectories_s1_paper.png").exists()
 
 
-@pytest.mark.parametrize("route, words", [("nowhere", "route='nowhere' is invalid"),
-                                          ("0,0;9,9", r"waypoints\[1\]=\(9, 9\) is invalid")])
+@pytest.mark.parametrize("route, words", [
+    ("nowhere", "^python -m mbnav.fitness: error: --routes=nowhere is invalid: must be one of"),
+    ("0,0;9,9", r"--routes=0,0;9,9 is invalid: waypoints\[1\]=\(9, 9\): outside the world")])
 def test_cli_bad_route_is_one_line_error(route, words, capsys):
     with pytest.raises(SystemExit) as e:
         F.main(["--world-seeds", "0", "--routes", route, "--trials", "1"])
     assert e.value.code == 2
-    err = capsys.readouterr().err.strip().splitlines()[-1]
-    assert re.search(words, err) and "Traceback" not in err
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and re.search(words, err[0])

@@ -133,9 +133,12 @@ def test_rerendered_views_give_the_stored_novelty(tiny_results):
 
 
 @pytest.mark.parametrize(("args", "message"), [
-    (["{missing}", "--trial", "0"], "RUN_DIR='{missing}' is invalid: no such folder"),
-    (["{multi}", "--trial", "0"], "RUN_DIR='{multi}' is invalid: not a run folder"),
-    (["{run}", "--trial", "7"], "--trial=7 is invalid: {run} holds trials 0..2 (3 done)"),
+    (["{missing}", "--trial", "0"],
+     "RUN_DIR='{missing}' is invalid: must be a run folder written by mbnav.run (no such folder)"),
+    (["{multi}", "--trial", "0"],
+     "RUN_DIR='{multi}' is invalid: must be a run folder written by mbnav.run (it has no trials/"),
+    (["{run}", "--trial", "7"],
+     "--trial=7 is invalid: must be a trial on disk ({run} holds trials 0..2 (3 done))"),
     (["{run}", "--trial", "0", "--every", "0"],
      "--every=0 is invalid: must be an integer in [1, 100000]"),
     (["{run}", "--trial", "0", "--out", "x.avi"],
