@@ -87,6 +87,11 @@ class RouteFollowingEnv(gym.Env):
         for key, flag in (("end_at_goal", end_at_goal), ("end_on_collision", end_on_collision)):
             if not isinstance(flag, bool):
                 raise fail(key, flag, "True or False")
+        for o in overrides:
+            if str(o).lstrip("+~").split("=")[0] in ("world", "route", "world.name",
+                                                     "world.seed", "route.name"):
+                raise fail("overrides", o, "free of the world and the route (pass world=, "
+                           "route=, world_seed= to the env)")
         cfg = compose([f"world={world}", f"route={route}", *overrides])
         cfg.world.seed = fence("world.seed", world_seed, "world_seed")
         for key, value in (noise or {}).items():

@@ -208,6 +208,7 @@ def test_scanning_agent_is_run_trial(cache):
     ({"goal_radius": 0.0}, "goal_radius=0.0 is invalid: must be a finite number in (0, 10]"),
     ({"render_mode": "human"}, "render_mode='human' is invalid: must be None or 'rgb_array'"),
     ({"end_on_collision": 1}, "end_on_collision=1 is invalid: must be True or False"),
+    ({"overrides": ["world=tussocks"]}, "overrides='world=tussocks' is invalid: must be free"),
 ])
 def test_bad_arguments_are_one_line_errors(kwargs, message, cache):
     with pytest.raises(ValueError) as err:
