@@ -87,10 +87,14 @@ def _packed_runs(root: Path) -> list[Path]:
     return [root if e["name"] == "." else root / e["name"] for e in _index_of(root)["runs"]]
 
 
+# pandas 3 parses floats exactly by default (and deprecates the argument); pandas 2 needs it
+_ROUND_TRIP = {"float_precision": "round_trip"} if int(pd.__version__.split(".")[0]) < 3 else {}
+
+
 def _load_packed(root: Path) -> pd.DataFrame:
     f = root / PACK_TRIALS
     try:
-        df = pd.read_csv(f, float_precision="round_trip")
+        df = pd.read_csv(f, dtype={RUN_COLUMN: str}, **_ROUND_TRIP)
         if "success" not in df.columns or RUN_COLUMN not in df.columns:
             raise KeyError("no column 'success' or 'run_dir'")
     except (OSError, EOFError, ValueError, KeyError, UnicodeDecodeError,

@@ -170,7 +170,7 @@ def pack_results(sweep_dir: str | Path, out_dir: str | Path, n_trajectories: int
     runs = find_run_dirs(sweep)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    frames, index, trajectories, written = [], [], {}, set()
+    frames, index, trajectories, written, all_finals = [], [], {}, set(), []
     for run in runs:
         df = load_run(run)
         if not len(df):
@@ -186,9 +186,7 @@ def pack_results(sweep_dir: str | Path, out_dir: str | Path, n_trajectories: int
                     trajectory_key(len(index), trial, k):
                         v.astype(trajectory_dtype) if v.dtype.kind == "f" else v
                     for k, v in a.items()})
-        for col, values in zip(FINAL_COLUMNS, zip(*finals, strict=True), strict=True):
-            if col not in df.columns:
-                df[col] = values
+        all_finals += finals
         df[RUN_COLUMN] = name
         frames.append(df)
         entry = {"name": name, "summary": load_summary(run),
@@ -212,6 +210,9 @@ def pack_results(sweep_dir: str | Path, out_dir: str | Path, n_trajectories: int
     if not frames:
         raise fail("sweep_dir", str(sweep), "a folder with trials.csv or trials/*.json below it")
     table = pd.concat(frames, ignore_index=True, sort=False)
+    for col, values in zip(FINAL_COLUMNS, zip(*all_finals, strict=True), strict=True):
+        if col not in table.columns:      # after the runs' own columns, in load_results' order
+            table[col] = values
     buf = io.BytesIO()
     with gzip.GzipFile(fileobj=buf, mode="wb", mtime=0) as gz:
         gz.write(table.to_csv(index=False).encode())

@@ -1,5 +1,6 @@
-"""The three notebooks run top to bottom (nbclient, kernel python3) on a real tiny multirun,
-and are committed without outputs."""
+"""The three notebooks run top to bottom (nbclient, kernel python3) on the results that ship in
+docs/results (the default: what a fresh clone opens) and, in the slow run, on a real tiny multirun
+given through their environment variables; they are committed without outputs."""
 
 from __future__ import annotations
 
@@ -8,9 +9,29 @@ from pathlib import Path
 import nbformat
 import pytest
 
-NOTEBOOKS = next(p for p in Path(__file__).resolve().parents
-                 if (p / "pyproject.toml").is_file()) / "notebooks"
+ROOT = next(p for p in Path(__file__).resolve().parents if (p / "pyproject.toml").is_file())
+NOTEBOOKS = ROOT / "notebooks"
 NAMES = ["paper_figures.ipynb", "tables.ipynb", "memory_vs_mbon.ipynb"]
+EXPECTED_IMAGES = {"paper_figures.ipynb": 4, "tables.ipynb": 0, "memory_vs_mbon.ipynb": 4}
+# the shipped packs each notebook section opens on (first section first)
+SHIPPED = {"paper_figures.ipynb": ["paper_fig3"], "tables.ipynb": ["paper_fig3"],
+           "memory_vs_mbon.ipynb": ["memory_vs_mbon", "readouts"]}
+ENV = ("MBNAV_RESULTS", "MBNAV_READOUTS")
+
+
+def execute(name: str) -> tuple[list, str]:
+    from nbclient import NotebookClient
+
+    nb = nbformat.read(NOTEBOOKS / name, as_version=4)
+    NotebookClient(nb, kernel_name="python3", timeout=300,
+                   resources={"metadata": {"path": str(NOTEBOOKS)}}).execute()
+    outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs]
+    errors = [f"{o.ename}: {o.evalue}" for o in outputs if o.output_type == "error"]
+    assert not errors, errors
+    images = [o for o in outputs if "image/png" in o.get("data", {})]
+    assert len(images) == EXPECTED_IMAGES[name]
+    assert [o for o in outputs if "text/html" in o.get("data", {})], "no table shown"
+    return outputs, "".join(o.get("text", "") for o in outputs)
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -24,22 +45,44 @@ def test_notebook_committed_clean(name):
     # thin: every code cell is short and goes through mbnav.analysis
     assert "from mbnav import analysis as an" in code[0].source
     assert max(len(c.source.splitlines()) for c in code) <= 12
+    # each section names its own folder and variable; the markdown says how the data was made
+    text = "\n".join(c.source for c in nb.cells)
+    for folder in SHIPPED[name]:
+        assert f'an.results_path("docs/results/{folder}"' in text
+        assert (ROOT / "docs" / "results" / folder / "README.md").is_file()
+    assert "python -m mbnav.run -m experiment=" in text
 
 
 @pytest.mark.parametrize("name", NAMES)
-def test_notebook_runs_on_real_results(name, tiny_results, monkeypatch):
-    from nbclient import NotebookClient
+def test_notebook_opens_on_shipped_results(name, monkeypatch):
+    """A fresh clone: no variable set, the notebooks read docs/results/* and say so."""
+    for var in ENV:
+        monkeypatch.delenv(var, raising=False)
+    _, printed = execute(name)
+    for folder in SHIPPED[name]:
+        assert f"in {ROOT / 'docs' / 'results' / folder}\n" in printed, printed
 
-    monkeypatch.setenv("MBNAV_RESULTS", str(tiny_results))
-    nb = nbformat.read(NOTEBOOKS / name, as_version=4)
-    NotebookClient(nb, kernel_name="python3", timeout=300,
-                   resources={"metadata": {"path": str(NOTEBOOKS)}}).execute()
-    outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs]
-    assert not [o for o in outputs if o.output_type == "error"]
-    images = [o for o in outputs if "image/png" in o.get("data", {})]
-    tables = [o for o in outputs if "text/html" in o.get("data", {})]
-    expected_images = {"paper_figures.ipynb": 4, "tables.ipynb": 0, "memory_vs_mbon.ipynb": 4}
-    assert len(images) == expected_images[name]
-    assert tables, "no table shown"
+
+def test_readout_section_reads_its_own_folder(monkeypatch):
+    """Setting the first section's folder leaves the readout section on its own: the readouts
+    table counts the trials of docs/results/readouts, not those of $MBNAV_RESULTS."""
+    from mbnav import analysis as an
+
+    first, readouts = (ROOT / "docs" / "results" / f for f in ("memory_vs_mbon", "readouts"))
+    monkeypatch.setenv("MBNAV_RESULTS", str(first))
+    monkeypatch.delenv("MBNAV_READOUTS", raising=False)
+    outputs, printed = execute("memory_vs_mbon.ipynb")
+    assert f"{len(an.load_results(readouts))} trials in {readouts}\n" in printed
+    table = next(o["data"]["text/html"] for o in outputs if "text/html" in o.get("data", {})
+                 and "silenced" in o["data"]["text/html"])
+    assert "LSH" not in table and "MBON" in table
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", NAMES)
+def test_notebook_runs_on_a_sweep_folder(name, tiny_results, monkeypatch):
+    for var in ENV:
+        monkeypatch.setenv(var, str(tiny_results))
+    _, printed = execute(name)
     if name != "tables.ipynb":   # the figure notebooks say which folder they read
-        assert str(tiny_results) in "".join(o.get("text", "") for o in outputs)
+        assert str(tiny_results) in printed
