@@ -34,7 +34,6 @@ from .load import (
     select_model,
     trial_arrays,
 )
-from .pack import pack_results
 from .performance import (
     add_item_bits,
     add_memory_bits,
@@ -57,6 +56,17 @@ from .tables import (
 )
 from .trajectories import final_xy, plot_final_positions, plot_trajectories, save_run_figures
 from .worldmap import draw_world
+
+
+def pack_results(sweep_dir, out_dir, n_trajectories=10, command=None, note="",
+                 trajectory_dtype="float32"):
+    """:func:`mbnav.analysis.pack.pack_results` (imported on call, so that
+    ``python -m mbnav.analysis.pack`` runs its module once)."""
+    from .pack import pack_results as pack
+
+    return pack(sweep_dir, out_dir, n_trajectories=n_trajectories, command=command, note=note,
+                trajectory_dtype=trajectory_dtype)
+
 
 __all__ = [
     "imagestats",
