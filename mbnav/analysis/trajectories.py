@@ -152,7 +152,10 @@ def plot_trajectories(df: pd.DataFrame, by: str | None = None, n_per_group: int 
     ncols = max(1, min(ncols, len(groups)))
     nrows = int(np.ceil(len(groups) / ncols))
     width = 3.3
-    fig = Figure(figsize=(width * ncols, (width * _map_aspect(df, frame) + 0.55) * nrows + 0.6),
+    legend_cols = max(1, min(6, int(width * ncols / 1.45)))   # about 1.45 in per entry
+    legend_h = 0.3 * int(np.ceil(6 / legend_cols))
+    fig = Figure(figsize=(width * ncols,
+                          ((width - 0.5) * _map_aspect(df, frame) + 0.7) * nrows + 0.4 + legend_h),
                  layout="constrained")
     fig.get_layout_engine().set(w_pad=0.02, h_pad=0.02, wspace=0.02, hspace=0.02)
     axes = fig.subplots(nrows, ncols, squeeze=False)
@@ -177,7 +180,7 @@ def plot_trajectories(df: pd.DataFrame, by: str | None = None, n_per_group: int 
         ax.yaxis.label.set_fontsize(8)
     fig.suptitle(run_title(df) if title is None else title, fontsize=11)
     fig.legend(handles=map_legend_handles(success_radius), loc="outside lower center",
-               ncols=6, fontsize=8, frameon=False)
+               ncols=legend_cols, fontsize=8, frameon=False)
     return fig
 
 

@@ -7,6 +7,7 @@ The results folder (``tiny_results``, tests/conftest.py) is made once per sessio
 from __future__ import annotations
 
 import json
+import re
 import shutil
 
 import numpy as np
@@ -174,6 +175,70 @@ def test_save_run_figures_writes_pngs(tiny_results):
     assert all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in paths)
 
 
+def _inside(inner, outer) -> bool:
+    """Whether display bbox ``inner`` overlaps ``outer``."""
+    return inner.overlaps(outer)
+
+
+def test_maps_explain_their_colours_and_name_the_model_and_world(df):
+    """Fig. 3A: a figure legend for start, end, training route, the success circle and the two
+    trial colours, below the panels; a title with model and world; panels close together.
+    Fig. 3B: its legend right of the map, not over it."""
+    sub = an.select_model(df, "FlyHash κ=0.1", with_perfect=True)
+    fig = an.plot_trajectories(sub, by="encoder.n_kc", n_per_group=2, frame="paper")
+    assert fig._suptitle.get_text() == ("FlyHash κ = 0.1, stored memory — apartment_textured, "
+                                        "route paper")
+    (legend,) = fig.legends
+    texts = [t.get_text() for t in legend.get_texts()]
+    assert texts == ["start", "route end", "training route", "success radius (2 m)",
+                     "trial: success", "trial: failure"]
+    styles = {h.get_label(): h for h in legend.legend_handles}
+    assert styles["success radius (2 m)"].get_linestyle() == "--"
+    assert styles["trial: success"].get_color() == "tab:green"
+    assert styles["trial: failure"].get_color() == "tab:orange"
+    for ax in fig.axes:      # every trial line in one of the two legend colours
+        assert {ln.get_color() for ln in _lines(ax, "trial")} <= {"tab:green", "tab:orange"}
+    fig.draw_without_rendering()
+    boxes = [ax.get_window_extent() for ax in fig.axes]
+    for ax_box in boxes:
+        assert not legend.get_window_extent().overlaps(ax_box)
+    two_rows = an.plot_trajectories(sub, by="encoder.n_kc", n_per_group=1, ncols=2)
+    two_rows.draw_without_rendering()
+    top, _, bottom = (ax.get_window_extent() for ax in two_rows.axes)
+    gap = (top.y0 - bottom.y1) / two_rows.dpi   # between rows: x label and next title, no more
+    assert 0 < gap < 0.9, gap
+    legend = two_rows.legends[0].get_window_extent()
+    assert 0 <= legend.x0 and legend.x1 <= two_rows.bbox.width      # the legend fits the figure
+    fp = an.plot_final_positions(sub, by="encoder.n_kc")
+    ax = fp.axes[0]
+    assert ax.get_title().startswith("FlyHash κ = 0.1, stored memory — apartment_textured")
+    fp.draw_without_rendering()
+    leg = ax.get_legend()
+    assert "success radius (2 m)" in [t.get_text() for t in leg.get_texts()]
+    assert leg.get_window_extent().x0 >= ax.get_window_extent().x1     # outside the map
+    one = sub[sub["encoder.n_kc"] == 300]
+    labels = [c.get_label() for c in an.plot_final_positions(one).axes[0].collections]
+    assert set(labels) <= {"trial: success", "trial: failure"} and labels
+    mbon = df[df["model"] == "FlyHash κ=0.1 + MBON"]
+    assert an.trajectories.run_title(mbon).startswith("FlyHash κ = 0.1, MBON — ")
+    assert an.trajectories.run_title(df[df["model"] == "PerfectMemory"]).startswith(
+        "perfect memory — ")
+
+
+def test_success_curves_keep_their_legend_off_the_data(df):
+    for fig in (an.plot_success_vs_nkc(df), an.plot_success_vs_memory(df)):
+        ax = fig.axes[0]
+        fig.draw_without_rendering()
+        assert ax.get_legend().get_window_extent().x0 >= ax.get_window_extent().x1
+        assert "apartment_textured, route paper" in ax.get_title()
+    fig = an.plot_success_vs_item_bits(df)
+    fig.draw_without_rendering()
+    (legend,) = fig.legends
+    assert all(not legend.get_window_extent().overlaps(ax.get_window_extent())
+               for ax in fig.axes)
+    assert "FlyHash κ=0.1" in [t.get_text() for t in legend.get_texts()]
+
+
 # --- success against size -----------------------------------------------------------------------
 def _curve(ax, label):
     """The data line of the errorbar curve labelled ``label`` (or a plain line so labelled)."""
@@ -287,6 +352,43 @@ def test_config_table_one_row_per_run(df):
     assert t["n"].tolist() == [3] * len(TINY_GRID)
     md = an.to_markdown(t)
     assert md.count("\n") == len(t) + 1 and "FlyHash κ=0.1 + MBON" in md
+
+
+def _cells(md: str) -> list[list[str]]:
+    rows = [[c.strip() for c in re.split(r"(?<!\\)\|", ln.strip()[1:-1])]
+            for ln in md.splitlines()]
+    return [rows[0], *rows[2:]]
+
+
+def test_to_markdown_keeps_the_numbers_in_one_format_per_column():
+    """Through ``DataFrame.to_markdown``: every cell reads back as the table's number (whole
+    numbers exactly, others to 3 significant digits), and each column has one format."""
+    t = an.model_size_table()
+    rows = _cells(an.to_markdown(t))
+    assert rows[0] == [str(c) for c in t.columns] and len(rows) == len(t) + 1
+    for j, col in enumerate(t.columns):
+        texts = [r[j] for r in rows[1:]]
+        for text, value in zip(texts, t[col].astype(object), strict=True):
+            if value is None or value is pd.NA or (isinstance(value, float) and np.isnan(value)):
+                assert text == "–"
+            elif isinstance(value, str):
+                assert text == value
+            elif float(value).is_integer():
+                assert int(text.replace(",", "")) == value, (col, text, value)
+            else:
+                assert float(text.replace(",", "")) == pytest.approx(value, rel=5e-3, abs=0.5)
+        numbers = [x for x in texts if x != "–" and x[0].isdigit()]
+        big = [x for x in numbers if float(x.replace(",", "")) >= 1000]
+        assert all("," in x for x in big), (col, big)           # 9,240 and 1,216 alike
+    # the column that mixed "1,216" and "9240"
+    measured = t.columns.get_loc("item bits (measured compressed, exact_k)")
+    assert [r[measured] for r in rows[1:5]] == ["351", "1,216", "4,650", "9,240"]
+    mixed = pd.DataFrame({"x": [0.5, 12.25, 1e-4], "n": pd.array([1, None, 25000], "Int64"),
+                          "name": ["a|b", None, "c"]})
+    assert _cells(an.to_markdown(mixed))[1:] == [["0.5", "1", "a\\|b"], ["12.2", "–", "–"],
+                                                 ["0.0001", "25,000", "c"]]
+    assert an.summary.column_format([1.0, 2.0, np.nan]) == ",d"
+    assert an.summary.column_format([150.5, 9240.0]) == ",.0f"
 
 
 def test_world_json_has_route_endpoints(tiny_results):
