@@ -45,12 +45,20 @@ def _schema_fields(cls) -> dict[str, object]:
 
 
 def _option_schema(group: str, node: DictConfig) -> type | None:
-    """The schema of a group option, found by its ``_target_`` (None if no schema matches)."""
+    """The schema of a group option, found by its ``_target_``; for a target without one (a
+    class of one's own), its constructor's arguments (:func:`mbnav.models.protocols.target_schema`;
+    None if it takes ``**kwargs``)."""
     from mbnav import config
 
     target = node.get("_target_")
-    return next((cls for g, _, cls in config.OPTIONS
-                 if g == group and getattr(cls, "_target_", None) == target), None)
+    schema = next((cls for g, _, cls in config.OPTIONS
+                   if g == group and getattr(cls, "_target_", None) == target), None)
+    if schema is None and target is not None:   # a class of one's own: its constructor's keys
+        from mbnav.models.protocols import target_schema
+
+        schema = target_schema(group, node.keys(), target,
+                               [k.split(".", 1)[1] for k in RUNTIME if k.startswith(group + ".")])
+    return schema
 
 
 def check_known_keys(cfg: DictConfig) -> None:

@@ -27,7 +27,7 @@ import numpy as np
 from hydra.core.hydra_config import HydraConfig
 from hydra.experimental.callback import Callback
 from hydra.types import RunMode
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig, OmegaConf, open_dict
 from tqdm import tqdm
 
 from mbnav import config as _config
@@ -45,18 +45,38 @@ log = logging.getLogger(__name__)
 
 
 def _sized(group: DictConfig, name: str, sizes: dict[str, Any]) -> Any:
-    """``instantiate(group)`` with ``sizes`` filled in where the YAML says ``???``; model errors get
-    the group's prefix (``kappa=2 ...`` → ``encoder.kappa=2 ...``)."""
-    fill = {k: v for k, v in sizes.items() if k in group.keys() and OmegaConf.is_missing(group, k)}
+    """``instantiate(group)`` with ``sizes`` filled in where the YAML says ``???``, or where the
+    key is absent and the constructor takes it (a class of one's own, docs/own_model.md). Model
+    errors get the group's prefix (``kappa=2 ...`` → ``encoder.kappa=2 ...``); any other error of
+    the constructor becomes one line naming ``<name>._target_``."""
+    from mbnav.models.protocols import constructor_arguments, locate
+
+    target = group.get("_target_")
+    args = constructor_arguments(locate(target, f"{name}._target_")) if target else None
+    taken = args[0] if args is not None else ()
+    fill = {k: v for k, v in sizes.items()
+            if (k in group.keys() and OmegaConf.is_missing(group, k))
+            or (k not in group.keys() and k in taken)}
+    node = OmegaConf.merge(group, {})
+    with open_dict(node):          # a key the constructor takes that the option's schema lacks
+        node.update(fill)
     try:
-        return hydra.utils.instantiate(OmegaConf.merge(group, fill))
+        return hydra.utils.instantiate(node)
     except Exception as err:  # instantiate wraps constructor errors in InstantiationException
-        cause = err.__cause__ if isinstance(err.__cause__, ValueError) else err
+        cause = err.__cause__ if err.__cause__ is not None else err
         msg = str(cause).splitlines()[0] if str(cause) else repr(cause)
         key = msg.split("=", 1)[0]
         if isinstance(cause, ValueError) and key in group.keys():
             raise ValueError(f"{name}.{msg}") from None
-        raise
+        if isinstance(cause, ValueError) and " is invalid: " in msg:
+            raise ValueError(msg) from None
+        if _FULL_ERROR or not isinstance(cause, (TypeError, ValueError)):
+            raise
+        keys = ", ".join(f"{k}={v}" for k, v in OmegaConf.to_container(node).items()
+                         if k != "_target_")
+        raise ValueError(f"{name}._target_={target} is invalid: must be constructible from "
+                         f"the {name} keys ({keys}): it raised {type(cause).__name__}: {msg} "
+                         "(HYDRA_FULL_ERROR=1 shows the traceback)") from err
 
 
 def compose(overrides: list[str] | tuple[str, ...] = ()) -> DictConfig:
@@ -72,11 +92,16 @@ def compose(overrides: list[str] | tuple[str, ...] = ()) -> DictConfig:
 
 def build_model(cfg: DictConfig, n_pn: int, seed: int):
     """MushroomBody(encoder, readout) with ``n_pn`` PNs and encoder seed ``seed``: the one model
-    factory of the app, the controls, the fitness check and the benchmarks."""
-    from mbnav.models import MushroomBody
+    factory of the app, the controls, the fitness check and the benchmarks. Each part is checked
+    against its protocol (:func:`mbnav.models.protocols.check_built`) as it is built, so a
+    class of one's own that lacks a member fails in one line naming ``<group>._target_``."""
+    from mbnav.models import Encoder, MushroomBody, Readout
+    from mbnav.models.protocols import check_built
 
     encoder = _sized(cfg.encoder, "encoder", {"n_pn": n_pn, "seed": seed})
+    check_built(encoder, Encoder, "encoder._target_", cfg.encoder.get("_target_"), n_pn)
     readout = _sized(cfg.readout, "readout", {"n_kc": encoder.n_out})
+    check_built(readout, Readout, "readout._target_", cfg.readout.get("_target_"))
     return MushroomBody(encoder, readout)
 
 

@@ -104,3 +104,39 @@ def test_missing_members_are_named():
     with pytest.raises(ValueError, match=r"^encoder='NoWeights' is invalid: must be an encoder "
                        r"with \.weight_bits"):
         MushroomBody(NoWeights(), StoredMemory())
+
+
+def test_check_built_names_every_missing_member_in_one_line():
+    from mbnav.models.protocols import check_built, missing_members
+
+    class Bare(torch.nn.Module):               # an nn.Module without its own forward
+        n_pn = 726
+
+    assert missing_members(Bare(), Encoder) == ["n_out", "binary", "kappa", "weight_bits",
+                                                "__call__"]
+    with pytest.raises(ValueError, match=r"^encoder\._target_=m\.Bare is invalid: must provide "
+                       r"n_out \(int: code width\), binary \(bool\), kappa \(float or None\), "
+                       r"weight_bits\(\) -> int, forward\(x\) -> codes \(B, n_out\) \(Bare has "
+                       r"not; the Encoder protocol"):
+        check_built(Bare(), Encoder, "encoder._target_", "m.Bare")
+    for enc in (FlyHash(726, 100, kappa=0.1), LSH(726, 100), PerfectMemory(726)):
+        check_built(enc, Encoder, "encoder._target_", "x", n_pn=726)
+    with pytest.raises(ValueError, match=r"must have n_pn = 700, the pixels of a view \(it is 726"):
+        check_built(PerfectMemory(726), Encoder, "encoder._target_", "x", n_pn=700)
+    check_built(TwoNearest(), Readout, "readout._target_", "x")
+    assert missing_members(StoredMemory(), Readout) == []
+
+
+def test_locate_and_constructor_arguments():
+    from mbnav.models.protocols import constructor_arguments, locate
+
+    assert locate("mbnav.models.FlyHash", "k") is FlyHash
+    assert locate("mbnav.models.FlyHash.weight_bits", "k") is FlyHash.weight_bits
+    assert constructor_arguments(FlyHash) == (["n_pn", "n_kc", "kappa", "fan_in", "seed"],
+                                              ["n_pn", "n_kc"])
+    assert constructor_arguments(lambda **kw: None) is None        # any key may be right
+    with pytest.raises(ValueError, match=r"^k=mbnav\.models\.Nope is invalid: must be "
+                       r"importable: module mbnav\.models has no Nope$"):
+        locate("mbnav.models.Nope", "k")
+    with pytest.raises(ValueError, match=r"^k=mbnav\.nope\.X is invalid: must be importable"):
+        locate("mbnav.nope.X", "k")
