@@ -218,7 +218,8 @@ def pack_results(sweep_dir: str | Path, out_dir: str | Path, n_trajectories: int
         gz.write(table.to_csv(index=False).encode())
     atomic_write_bytes(out / PACK_TRIALS, buf.getvalue())
     atomic_save_npz(out / PACK_TRAJECTORIES, trajectories)
-    newest = max((r / "trials.csv").stat().st_mtime for r in runs if (r / "trials.csv").is_file())
+    newest = max(f.stat().st_mtime for r in runs
+                 for f in [r / "trials.csv", *(r / "trials").glob("*.json")] if f.is_file())
     made = dt.datetime.fromtimestamp(newest, dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     provenance = {"command": command or sweep_command(sweep), "finished": made,
                   "commit": _commit(sweep), "machine": cpu_model(),
@@ -249,7 +250,7 @@ The trial table of a sweep of `mbnav.run`, packed with
 | | |
 |---|---|
 | sweep command | `{prov["command"]}` |
-| sweep finished | {prov["finished"]} |
+| last trial written | {prov["finished"]} |
 | commit | `{prov["commit"]}` |
 | machine (`lscpu` model name) | {prov["machine"]} |
 | packed | {prov["packed"]} |
