@@ -41,8 +41,14 @@ _KINDS = {"int": "an integer", "float": "a number"}
 class Parser(argparse.ArgumentParser):
     """argparse with ``--version`` and errors in one line (no usage block, exit status 2)."""
 
+    #: What argparse takes for a negative number, not an option: -1, -1.5, -.5, -1e300, -inf,
+    #: -nan (its own pattern knows no exponent, inf or nan, and ``--fps -inf`` would read as a
+    #: missing value).
+    NEGATIVE = re.compile(r"^-(\d+\.?\d*(e[-+]?\d+)?|\.\d+(e[-+]?\d+)?|inf(inity)?|nan)$", re.I)
+
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
+        self._negative_number_matcher = self.NEGATIVE
         self.add_argument("--version", action="version", version=f"mbnav {mbnav_version()}",
                           help="print the mbnav version and exit")
 
