@@ -15,6 +15,7 @@ import subprocess
 import sys
 import sysconfig
 import venv
+import zipfile
 from pathlib import Path
 
 import pytest
@@ -44,6 +45,27 @@ def test_every_package_and_config_group_is_listed():
 
 def test_license_is_an_spdx_string():
     assert isinstance(PYPROJECT["project"]["license"], str)
+
+
+def test_license_file_is_the_declared_license():
+    assert PYPROJECT["project"]["license"] == "MIT"
+    assert PYPROJECT["project"]["license-files"] == ["LICENSE"]
+    text = (ROOT / "LICENSE").read_text()
+    assert text.startswith("MIT License\n\nCopyright (c) 2026 the mbnav authors\n")
+
+
+def test_citation_names_the_package_and_the_paper():
+    import yaml
+
+    cff = yaml.safe_load((ROOT / "CITATION.cff").read_text())
+    assert cff["cff-version"] == "1.2.0" and cff["type"] == "software"
+    assert (cff["version"], cff["license"]) == (PYPROJECT["project"]["version"], "MIT")
+    paper = cff["preferred-citation"]
+    assert [(a["given-names"], a["family-names"]) for a in paper["authors"]] == [
+        ("Yihe", "Lu"), ("Rana", "Alkhoury Maroun"), ("Barbara", "Webb")]
+    assert (paper["year"], paper["doi"]) == (2023, "10.48550/arXiv.2303.08109")
+    assert paper["title"] == ("Vision-based route following by an embodied insect-inspired "
+                              "sparse neural network")
 
 
 def test_console_scripts_resolve():
@@ -113,6 +135,13 @@ def test_wheel_runs_the_main_command_from_another_folder(tmp_path):
                     "--no-build-isolation", "-w", str(tmp_path / "dist"), str(ROOT)],
                    check=True, cwd=tmp_path)
     wheel = next((tmp_path / "dist").glob("mbnav-*.whl"))
+    with zipfile.ZipFile(wheel) as whl:          # the license ships beside the metadata
+        licenses = [n for n in whl.namelist() if re.fullmatch(r"mbnav-[^/]+\.dist-info/"
+                                                               r"licenses/LICENSE", n)]
+        assert len(licenses) == 1, whl.namelist()
+        assert whl.read(licenses[0]) == (ROOT / "LICENSE").read_bytes()
+        meta = whl.read(next(n for n in whl.namelist() if n.endswith(".dist-info/METADATA")))
+        assert b"\nLicense-Expression: MIT\n" in meta and b"\nLicense-File: LICENSE\n" in meta
     py = _venv(tmp_path / "venv")
     _pip(py, str(wheel))
     work = tmp_path / "elsewhere"
