@@ -351,6 +351,13 @@ def check_n_per_group(text: str) -> int:
     return n
 
 
+def _unreadable(folder, err: BaseException) -> ValueError:
+    """A file below RESULTS_DIR that could not be read, as the one-line error."""
+    reason = (str(err).splitlines() or [""])[0] or type(err).__name__
+    return fail("RESULTS_DIR", folder, f"a run or multirun folder whose files can be read "
+                f"({type(err).__name__}: {reason})", as_typed=True)
+
+
 def parser() -> Parser:
     """The argument parser of ``mbnav-report`` (``--version``, one-line errors)."""
     p = Parser(prog=PROG, description="Figures and a markdown summary of mbnav results: those "
@@ -385,15 +392,24 @@ def main(argv: list[str] | None = None) -> int:
         check_results_dir(a.results_dir)
         out = check_out(a.out if a.out is not None else Path(a.results_dir) / "report")
         df = check_results(a.results_dir)
-        paths = write_report(a.results_dir, a.out, n_per_group, capacity=not a.no_capacity,
-                             frame=a.frame, df=df)
+        try:
+            paths = write_report(a.results_dir, a.out, n_per_group,
+                                 capacity=not a.no_capacity, frame=a.frame, df=df)
+        except ValueError as e:
+            if str(e).startswith("--out="):
+                raise
+            raise _unreadable(a.results_dir, e) from None
+        except OSError as e:
+            if e.filename is not None and Path(e.filename).resolve().is_relative_to(
+                    Path(out).resolve()):
+                raise fail("--out", out, f"a folder that can be written ({e.strerror or e})",
+                           as_typed=True) from None
+            raise _unreadable(a.results_dir, e) from None
+        except (zipfile.BadZipFile, EOFError, KeyError) as e:
+            raise _unreadable(a.results_dir, e) from None
     except ValueError as e:
         print(f"{PROG}: error: {str(e).splitlines()[0]}", file=sys.stderr)
         return 2
-    except OSError as e:
-        print(f"{PROG}: error: --out={out} could not be written: {e.strerror or e}",
-              file=sys.stderr)
-        return 1
     for path in paths:
         print(path)
     return 0
