@@ -58,10 +58,11 @@ def _install() -> None:
     if shutil.which("apt-get") is None:
         pytest.skip("SLURM is not installed and there is no apt-get to install it")
     env = {**os.environ, "DEBIAN_FRONTEND": "noninteractive"}
-    install = ["apt-get", "install", "-y", "-q", *PACKAGES]
+    install = ["apt-get", "install", "-y", "-q", "-o", "DPkg::Lock::Timeout=300", *PACKAGES]
     p = subprocess.run(install, env=env, capture_output=True, text=True, timeout=900)
     if p.returncode != 0:                      # a fresh machine may have no package lists yet
-        subprocess.run(["apt-get", "update", "-q"], env=env, capture_output=True, timeout=600)
+        subprocess.run(["apt-get", "update", "-q", "-o", "DPkg::Lock::Timeout=300"], env=env,
+                       capture_output=True, timeout=600)
         p = subprocess.run(install, env=env, capture_output=True, text=True, timeout=900)
     if p.returncode != 0:
         pytest.skip(f"apt-get install {' '.join(PACKAGES)} failed: "
@@ -159,8 +160,9 @@ def slurm():
     _install()
     # A short path: the munge socket must fit a Unix socket's 108 bytes.
     root = Path(tempfile.mkdtemp(prefix="mbnav-slurm-"))
+    root.chmod(0o755)                  # munged wants its socket's folders open to every user
     for d in ("munge", "state", "spool", "log"):
-        (root / d).mkdir(mode=0o700)
+        (root / d).mkdir(mode=0o755)
     key, sock = root / "munge" / "munge.key", root / "munge" / "munge.socket"
     key.write_bytes(os.urandom(1024))
     key.chmod(0o400)
@@ -169,24 +171,30 @@ def slurm():
     env = {k: v for k, v in os.environ.items() if not k.startswith(FOREIGN)}
     env["SLURM_CONF"] = str(conf)
     env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env.get('PATH', '')}"
-    logs = [root / "log" / f for f in ("munged.log", "slurmctld.log", "slurmd.log")]
+    log = root / "log"             # munged -F logs to its stdout (munged.out)
 
     def start(cmd, name):
-        out = open(root / "log" / f"{name}.out", "w")
+        out = open(log / f"{name}.out", "w")
         try:
             return subprocess.Popen(cmd, env=env, stdout=out, stderr=subprocess.STDOUT)
         finally:
             out.close()
 
     def give_up(why: str):
+        def seen(f: Path) -> bool:
+            return f.is_file() and f.stat().st_size > 0
+
+        files = [log / "munged.out"] + [log / f"{d}.log" if seen(log / f"{d}.log")
+                                        else log / f"{d}.out" for d in DAEMONS[1:]]
+        tails = " || ".join(_tail(f, 6) for f in files if seen(f))
         _stop(procs)
-        outs = [root / "log" / f"{d}.out" for d in DAEMONS]
-        pytest.skip(f"{why}; " + " || ".join(_tail(f) for f in [*logs, *outs]))
+        shutil.rmtree(root, ignore_errors=True)
+        pytest.skip(f"{why}; {tails}")
 
     procs: list[subprocess.Popen] = []
     t0 = time.monotonic()
     procs.append(start([SBIN / "munged", "-F", "--force", f"--socket={sock}",
-                        f"--key-file={key}", f"--log-file={logs[0]}",
+                        f"--key-file={key}", f"--log-file={log / 'munged.log'}",
                         f"--pid-file={root / 'munge' / 'munged.pid'}",
                         f"--seed-file={root / 'munge' / 'munged.seed'}"], "munged"))
     if not _wait(lambda: _ok(["munge", "-S", str(sock), "-n"], env), 30):
@@ -195,7 +203,9 @@ def slurm():
     if not _wait(lambda: _ok(["scontrol", "ping"], env), 60):
         give_up("slurmctld did not answer scontrol ping")
     procs.append(start([SBIN / "slurmd", "-D", "-N", "localhost", "-f", str(conf)], "slurmd"))
-    if not _wait(lambda: _node_state(env) == "idle", 90):
+    # idle, or a state it will not leave (inval: slurm.conf does not fit the machine)
+    if not _wait(lambda: _node_state(env).startswith(("idle", "inval")), 90) \
+            or _node_state(env) != "idle":
         give_up(f"the node is not idle (sinfo: {_node_state(env)!r})")
     print(f"one-node SLURM up in {time.monotonic() - t0:.1f} s: {conf}")
     try:
