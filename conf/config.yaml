@@ -10,8 +10,8 @@ defaults:
   - _self_
   - encoder: flyhash
   - readout: memory
+  - route: paper               # before world: a world may name its own default route
   - world: apartment_textured
-  - route: paper
   - experiment: null
   - override hydra/launcher: joblib
   - override hydra/sweeper: grids
@@ -73,7 +73,9 @@ hydra:
     dir: outputs/multirun/${mbnav.dirname:${hydra.runtime.choices.experiment},sweep}
     subdir: ${mbnav.dirname:${hydra.job.override_dirname}}
   callbacks:
-    sweep_table:           # after -m: one success table over the sweep folder
+    check_first:           # a single run's config is refused before Hydra makes its folder
+      _target_: mbnav.run.CheckFirst
+    sweep_table:           # after -m: one success table over the sweep folder (and failed jobs)
       _target_: mbnav.run.SweepTable
   help:
     app_name: mbnav.run

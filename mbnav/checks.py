@@ -115,6 +115,12 @@ FENCE: dict[str, Rule] = {
     "encoder.fan_in": Rule(1.0, 100_000.0),
     "readout.learning_rate": Pos(1.0),
     "readout.weight_bits": Int(1, 16, "bits", none="binary weights at learning_rate 1"),
+    "readout.every": Int(1, 1000, "control periods between scans"),     # readout=mbon_scan
+    "readout.arc_deg": Rule(0.0, 180.0, low_open=True, high_open=True, unit="degrees"),
+    "readout.samples": Int(1, 64, "headings rendered per scan"),        # each one a render
+    "readout.turn_deg": Rule(0.0, 180.0, low_open=True, high_open=True,
+                             unit="degrees"),                           # readout=mbon_opponent
+    "readout.repulsive_learning_rate": Pos(1.0, none="readout.learning_rate"),
     "robot.wheel_radius": Pos(0.5, "m"),
     "robot.axle_track": Pos(2.0, "m"),
     "robot.base_radius": Pos(1.0, "m"),

@@ -96,10 +96,38 @@ def is_bad_input(err: BaseException) -> bool:
     return False
 
 
+_DELETE = (re.compile(r"^Could not delete from config\. '([^']+)' does not exist"),
+           re.compile(r"^Error merging override ~([^\s=]+)"))
+
+
+_APPEND = re.compile(r"^Could not append to config\. An item is already at '([^']+)'")
+
+
+def _deletion(err: BaseException) -> str | None:
+    """``~key`` that Hydra refused (a key of a schema, or one whose value is null)."""
+    text = _first_line(err)
+    for pattern in _DELETE:
+        m = pattern.match(text)
+        if m:
+            key = m.group(1)
+            return (f"{key}=<deleted> is invalid: must be kept, the run needs it (~{key} "
+                    f"deletes it; set a value instead, e.g. {key}=null where null is allowed)")
+    return None
+
+
 def one_line(err: BaseException, argv: Sequence[str] = ()) -> str:
     """A one-line description of ``err`` naming key, value and what is allowed."""
     if isinstance(err, MissingConfigException):
         return _missing_config(err)
+    deleted = _deletion(err)
+    if deleted is not None:
+        return deleted
+    m = _APPEND.match(_first_line(err))
+    if m:
+        key = m.group(1)
+        value = _given(key, argv)
+        return (f"{key}={value} is invalid: must be set without '+', as {key}={value} "
+                f"({key} is already in the config; +key=value adds a new key)")
     cause = err.__cause__
     if isinstance(cause, (ValidationError, ConfigAttributeError, ConfigKeyError)):
         return _omegaconf(cause, argv)

@@ -61,6 +61,58 @@ def _option_schema(group: str, node: DictConfig) -> type | None:
     return schema
 
 
+_GROUPS = ("encoder", "readout", "world", "route")
+
+
+def _group_options(group: str) -> list[str]:
+    """The options of config group ``group`` (conf/<group>/*.yaml, in a checkout or the wheel)."""
+    from pathlib import Path
+
+    here = Path(__file__).resolve().parent
+    for conf in (here / "conf", here.parent / "conf"):
+        if (conf / "config.yaml").is_file():
+            return sorted(p.stem for p in (conf / group).glob("*.yaml"))
+    return []
+
+
+def _deleted(key: str, allowed: str) -> ValueError:
+    return fail(key, "<deleted>", f"{allowed}; ~{key} deletes what the run needs",
+                as_typed=True)
+
+
+def check_present_keys(cfg: DictConfig) -> None:
+    """Refuse a config missing a section or key that its schema declares (``~trial``,
+    ``~camera``, ``~trial.duration``, ``~encoder``): set a value instead of deleting it."""
+    from mbnav import config
+
+    top = _schema_fields(config.Config)
+    for name, hint in top.items():
+        if name not in cfg or cfg[name] is None and (name in _GROUPS
+                                                     or dataclasses.is_dataclass(hint)):
+            if name in _GROUPS:
+                raise _deleted(name, f"one of {', '.join(_group_options(name))} "
+                                     f"(choose it with {name}=...)")
+            if dataclasses.is_dataclass(hint):
+                raise _deleted(name, "a section with keys "
+                                     f"{', '.join(_schema_fields(hint))}")
+            raise _deleted(name, f"set (e.g. {name}=<value>)")
+        node = cfg[name] if isinstance(cfg[name], DictConfig) else None
+        if node is None:
+            continue
+        if dataclasses.is_dataclass(hint):
+            cls = hint
+        else:
+            target = node.get("_target_")
+            cls = next((c for g, _, c in config.OPTIONS
+                        if g == name and getattr(c, "_target_", None) == target), None)
+        if cls is None:
+            continue
+        present = set(node.keys())
+        for key in _schema_fields(cls):
+            if key not in present:
+                raise _deleted(f"{name}.{key}", f"set (e.g. {name}.{key}=<value>)")
+
+
 def check_known_keys(cfg: DictConfig) -> None:
     """Refuse keys that no schema declares (they would be ignored, and name the run folder)."""
     from mbnav import config
@@ -186,6 +238,7 @@ def check_relations(f: dict[str, object]) -> None:
 
 def validate(cfg: DictConfig) -> None:
     """Raise ValueError naming key, value and allowed range for the first bad value in ``cfg``."""
+    check_present_keys(cfg)
     check_known_keys(cfg)
     flat = _leaves(cfg)
     for key in RUNTIME:

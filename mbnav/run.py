@@ -17,6 +17,7 @@ from __future__ import annotations
 import dataclasses
 import logging
 import os
+import signal
 import sys
 import tempfile
 from pathlib import Path
@@ -34,7 +35,7 @@ from mbnav import config as _config
 from mbnav import results as res
 from mbnav.checks import fail
 from mbnav.cli_errors import is_bad_input, one_line
-from mbnav.workers import LAUNCHER_PID, exit_with_parent
+from mbnav.workers import exit_with_parent, mark_launcher
 
 # conf/: the wheel installs it as the package mbnav.conf (mbnav/conf/); a checkout or an
 # editable install has it beside the package, at the top of the repository.
@@ -228,7 +229,7 @@ def _training(cfg: DictConfig, sim, route, vision, v_train: float):
     other = cfg.route.get("train_name")
     if other is None or other == route.name:
         return training
-    learned = _route(cfg, other)
+    learned = _route(cfg, other, "route.train_name")
     if cfg.trial.v_train is not None:
         learned = learned.scaled(v_train)
     return dataclasses.replace(training, views=train(sim, learned, vision, **kw).views)
@@ -252,24 +253,32 @@ def _writable(folder: Path, key: str = "hydra.run.dir") -> Path:
     return folder
 
 
-def _route(cfg: DictConfig, name: str | None = None):
+def _route(cfg: DictConfig, name: str | None = None, key: str = "route.name"):
     """Route ``name`` (default ``route.name``): a scripted route (mbnav.nav.ROUTES), or a planned
-    one (mbnav.nav.planner.WAYPOINT_ROUTES) planned on this config's world and seed."""
+    one (mbnav.nav.planner.WAYPOINT_ROUTES) planned on this config's world and seed. ``key``
+    names the config key in the one-line errors (an unknown name, a plan that fails)."""
     from mbnav.nav import ROUTES, get_route
     from mbnav.nav.planner import WAYPOINT_ROUTES
 
     name = cfg.route.name if name is None else name
+    _route_name(name, key)
     if name in WAYPOINT_ROUTES and name not in ROUTES:
         from mbnav.fitness.routes import resolve_route
         from mbnav.sim import make_world
 
         world = make_world(cfg.world.name, cfg.world.seed, **world_options(cfg))
-        return resolve_route(name, world)
+        try:
+            return resolve_route(name, world)
+        except ValueError as err:
+            raise fail(key, name, f"a route that can be planned on world.name={cfg.world.name} "
+                       f"world.seed={cfg.world.seed} (planning it failed: {one_line(err)})",
+                       as_typed=True) from None
     return get_route(name)
 
 
 def _scaled_route(cfg: DictConfig, control_dt: float):
-    """The route at ``trial.v_train`` (ValueError if it would last under two control periods)."""
+    """The route at ``trial.v_train``. ValueError if it would last under two control periods,
+    or if ``trial.snapshot_interval`` would leave it fewer than two views."""
     route = _route(cfg)
     v_train = float(cfg.trial.v_train) if cfg.trial.v_train is not None else route.speed()
     scaled = route.scaled(v_train)
@@ -277,6 +286,12 @@ def _scaled_route(cfg: DictConfig, control_dt: float):
         fastest = route.speed() * route.duration() / (2 * control_dt)
         raise fail("trial.v_train", cfg.trial.v_train, f"<= {fastest:.3g} m/s, so that "
                    f"route={cfg.route.name} lasts at least two control periods")
+    viewed = scaled.duration() if scaled.last_view is None else scaled.last_view
+    interval = float(cfg.trial.snapshot_interval)
+    if interval > viewed + 1e-9:      # views at t = 0, interval, ... up to ``viewed``
+        raise fail("trial.snapshot_interval", cfg.trial.snapshot_interval,
+                   f"<= {viewed:.3g} s, so that route={cfg.route.name} ({viewed:.3g} s of views "
+                   f"at {v_train:.3g} m/s) gives at least 2 views (it would give 1)")
     return scaled, v_train
 
 
@@ -382,61 +397,270 @@ def _title(run_dir: Path) -> str:
 #: Keys that tell the rows of a sweep's table apart when they vary (the controls' conditions).
 _TABLE_KEYS = ("readout.learning_rate", "route.name", "route.train_name", "steering.alpha")
 
+#: What this process is computing, for the line an interrupt prints: the run folder (or the
+#: sweep folder, whose run folders are its subfolders) and the trials asked for in all.
+_PLAN: dict[str, Any] = {}
+#: Jobs of this process's sweep that failed: (their overrides, one line), for the sweep's table.
+SWEEP_FAILURES: list[tuple[list[str], str]] = []
+
+
+def plan(folder: Path, trials: int, sweep: bool = False) -> None:
+    """Record what this process computes (:data:`_PLAN`): ``trials`` trials in ``folder``."""
+    _PLAN.update(folder=Path(folder), trials=int(trials), sweep=sweep)
+
+
+def saved_trials() -> tuple[int, int]:
+    """(trials saved in the planned folder, trials planned); (0, 0) before a plan."""
+    if not _PLAN:
+        return 0, 0
+    pattern = "*/trials/[0-9]*.json" if _PLAN["sweep"] else "trials/[0-9]*.json"
+    return sum(1 for _ in _PLAN["folder"].glob(pattern)), _PLAN["trials"]
+
+
+def interrupted_line() -> str:
+    done, total = saved_trials()
+    if total == 0:
+        return "interrupted before any trial started"
+    return f"interrupted; {done} of {total} trials saved, rerun to resume"
+
+
+def _folder_ok(key: str, folder: str | Path) -> None:
+    """Refuse ``folder`` where it cannot become a writable folder: it, or its nearest existing
+    ancestor, is a file or cannot be written. Nothing is created."""
+    folder = Path(folder).expanduser()
+    p = folder if folder.is_absolute() else Path.cwd() / folder
+    while not p.exists() and p.parent != p:
+        p = p.parent
+    if not p.is_dir():
+        raise fail(key, folder, f"a folder that can be written ({p} is a file)", as_typed=True)
+    if not os.access(p, os.W_OK | os.X_OK):
+        raise fail(key, folder, f"a folder that can be written ({p} is not writable)",
+                   as_typed=True)
+
+
+def check_first(cfg: DictConfig, folder_key: str | None = None, model: bool = True) -> None:
+    """Refuse, in one line, what can be refused before a run folder is made or a job starts:
+    the fence (:func:`mbnav.config.validate`), the model (built once, ``model``: an encoder
+    that its readout cannot read), the route names, a scripted route at ``trial.v_train`` (two
+    control periods, two views), ``cache_dir``, and the folder ``cfg.hydra.<folder_key>``
+    (``run.dir`` or ``sweep.dir``) when ``folder_key`` is given."""
+    from mbnav.nav import ROUTES
+
+    _config.validate(cfg)
+    _world_matches_choice(cfg)
+    if model:
+        build_model(cfg, int(cfg.vision.size * cfg.vision.field_width), cfg.seed)
+    names = [("route.name", cfg.route.name)]
+    if cfg.route.get("train_name") is not None:
+        names.append(("route.train_name", cfg.route.train_name))
+    for key, name in names:
+        _route_name(name, key)
+    if cfg.route.name in ROUTES:          # a planned route is checked when it is planned
+        _scaled_route(cfg, cfg.physics.control_dt)
+    if cfg.cache_dir not in (None, ""):
+        _folder_ok("cache_dir", cfg.cache_dir)
+    if folder_key is not None:
+        _folder_ok(f"hydra.{folder_key}", OmegaConf.select(cfg, f"hydra.{folder_key}"))
+
+
+def _world_matches_choice(cfg: DictConfig) -> None:
+    """Refuse ``world.name=X`` that differs from the world option chosen (``world=...``): the
+    other keys would keep that option's values (``world.name=tussocks`` would take the
+    apartment's texel size), so a world is chosen with ``world=X``."""
+    choice = OmegaConf.select(cfg, "hydra.runtime.choices.world", default=None)
+    path = Path(CONF_DIR) / "world" / f"{choice}.yaml"
+    if choice is None or not path.is_file():
+        return
+    expected = OmegaConf.load(path).get("name")
+    if expected is not None and cfg.world.name != expected:
+        raise fail("world.name", cfg.world.name, f"{expected}, the name of world={choice} "
+                   f"(choose another world with world={cfg.world.name}, which sets that "
+                   "world's own defaults, not with world.name)", as_typed=True)
+
+
+def _route_name(name: str, key: str) -> None:
+    from mbnav.nav import ROUTES
+    from mbnav.nav.planner import WAYPOINT_ROUTES
+
+    if name not in ROUTES and name not in WAYPOINT_ROUTES:
+        raise fail(key, name, f"a scripted route ({', '.join(sorted(ROUTES))}) or a planned "
+                   f"one ({', '.join(sorted(set(WAYPOINT_ROUTES) - set(ROUTES)))})",
+                   as_typed=True)
+
+
+class CheckFirst(Callback):
+    """Hydra callback (``hydra.callbacks`` in conf/config.yaml): :func:`check_first` on a single
+    run's config before Hydra makes its folder, so a refused run leaves no folder behind (a
+    sweep's jobs are checked by the ``grids`` sweeper before any starts). Hydra turns an
+    exception of a callback into a warning, so the refusal is printed here and ends the
+    process (SystemExit 2); with HYDRA_FULL_ERROR=1 the check is left to :func:`run`."""
+
+    def on_run_start(self, config: DictConfig, **kwargs: Any) -> None:
+        if _FULL_ERROR:
+            return
+        try:
+            check_first(config, "run.dir")
+        except ValueError as err:
+            if not is_bad_input(err):
+                raise
+            print(f"mbnav.run: error: {one_line(err)}", file=sys.stderr)
+            raise SystemExit(2) from None
+
 
 class SweepTable(Callback):
     """Hydra callback (``hydra.callbacks`` in conf/config.yaml): after a multirun, print one
-    success table over every run folder in ``hydra.sweep.dir`` (mbnav.analysis)."""
+    success table over every run folder in ``hydra.sweep.dir`` (mbnav.analysis), then one line
+    for each job that failed (:data:`SWEEP_FAILURES`)."""
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
         from mbnav.analysis import load_results, success_table
 
         sweep = Path(config.hydra.sweep.dir)
+        lines = []
         try:
             df = load_results(sweep)
         except ValueError:       # nothing finished
-            return
-        by = [c for c in ("model", "encoder.n_kc") if c in df.columns]
-        by += [c for c in _TABLE_KEYS if c in df.columns and df[c].nunique(dropna=False) > 1]
-        table = success_table(df, by=by)
-        if "encoder.n_kc" in table:       # NaN for perfect memory made it float
-            table["encoder.n_kc"] = table["encoder.n_kc"].astype("Int64")
-        print(f"\n{len(table)} configurations, {len(df)} trials in {sweep}:\n"
-              + table.to_string(index=False, float_format=lambda x: f"{x:.3g}"), flush=True)
+            df = None
+        if df is not None:
+            by = [c for c in ("model", "encoder.n_kc") if c in df.columns]
+            by += [c for c in _TABLE_KEYS if c in df.columns and df[c].nunique(dropna=False) > 1]
+            table = success_table(df, by=by)
+            if "encoder.n_kc" in table:       # NaN for perfect memory made it float
+                table["encoder.n_kc"] = table["encoder.n_kc"].astype("Int64")
+            lines.append(f"\n{len(table)} configurations, {len(df)} trials in {sweep}:\n"
+                         + table.to_string(index=False, float_format=lambda x: f"{x:.3g}"))
+        if SWEEP_FAILURES:
+            lines.append(f"{len(SWEEP_FAILURES)} job(s) failed:")
+            lines += [f"  FAILED {' '.join(o)}: {msg}" for o, msg in SWEEP_FAILURES]
+        if lines:
+            print("\n".join(lines), flush=True)
+
+
+def _to_log_file(text: str) -> None:
+    """``text`` into the job's log file (Hydra's ``<job>.log``, e.g. run.log) only: the console
+    has it already."""
+    record = log.makeRecord(log.name, logging.INFO, __file__, 0, text, None, None)
+    for handler in logging.getLogger().handlers:
+        if isinstance(handler, logging.FileHandler):
+            handler.handle(record)
+
+
+def _drop_if_fresh(folder: Path) -> None:
+    """Remove a run folder that holds only what Hydra wrote before the run was refused."""
+    import shutil
+
+    try:
+        entries = {p.name for p in folder.iterdir()}
+        log_file = folder / "run.log"
+        if entries <= {".hydra", "run.log"} and (not log_file.exists()
+                                                  or log_file.stat().st_size == 0):
+            shutil.rmtree(folder)
+    except OSError:
+        pass
 
 
 @hydra.main(config_path=CONF_DIR, config_name="config", version_base="1.3")
 def main(cfg: DictConfig) -> dict:
     """Hydra entry point: :func:`run` on the composed config, then the summary table."""
-    exit_with_parent()
+    worker = exit_with_parent()
+    hc = HydraConfig.get()
+    multirun = hc.mode == RunMode.MULTIRUN
+    logging.captureWarnings(True)            # warnings into run.log too
+    if not multirun:
+        plan(Path(hc.runtime.output_dir), cfg.trials)
     try:
         out = run(cfg)
+    except KeyboardInterrupt:
+        if worker:               # a sweep's job in its own process: the launcher says it
+            os._exit(130)
+        raise
     except ValueError as err:
-        if _FULL_ERROR or not is_bad_input(err) or HydraConfig.get().mode != RunMode.RUN:
+        if _FULL_ERROR or not is_bad_input(err) or multirun:
             raise                                   # a bug, or multirun: the sweep reports it
+        _drop_if_fresh(Path(hc.runtime.output_dir))
         print(f"mbnav.run: error: {one_line(err)}", file=sys.stderr)   # one line, no traceback
         raise SystemExit(2) from None
-    print(res.format_summary(out["summary"], _title(out["run_dir"])), flush=True)
+    text = res.format_summary(out["summary"], _title(out["run_dir"]))
+    print(text, flush=True)
+    _to_log_file("\n" + text)
     return out["summary"]
 
 
 _FULL_ERROR = False   # set by cli() when the user asked for tracebacks (HYDRA_FULL_ERROR=1)
+
+
+class Interrupted(KeyboardInterrupt):
+    """SIGTERM, raised like Ctrl-C's KeyboardInterrupt so that both end the same way."""
+
+    signum = signal.SIGTERM
+
+
+def _on_sigterm(signum, frame) -> None:
+    raise Interrupted()
+
+
+def _close_progress_bars() -> None:
+    for bar in list(getattr(tqdm, "_instances", ())):
+        try:
+            bar.close()
+        except Exception:   # a bar half torn down by the interrupt
+            pass
+
+
+_TRACKER_WARNING = "ignore:resource_tracker:UserWarning"
+
+
 def cli(argv: list[str] | None = None) -> int:
-    """``python -m mbnav.run`` with bad input reported as one line (HYDRA_FULL_ERROR=1: raw)."""
+    """``python -m mbnav.run`` with bad input reported as one line (HYDRA_FULL_ERROR=1: raw),
+    Ctrl-C (or SIGTERM) as one line and exit status 130 (143), a failed sweep job as one line
+    in the sweep's table and exit status 1."""
     global _FULL_ERROR
     _FULL_ERROR = os.environ.get("HYDRA_FULL_ERROR") == "1"
     os.environ["HYDRA_FULL_ERROR"] = "1"       # Hydra re-raises; we print the short form
-    os.environ[LAUNCHER_PID] = str(os.getpid())
+    mark_launcher()
     if argv is not None:
         sys.argv = [sys.argv[0], *argv]
+    if "--version" in sys.argv[1:]:
+        from mbnav import __version__
+
+        print(f"mbnav {__version__}", flush=True)      # then Hydra prints its own and exits
+    _PLAN.clear()
+    SWEEP_FAILURES.clear()
+    # The resource tracker that joblib's loky starts (a process of its own, with this process's
+    # -W options) warns about the semaphores of workers killed by an interrupt, then removes
+    # them: the warning says nothing the interrupt line does not.
+    if _TRACKER_WARNING not in sys.warnoptions:
+        sys.warnoptions.append(_TRACKER_WARNING)
+    previous = signal.signal(signal.SIGTERM, _on_sigterm)
     try:
         main()
+    except KeyboardInterrupt as err:
+        if _FULL_ERROR:
+            raise
+        _close_progress_bars()
+        sys.stdout.flush()
+        lead = "\n" if _PLAN.get("sweep") else ""    # the jobs' progress bars end in no newline
+        print(f"{lead}mbnav.run: {interrupted_line()}", file=sys.stderr, flush=True)
+        _to_log_file(interrupted_line())
+        return 128 + int(getattr(err, "signum", signal.SIGINT))
     except Exception as err:
         if _FULL_ERROR or not is_bad_input(err):
             raise
         print(f"mbnav.run: error: {one_line(err, sys.argv[1:])}", file=sys.stderr)
         return 2
-    return 0
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    return 1 if SWEEP_FAILURES else 0
+
+
+# In a sweep's job process (joblib, submitit), watch the launcher from the moment the job's
+# function is unpickled, not only once its config is composed.
+exit_with_parent()
 
 
 if __name__ == "__main__":
-    sys.exit(cli())
+    # ``python -m mbnav.run`` runs this file as ``__main__``; the sweeper and the callbacks use
+    # the module ``mbnav.run``, so run that module's cli to share its state (failures, plan).
+    from mbnav.run import cli as _cli
+
+    sys.exit(_cli())

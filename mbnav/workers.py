@@ -1,12 +1,22 @@
-"""Worker processes end with their launcher: no orphan computes on after a SIGKILLed sweep.
+"""Worker processes end with their launcher: no orphan computes on after a killed sweep.
 
-``python -m mbnav.run`` records its pid in ``MBNAV_LAUNCHER_PID`` before Hydra launches any job.
-A job that runs in another process (a joblib/loky worker, a submitit job) calls
-:func:`exit_with_parent`, which starts one daemon thread per process that polls
-``os.getppid()`` every ``poll_s`` seconds and ends the process (``os._exit(1)``) as soon as the
-parent has changed, i.e. the parent died and the worker was re-parented. Files stay whole (every
-write is atomic, :mod:`mbnav.io`) and the next run removes the dead writer's temporaries, so
-the killed jobs resume like any interrupted run.
+``python -m mbnav.run`` records its pid and start time in ``MBNAV_LAUNCHER_PID`` (``pid:start``,
+:func:`mark_launcher`) before Hydra launches any job; every process it starts inherits it. A job
+that runs in another process calls :func:`exit_with_parent` (``mbnav.run`` does so when it is
+imported there, and again in ``main``), which starts one daemon thread per process that polls
+every ``poll_s`` seconds and ends the process (``os._exit(1)``) as soon as
+
+- the launcher itself is gone (no such pid, a zombie, or the pid reused by a process with another
+  start time), or
+- the worker's own parent has changed (it died and the worker was re-parented).
+
+The launcher is watched by pid, not as the parent, because the process tree differs by
+launcher: joblib's loky workers are children of the launcher, but submitit_local's job is a
+child of a submitit controller (``python -m submitit.local._local``), itself the launcher's
+child; after a SIGKILL of the launcher the controller is re-parented and lives on, waiting for
+its job. Once the job has ended, the controller ends too. Files stay whole (every write is
+atomic, :mod:`mbnav.io`) and the next run removes the dead writer's temporaries, so the killed
+jobs resume like any interrupted run.
 """
 
 from __future__ import annotations
@@ -19,19 +29,73 @@ LAUNCHER_PID = "MBNAV_LAUNCHER_PID"
 _WATCHING = False
 
 
+def _stat(pid: int) -> tuple[str, str] | None:
+    """(state, start time in clock ticks) of ``pid`` from /proc; None if there is no such
+    process. Raises OSError where /proc does not exist."""
+    try:
+        text = open(f"/proc/{pid}/stat", encoding="ascii", errors="replace").read()
+    except (FileNotFoundError, ProcessLookupError):
+        return None
+    fields = text.rpartition(")")[2].split()      # the name may hold spaces and parentheses
+    return fields[0], fields[19]
+
+
+def process_start(pid: int) -> str:
+    """``pid``'s start time as /proc gives it ("" where there is no /proc)."""
+    try:
+        stat = _stat(pid)
+    except OSError:
+        return ""
+    return stat[1] if stat else ""
+
+
+def mark_launcher() -> str:
+    """Record this process as the launcher that workers watch; return the recorded value."""
+    value = f"{os.getpid()}:{process_start(os.getpid())}"
+    os.environ[LAUNCHER_PID] = value
+    return value
+
+
+def _parse(value: str) -> tuple[int, str] | None:
+    pid, _, start = value.partition(":")
+    try:
+        return int(pid), start
+    except ValueError:
+        return None
+
+
+def alive(pid: int, start: str = "") -> bool:
+    """Whether process ``pid`` runs (not a zombie) and, if ``start`` is given, started then."""
+    try:
+        stat = _stat(pid)
+    except OSError:                     # no /proc: ask the kernel
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return False
+        except PermissionError:
+            return True
+        return True
+    if stat is None:
+        return False
+    state, started = stat
+    return state not in ("Z", "X", "x") and (not start or started == start)
+
+
 def exit_with_parent(poll_s: float = 0.2) -> bool:
-    """In a worker process, start the parent-death watch (once); return whether it runs."""
+    """In a worker process, start the launcher-death watch (once); return whether it runs."""
     global _WATCHING
-    launcher = os.environ.get(LAUNCHER_PID)
-    if launcher is None or launcher == str(os.getpid()):
-        return False          # the launcher itself, or run() called from Python
+    launcher = _parse(os.environ.get(LAUNCHER_PID, ""))
+    if launcher is None or launcher[0] == os.getpid():
+        return False          # no launcher (run() called from Python), or the launcher itself
     if _WATCHING:
         return True
     _WATCHING = True
+    pid, start = launcher
     parent = os.getppid()
 
     def watch() -> None:
-        while os.getppid() == parent and parent != 1:
+        while os.getppid() == parent and alive(pid, start):
             time.sleep(poll_s)
         os._exit(1)
 

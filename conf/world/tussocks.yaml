@@ -5,6 +5,7 @@
 # seed draws the clutter, the skyline's panel order and every texture (world.seed=3).
 defaults:
   - /schema_world_world@_here_
+  - override /route@_global_.route: tussock_east   # this world's own default route; route=... wins
   - _self_
 
 name: tussocks

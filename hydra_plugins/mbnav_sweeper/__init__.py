@@ -30,12 +30,15 @@ class only after ``hydra.core.plugins.Plugins.instance()`` has run (Hydra does s
 
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
 
 from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.core.override_parser.types import Override
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 
 ORDERS = ("given", "longest_first")
 
@@ -84,8 +87,10 @@ class GridsSweeper(BasicSweeper):
     def split_arguments(self, overrides: list[Override],
                         max_batch_size: int | None) -> list[list[list[str]]]:
         """Jobs of every grid (each merged with ``overrides``), deduplicated, in ``order``, in
-        batches."""
+        batches. Every job's config is composed and checked first (:meth:`check_jobs`)."""
         jobs = self._jobs(overrides)
+        if self.hydra_context is not None:
+            self.check_jobs(jobs)
         if self.order == "longest_first":
             jobs = sorted(jobs, key=lambda job: -estimated_cost(self._config_of(job)))  # stable
         if max_batch_size is None:
@@ -131,6 +136,72 @@ class GridsSweeper(BasicSweeper):
         """Compose every job of ``batch`` and check its ranges before any job starts."""
         for overrides in batch:
             self._config_of(overrides)
+
+    def check_jobs(self, jobs: Sequence[Sequence[str]]) -> None:
+        """Before any job starts or any folder is made: the launcher's settings, then every
+        job's config (:func:`mbnav.run.check_first`: the fence, routes, folders); records the
+        sweep's folder and its trials in all for the line an interrupt prints."""
+        from mbnav import run as app
+
+        check_launcher(self.config)
+        total, built = 0, set()
+        for job in jobs:
+            cfg = self._config_of(job)
+            pair = (cfg.encoder.get("_target_"), cfg.readout.get("_target_"))
+            app.check_first(cfg, "sweep.dir", model=pair not in built)  # each pair built once
+            built.add(pair)
+            total += int(cfg.trials)
+        app.plan(self.config.hydra.sweep.dir, total, sweep=True)
+
+    def sweep(self, arguments: list[str]) -> Any:
+        """The basic sweeper's loop, except that a job that fails does not end the sweep: its
+        overrides and its error, in one line, go to :data:`mbnav.run.SWEEP_FAILURES` (printed
+        under the sweep's table), and the other jobs' results stay. With HYDRA_FULL_ERROR=1
+        set by the user, the first failure is raised as before."""
+        from hydra.core.utils import JobStatus
+
+        from mbnav import run as app
+        from mbnav.cli_errors import one_line
+
+        if app._FULL_ERROR:
+            return super().sweep(arguments)
+        assert self.config is not None and self.launcher is not None
+        parser = OverridesParser.create(config_loader=self.hydra_context.config_loader)
+        overrides = parser.parse_overrides([*self._parse_config(), *arguments])
+        self.overrides = self.split_arguments(overrides, self.max_batch_size)
+        sweep_dir = Path(self.config.hydra.sweep.dir)
+        sweep_dir.mkdir(parents=True, exist_ok=True)
+        OmegaConf.save(self.config, sweep_dir / "multirun.yaml")
+        returns, initial_job_idx = [], 0
+        while not self.is_done():
+            batch = self.get_job_batch()
+            results = self.launcher.launch(batch, initial_job_idx=initial_job_idx)
+            for r in results:
+                if r.status != JobStatus.COMPLETED:
+                    err = r._return_value
+                    line = one_line(err) if isinstance(err, BaseException) else str(err)
+                    if isinstance(err, BaseException) and not line.split("=", 1)[0].strip():
+                        line = f"{type(err).__name__}: {line}"
+                    app.SWEEP_FAILURES.append((list(r.overrides or []), line))
+            initial_job_idx += len(batch)
+            returns.append(results)
+        return returns
+
+
+def check_launcher(config: DictConfig) -> None:
+    """Refuse launcher settings that would fail once jobs are launched: joblib's ``n_jobs``
+    must be an integer >= 1, or -1 (every core) down to -(cores) (all but |n_jobs| - 1)."""
+    launcher = config.hydra.get("launcher") or {}
+    target = str(launcher.get("_target_", ""))
+    if target.endswith("JoblibLauncher"):
+        n_jobs = launcher.get("n_jobs")
+        cores = os.cpu_count() or 1
+        ok = isinstance(n_jobs, int) and not isinstance(n_jobs, bool) and \
+            (n_jobs >= 1 or -cores <= n_jobs <= -1)
+        if not ok:
+            raise ValueError(f"hydra.launcher.n_jobs={n_jobs} is invalid: must be an integer "
+                             f">= 1, or -1 for every core (-2 all but one, ..., down to "
+                             f"-{cores})")
 
 
 def _sweep_string(value: object) -> str:
