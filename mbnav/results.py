@@ -315,8 +315,9 @@ def write_config(run_dir: str | Path, params: Mapping[str, Any]) -> Path:
 
 
 def move_aside(run_dir: str | Path) -> Path | None:
-    """Move every file of :data:`RUN_FILES` in ``run_dir`` into ``<run>/previous/<UTC time>/``
-    (renames, nothing deleted); return that folder, or None when there was nothing to move."""
+    """Move every file of :data:`RUN_FILES` in ``run_dir`` into ``<run>/previous/<UTC time>/``,
+    with ``.hydra/accepted/`` as its ``.hydra/`` (renames, nothing deleted); return that folder,
+    or None when there was nothing to move."""
     run_dir = Path(run_dir)
     present = [n for n in RUN_FILES if (run_dir / n).exists() or (run_dir / n).is_symlink()]
     if not present:
@@ -330,8 +331,38 @@ def move_aside(run_dir: str | Path) -> Path | None:
     dest.mkdir(parents=True)
     for name in present:
         os.rename(run_dir / name, dest / name)
+    kept = run_dir / HYDRA_DIR / KEPT_DIR      # Hydra's record of the command that ran them
+    if kept.is_dir():
+        os.rename(kept, dest / HYDRA_DIR)
     log.warning("fresh=true: moved %s of %s aside into %s", ", ".join(present), run_dir, dest)
     return dest
+
+
+HYDRA_DIR = ".hydra"          #: Hydra's record of the latest command (it rewrites it first)
+KEPT_DIR = "accepted"         #: ``.hydra/accepted/``: the record of the latest command run here
+
+
+def keep_hydra_record(run_dir: str | Path) -> None:
+    """Copy Hydra's record (``.hydra/*.yaml``) of a command the folder took into
+    ``.hydra/accepted/``: Hydra rewrites ``.hydra/`` before any check, even for a command that
+    is then refused, and :func:`restore_hydra_record` puts this copy back."""
+    src = Path(run_dir) / HYDRA_DIR
+    if not src.is_dir() or (src / KEPT_DIR).is_file():
+        return
+    (src / KEPT_DIR).mkdir(exist_ok=True)
+    for f in src.glob("*.yaml"):
+        atomic_write_bytes(src / KEPT_DIR / f.name, f.read_bytes())
+
+
+def restore_hydra_record(run_dir: str | Path) -> bool:
+    """Put back the ``.hydra/*.yaml`` kept by :func:`keep_hydra_record` (after a refusal);
+    False where none was kept (a folder of an earlier version, or a run outside Hydra)."""
+    kept = Path(run_dir) / HYDRA_DIR / KEPT_DIR
+    if not kept.is_dir():
+        return False
+    for f in kept.glob("*.yaml"):
+        atomic_write_bytes(kept.parent / f.name, f.read_bytes())
+    return True
 
 
 def claim(run_dir: str | Path, params: Mapping[str, Any],

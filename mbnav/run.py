@@ -332,11 +332,16 @@ def run(cfg: DictConfig, run_dir: str | Path | None = None) -> dict:
     with res.RunLock(run_dir):       # a second process on this folder waits here
         defaults = config_defaults(cfg)
         default = lambda key: defaults.get(key, res.ABSENT)  # noqa: E731
-        recorded = res.claim(run_dir, params_of(0), default, fresh=bool(cfg.get("fresh")))
-        store = res.TrialStore(run_dir)
-        rows, note = store.done_and_beyond(params_of, cfg.trials, default)
+        try:
+            recorded = res.claim(run_dir, params_of(0), default, fresh=bool(cfg.get("fresh")))
+            store = res.TrialStore(run_dir)
+            rows, note = store.done_and_beyond(params_of, cfg.trials, default)
+        except ValueError:
+            res.restore_hydra_record(run_dir)   # Hydra rewrote .hydra/ for this refused command
+            raise
         if recorded != res.trial_defining(params_of(0)):  # first run, or keys added since
             res.write_config(run_dir, params_of(0))
+        res.keep_hydra_record(run_dir)
         todo = [i for i in range(cfg.trials) if i not in rows]
         sim = build_sim(cfg)
         try:

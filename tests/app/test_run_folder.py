@@ -5,6 +5,7 @@ request, ``fresh=true`` moves the earlier files aside, and odd files are refused
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import signal
 import struct
@@ -13,7 +14,6 @@ import sys
 import zipfile
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 import pytest
 from filelock import Timeout
@@ -234,16 +234,31 @@ def test_the_lock_goes_with_a_killed_holder(tmp_path, caplog):
 
 
 @pytest.mark.slow
-def test_the_cli_prints_the_refusal_as_one_line(tmp_path, cache):
+def test_the_cli_prints_the_refusal_as_one_line_and_keeps_hydras_record(tmp_path, cache):
+    """Through ``python -m mbnav.run``: the refusal is one line (exit 2) and Hydra's record of
+    the command that ran the trials is put back; fresh=true moves it aside with them."""
     run_dir = tmp_path / "run"
-    run(make("trials=1", cache=cache), run_dir)
-    args = [sys.executable, "-m", "mbnav.run", *BASE, "trials=1", "readout=mbon",
-            f"cache_dir={cache}", f"hydra.run.dir={run_dir}"]
-    env = {k: v for k, v in __import__("os").environ.items() if k != "HYDRA_FULL_ERROR"}
-    p = subprocess.run(args, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
+    env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"}
+
+    def cli(*overrides):
+        args = [sys.executable, "-m", "mbnav.run", *BASE, "trials=1", f"cache_dir={cache}",
+                f"hydra.run.dir={run_dir}", *overrides]
+        return subprocess.run(args, cwd=tmp_path, env=env, capture_output=True, text=True,
+                              timeout=300)
+
+    assert cli().returncode == 0
+    record = {f.name: f.read_bytes() for f in (run_dir / ".hydra").glob("*.yaml")}
+    table = (run_dir / res.TABLE_FILE).read_bytes()
+    p = cli("readout=mbon")
     assert p.returncode == 2, p.stderr[-2000:]
     (line,) = [x for x in p.stderr.splitlines() if x.strip()]
     assert line.startswith(f"mbnav.run: error: hydra.run.dir={run_dir} is invalid: it holds "
                            "trials run with readout._target_=mbnav.models.StoredMemory, not "
                            "mbnav.models.MBON; rerun with fresh=true"), line
-    assert np.array_equal(pd.read_csv(run_dir / res.TABLE_FILE)["trial"], [0])
+    assert {f.name: f.read_bytes() for f in (run_dir / ".hydra").glob("*.yaml")} == record
+    assert (run_dir / res.TABLE_FILE).read_bytes() == table
+    assert cli("readout=mbon", "fresh=true").returncode == 0
+    (moved,) = (run_dir / res.PREVIOUS_DIR).iterdir()
+    assert (moved / res.TABLE_FILE).read_bytes() == table
+    assert {f.name: f.read_bytes() for f in (moved / ".hydra").glob("*.yaml")} == record
+    assert "readout=mbon" in (run_dir / ".hydra" / "accepted" / "overrides.yaml").read_text()
