@@ -112,16 +112,16 @@ def cpu_model() -> str:
 def sweep_command(sweep: Path) -> str:
     """The ``python -m mbnav.run`` command of a Hydra multirun folder (its ``multirun.yaml``),
     else of a single run (``.hydra/overrides.yaml``); "unknown" without either."""
-    import yaml
+    from omegaconf import OmegaConf  # Hydra's config library: a dependency of mbnav.run
 
     for f, multirun in ((sweep / "multirun.yaml", True), (sweep / ".hydra" / "overrides.yaml",
                                                           False)):
         if not f.is_file():
             continue
         try:
-            cfg = yaml.safe_load(f.read_text())
+            cfg = OmegaConf.to_container(OmegaConf.load(f), resolve=False)
             task = cfg["hydra"]["overrides"]["task"] if multirun else cfg
-        except (yaml.YAMLError, KeyError, TypeError):
+        except Exception:   # noqa: BLE001 - any unreadable file: the command is "unknown"
             continue
         if isinstance(task, list):
             return " ".join(["python -m mbnav.run", *(["-m"] if multirun else []),
