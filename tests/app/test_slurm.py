@@ -1,10 +1,11 @@
-"""A sweep on a real SLURM controller, on this machine: one node (localhost), its own munged,
-slurmctld and slurmd, started from a temporary folder and stopped at the end.
+"""hydra/launcher=slurm: its config (fast), and a sweep on a real SLURM controller on this machine
+(slow): one node (localhost), its own munged, slurmctld and slurmd, started from a temporary
+folder and stopped at the end.
 
-The test installs Debian's ``slurm-wlm`` and ``munge`` with apt-get when they are missing, so it
-needs root and apt-get; where it cannot set up the cluster (not root, no apt-get, the install
-fails, a daemon does not start) it skips, with the reason and the logs' tail. Once the node is
-idle, a failure is a failure.
+The slow test installs Debian's ``slurm-wlm`` and ``munge`` with apt-get when they are missing,
+so it needs root and apt-get; where it cannot set up the cluster (not root, no apt-get, the
+install fails, a daemon does not start) it skips, with the reason and the logs' tail. Once the
+node is idle, a failure is a failure.
 
 The sweep is ``hydra/launcher=slurm`` (conf/hydra/launcher/slurm.yaml): two jobs of one SLURM
 job array, two trials each. Its rows and trajectories must equal those of the same sweep on the
@@ -30,8 +31,6 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-
-pytestmark = pytest.mark.slow
 
 PACKAGES = ["slurm-wlm", "munge"]
 DAEMONS = ["munged", "slurmctld", "slurmd"]
@@ -150,6 +149,25 @@ def _stop(procs: list[subprocess.Popen]) -> None:
                 proc.wait(timeout=10)
 
 
+def test_slurm_launcher_config_composes():
+    """hydra/launcher=slurm: submitit's SLURM launcher with mbnav's defaults, one core a thread."""
+    from hydra import compose, initialize_config_dir
+    from omegaconf import OmegaConf
+
+    from mbnav.run import CONF_DIR
+
+    with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
+        cfg = compose("config", overrides=["hydra/launcher=slurm", "threads=3",
+                                           "hydra.launcher.partition=cpu"],
+                      return_hydra_config=True)
+    launcher = OmegaConf.to_container(cfg.hydra.launcher, resolve=True)
+    assert launcher["_target_"].endswith("submitit_launcher.SlurmLauncher")
+    assert launcher["cpus_per_task"] == 3 and launcher["partition"] == "cpu"
+    assert (launcher["mem_gb"], launcher["timeout_min"], launcher["array_parallelism"]) == \
+           (2, 120, 64)
+    assert launcher["account"] is None and launcher["max_num_timeout"] == 0
+
+
 @pytest.fixture(scope="module")
 def slurm():
     """A one-node SLURM cluster on localhost; yields the environment its clients need."""
@@ -258,6 +276,7 @@ def _assert_same_results(a: Path, b: Path) -> None:
                     np.testing.assert_array_equal(za[k], zb[k], err_msg=f"{ra.name}/{f.name} {k}")
 
 
+@pytest.mark.slow
 def test_sweep_on_slurm_equals_joblib_and_resumes(slurm, tmp_path):
     env = slurm
     on_slurm, on_joblib = tmp_path / "slurm", tmp_path / "joblib"
