@@ -3,7 +3,8 @@
 Encoders ``FlyHash``, ``LSH``, ``PerfectMemory``; readouts ``StoredMemory``, ``MBON`` and its
 variants ``BilateralMBON``, ``OpponentMBON``, ``ScanningMBON``; the model
 ``MushroomBody(encoder, readout)``, which takes any :class:`Encoder` and :class:`Readout`
-(mbnav.models.protocols). See docs/architecture.md (## mbnav.models).
+(mbnav.models.protocols). See docs/architecture.md (## mbnav.models); an encoder or readout of
+one's own in ``python -m mbnav.run``: docs/own_model.md.
 """
 
 from mbnav.models.bilateral import BilateralMBON
