@@ -19,6 +19,11 @@ SHIPPED = {"paper_figures.ipynb": ["paper_fig3"], "tables.ipynb": ["paper_fig3"]
 ENV = ("MBNAV_RESULTS", "MBNAV_READOUTS")
 
 
+def unpacked(folder: str) -> str:
+    return (f"docs/results/{folder} holds no packed results: make them with python -m "
+            f"mbnav.analysis.pack outputs/multirun/{folder} docs/results/{folder}")
+
+
 def execute(name: str) -> tuple[list, str]:
     from nbclient import NotebookClient
 
@@ -49,15 +54,19 @@ def test_notebook_committed_clean(name):
     text = "\n".join(c.source for c in nb.cells)
     for folder in SHIPPED[name]:
         assert f'an.results_path("docs/results/{folder}"' in text
-        assert (ROOT / "docs" / "results" / folder / "README.md").is_file()
+        assert (ROOT / "docs" / "results" / folder / "README.md").is_file(), unpacked(folder)
     assert "python -m mbnav.run -m experiment=" in text
 
 
 @pytest.mark.parametrize("name", NAMES)
 def test_notebook_opens_on_shipped_results(name, monkeypatch):
     """A fresh clone: no variable set, the notebooks read docs/results/* and say so."""
+    from mbnav import analysis as an
+
     for var in ENV:
         monkeypatch.delenv(var, raising=False)
+    for folder in SHIPPED[name]:
+        assert an.is_packed(ROOT / "docs" / "results" / folder), unpacked(folder)
     _, printed = execute(name)
     for folder in SHIPPED[name]:
         assert f"in {ROOT / 'docs' / 'results' / folder}\n" in printed, printed
