@@ -158,7 +158,8 @@ class TrialStore:
     def __init__(self, run_dir: str | Path) -> None:
         self.dir = Path(run_dir) / TRIALS_DIR
         self.dir.mkdir(parents=True, exist_ok=True)
-        remove_stale_temporaries(self.dir)      # left by a process killed mid-write
+        for tmp in remove_stale_temporaries(self.dir):   # left by a process killed mid-write
+            log.warning("removed %s, a temporary file left by a killed writer", tmp)
 
     def paths(self, i: int) -> tuple[Path, Path]:
         stem = self.dir / trial_stem(i)

@@ -171,6 +171,8 @@ def test_a_corrupt_trial_file_is_still_recomputed_with_its_name(tmp_path, cache,
     again = run(make("trials=4", cache=cache), run_dir)
     said = [r.getMessage() for r in caplog.records if "will be recomputed" in r.getMessage()]
     assert again["computed"] == [0, 1, 2, 3] and not stale.exists()
+    assert any(f"removed {stale}, a temporary file left by a killed writer" in r.getMessage()
+               for r in caplog.records)
     for i, name in enumerate(("000000.json", "000001.json", "000002.npz", "000003.json")):
         assert any(m.startswith(f"trial {i} will be recomputed: ") and name in m
                    for m in said), said
