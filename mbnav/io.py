@@ -109,6 +109,10 @@ def load_npz(path: str | os.PathLike) -> dict[str, np.ndarray]:
 
 
 def _alive(pid: int) -> bool:
+    """Whether process ``pid`` exists. On Windows ``os.kill`` would end it, so there every
+    process counts as alive (a stale temporary stays: harmless, its name is unique)."""
+    if os.name == "nt":
+        return True
     try:
         os.kill(pid, 0)
     except ProcessLookupError:
