@@ -101,7 +101,8 @@ def test_report_out_under_a_file_and_garbage_files(tmp_path, tiny_results):
     blocker = tmp_path / "file"
     blocker.write_text("x")
     line = _one_line(["mbnav.report", str(tiny_results), "--out", str(blocker / "r")], tmp_path)
-    assert line.startswith(f"error: --out={blocker / 'r'} is invalid: must be a folder"), line
+    assert line.startswith(f"mbnav-report: error: --out={blocker / 'r'} is invalid: must be a "
+                           "folder"), line
     run = tmp_path / "run"
     (run / "trials").mkdir(parents=True)
     (run / "trials.csv").write_text("garbage\n\x00\x01,,\n")

@@ -51,7 +51,7 @@ def test_plot_ladder_draws_a_panel_per_hash_model():
     fig = plot_ladder(_trials(rates))
     axes = [ax for ax in fig.axes if ax.get_title()]
     assert sorted(ax.get_title() for ax in axes) == ["FlyHash κ=0.05", "LSH"]
-    labels = [t.get_text() for t in axes[0].get_legend().get_texts()]
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]   # one legend, beside the panels
     assert labels == ["noise.image =  0", "noise.image = 64"]
     assert np.isclose(axes[0].lines[-1].get_ydata()[0], 1.0)   # perfect memory, dotted
 
