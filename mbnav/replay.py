@@ -11,15 +11,17 @@ Frame k (one control period, t_k = k·control_dt) shows, side by side:
 - the robot's 33×33 view at pose k, with the left field (columns 0–21, red) and the right field
   (11–32, blue) outlined;
 - the two fields enlarged, each with the novelty d_L, d_R the model computed from it, and a strip
-  of both novelties up to t_k (ω turns towards the smaller one).
+  of both novelties up to t_k against time, with axes (time in s, novelty) and a cursor at t_k
+  (ω turns towards the smaller one).
 
 The views are re-rendered from the stored poses ``trials/NNNNNN.npz`` (x, y, θ) with the world,
 camera and vision settings the trial's ``NNNNNN.json`` records, so they are the views the robot
 saw, less the image noise (``noise.image``, zero by default). The novelties are the stored ones.
 ``.mp4`` is H.264 (libx264, yuv420p, ``+faststart``), which browsers and repository previews
 play, written by the ffmpeg that the ``imageio-ffmpeg`` wheel ships. ``.gif`` (Pillow) is at half
-size with one 32-colour palette for the whole trial, so a 31 s trial at ``--every 1`` stays well
-under 2 MB. ``.png`` is the last frame. Every file is written to a temporary name and moved into
+size with one 32-colour palette for the whole trial and only the changed pixels stored per
+frame: the paper route's 31 s trial (309 frames, ``--every 1``) is 1.5 MB as a GIF, 0.6 MB as
+an MP4. ``.png`` is the last frame. Every file is written to a temporary name and moved into
 place, so a failed or interrupted replay leaves no partial file.
 
 Every option is checked before any frame is drawn; bad input exits with status 2 and one line
@@ -343,8 +345,8 @@ def _write_mp4(tmp: Path, images: Iterator[np.ndarray], fps: float) -> int:
                     str(tmp), (w, h), fps=fps, codec="libx264", pix_fmt_in="rgb24",
                     pix_fmt_out="yuv420p", macro_block_size=1, quality=None,
                     ffmpeg_log_level="error",
-                    output_params=["-crf", "23", "-preset", "medium", "-movflags", "+faststart",
-                                   "-f", "mp4"])
+                    output_params=["-crf", "23", "-preset", "veryfast", "-movflags",
+                                   "+faststart", "-f", "mp4"])
                 writer.send(None)
             writer.send(np.ascontiguousarray(im[:, :, ::-1]))
             n += 1
