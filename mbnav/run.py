@@ -170,21 +170,22 @@ def _yaml_values(path: Path) -> dict:
 
 
 def _option(cfg: DictConfig, group: str) -> str | None:
-    """The option of ``group`` that ``cfg`` was composed from: Hydra's choice in a Hydra job,
-    else the option file whose values name the same target (or world / route) and agree with
-    ``cfg`` on the most keys (ties: the first by name)."""
-    if HydraConfig.initialized():
-        choice = HydraConfig.get().runtime.choices.get(group)
-        if choice:
-            return str(choice)
+    """The option of ``group`` that ``cfg`` was composed from: Hydra's choice in a Hydra job
+    (where it names the same target, or world / route, as ``cfg``), else the option file whose
+    values name the same one and agree with ``cfg`` on the most keys (ties: the first by name)."""
     node = cfg.get(group)
     if not isinstance(node, DictConfig):
         return None
     mine = {k: node[k] for k in node if not OmegaConf.is_missing(node, k)}
+    key = _OPTION_KEY[group]
+    if HydraConfig.initialized():
+        choice = HydraConfig.get().runtime.choices.get(group)
+        path = Path(CONF_DIR) / group / f"{choice}.yaml"
+        if choice and path.is_file() and _yaml_values(path).get(key) == mine.get(key):
+            return str(choice)
     best, score = None, -1
     for path in sorted((Path(CONF_DIR) / group).glob("*.yaml")):
         values = _yaml_values(path)
-        key = _OPTION_KEY[group]
         if values.get(key) != mine.get(key):
             continue
         agree = sum(values.get(k) == v for k, v in mine.items())
@@ -449,10 +450,11 @@ def check_first(cfg: DictConfig, folder_key: str | None = None, model: bool = Tr
     that its readout cannot read), the route names, a scripted route at ``trial.v_train`` (two
     control periods, two views), ``cache_dir``, and the folder ``cfg.hydra.<folder_key>``
     (``run.dir`` or ``sweep.dir``) when ``folder_key`` is given."""
-    from mbnav.nav import ROUTES
+    from mbnav.nav import ROUTES, Vision
 
     _config.validate(cfg)
     _world_matches_choice(cfg)
+    _keyed(cfg, ("vision",), Vision, **cfg.vision)
     if model:
         build_model(cfg, int(cfg.vision.size * cfg.vision.field_width), cfg.seed)
     names = [("route.name", cfg.route.name)]
@@ -465,7 +467,10 @@ def check_first(cfg: DictConfig, folder_key: str | None = None, model: bool = Tr
     if cfg.cache_dir not in (None, ""):
         _folder_ok("cache_dir", cfg.cache_dir)
     if folder_key is not None:
-        _folder_ok(f"hydra.{folder_key}", OmegaConf.select(cfg, f"hydra.{folder_key}"))
+        folder = OmegaConf.select(cfg, f"hydra.{folder_key}")
+        _folder_ok(f"hydra.{folder_key}", folder)
+        if folder_key == "run.dir" and Path(folder).is_dir():
+            res.check_layout(folder)        # trials/ a folder, trials.csv a file, ...
 
 
 def _world_matches_choice(cfg: DictConfig) -> None:
