@@ -179,6 +179,9 @@ def plot_success_vs_item_bits(df: pd.DataFrame, hue: str = "model") -> Figure:
         plot_success_vs(d, x=col, hue=hue, ax=ax, xlabel=f"{title}", legend=False)
         ax.set_title(title)
     _figure_legend(fig, axes)
+    where = where_label(df)
+    if where:
+        fig.suptitle(f"success vs bits per stored item — {where}", fontsize=10)
     return fig
 
 

@@ -221,6 +221,9 @@ def plot_final_positions(df: pd.DataFrame, by: str | None = None,
                    color=colour[label], edgecolors="k", linewidths=0.3)
     handles = map_legend_handles(success_radius, outcomes=False)
     handles[2].set_label("training")
+    if success_radius:      # a trial succeeds where it ends inside the circle
+        handles[3].set_label(f"success radius ({success_radius:g} m):\na trial ending inside "
+                             "succeeds")
     ax.legend(handles=[*handles, *ax.collections], fontsize=7, loc="upper left",
               bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0, frameon=False)
     name = run_title(df) if title is None else title

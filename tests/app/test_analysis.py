@@ -214,7 +214,8 @@ def test_maps_explain_their_colours_and_name_the_model_and_world(df):
     assert ax.get_title().startswith("FlyHash κ = 0.1, stored memory — apartment_textured")
     fp.draw_without_rendering()
     leg = ax.get_legend()
-    assert "success radius (2 m)" in [t.get_text() for t in leg.get_texts()]
+    assert "success radius (2 m):\na trial ending inside succeeds" in [
+        t.get_text() for t in leg.get_texts()]
     assert leg.get_window_extent().x0 >= ax.get_window_extent().x1     # outside the map
     one = sub[sub["encoder.n_kc"] == 300]
     labels = [c.get_label() for c in an.plot_final_positions(one).axes[0].collections]
