@@ -83,7 +83,7 @@ def main(argv: list[str] | None = None) -> str:
     from mbnav.nav.route import ROUTES
 
     ap = Parser(prog="python -m mbnav.diagnose",
-                description=__doc__.splitlines()[0].split(": ", 1)[1])
+                description=__doc__.splitlines()[0].split(": ", 1)[1].capitalize())
     ap.add_argument("--world-seed", type=int, default=0,
                     help=f"world seed, an integer in [0, {SEED_MAX}] (default 0)")
     ap.add_argument("--route", default="paper",

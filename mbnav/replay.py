@@ -427,7 +427,9 @@ def write(path: str | Path, images: Iterator[np.ndarray], fps: float, *,
 
 
 def _parser() -> Parser:
-    ap = Parser(prog="mbnav-replay", description=__doc__.splitlines()[0].split(": ", 1)[1])
+    ap = Parser(prog="mbnav-replay", description="Watch one trial of a run as a video (.mp4, "
+                ".gif) or its last frame (.png): the map, the robot's view and fields, and their "
+                "novelty against time.")
     ap.add_argument("run_dir", metavar="RUN_DIR",
                     help="a run folder written by mbnav.run (with trials/ and world.json)")
     ap.add_argument("--trial", type=int, required=True,
