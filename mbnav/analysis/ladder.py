@@ -129,6 +129,8 @@ def plot_ladder(df: pd.DataFrame, knob: str = KNOB, unit: str = "grey levels") -
                 ax.axhline(r["rate"], ls=":", color=f"C{i}", lw=1)
         ax.set_title(model, fontsize=9)
         ax.set_xlabel("N_KC")
+        if ax is not axes[0]:
+            ax.set_ylabel("")             # the panels share their y axis
     _figure_legend(fig, axes)
     fig.suptitle(f"success against N_KC at each {knob} ({unit}); dotted: perfect memory",
                  fontsize=9)
