@@ -14,6 +14,7 @@ import sys
 import zipfile
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 from filelock import Timeout
@@ -264,3 +265,19 @@ def test_the_cli_prints_the_refusal_as_one_line_and_keeps_hydras_record(tmp_path
     assert (moved / res.TABLE_FILE).read_bytes() == table
     assert {f.name: f.read_bytes() for f in (moved / ".hydra").glob("*.yaml")} == record
     assert "readout=mbon" in (run_dir / ".hydra" / "accepted" / "overrides.yaml").read_text()
+
+
+def test_claim_refuses_a_recorded_config_only_while_it_has_trials(tmp_path):
+    old = {"seed": 0, "encoder.n_kc": 300, "encoder.seed": 0, "trials": 5}
+    res.write_config(tmp_path, old)
+    assert res.read_config(tmp_path) == {"seed": 0, "encoder.n_kc": 300}   # trial-defining only
+    new = {**old, "encoder.n_kc": 400, "trials": 9}
+    assert res.claim(tmp_path, new) == {"seed": 0, "encoder.n_kc": 300}     # no trials: taken
+    assert res.claim(tmp_path, {**old, "trials": 9, "threads": 4, "fresh": True}) is not None
+    res.TrialStore(tmp_path).write(0, {"seed": 0, "success": True, "final_distance": 1.0},
+                                   {"x": np.arange(2.0)})
+    with pytest.raises(ValueError, match=REFUSED.format("encoder.n_kc=300", "400")):
+        res.claim(tmp_path, new)
+    with pytest.raises(ValueError, match=REFUSED.format(r"world.name=\(unset\)", "tussocks")):
+        res.claim(tmp_path, {**old, "world.name": "tussocks"})             # no default known
+    res.claim(tmp_path, {**old, "world.name": "tussocks"}, default={"world.name": "tussocks"}.get)
