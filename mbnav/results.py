@@ -273,7 +273,8 @@ def _must_be(run_dir: Path, name: str, *, file: bool) -> None:
         return
     if path.is_file() if file else path.is_dir():
         return
-    what = "a folder" if path.is_dir() else "a file" if path.is_file() else "not a file"
+    what = ("a folder" if path.is_dir() else "a file" if path.is_file()
+            else "a broken link" if not path.exists() else "a special file")
     raise invalid("hydra.run.dir", run_dir, f"its {name} is {what}, not "
                   f"{'a file' if file else 'a folder'}; move it aside or use another folder",
                   as_typed=True)
