@@ -126,8 +126,11 @@ def test_report_on_a_hydra_multirun_from_the_command_line(tmp_path):
     assert run.returncode == 0, run.stderr[-2000:]
     assert (sweep / "multirun.yaml").is_file()
     paths = report.write_report(sweep, capacity=False)
-    assert {"fig4a_success_vs_nkc.png", "summary.md"} <= {p.name for p in paths}
+    names = {p.name for p in paths}
+    assert {"summary.md", "fig3a_trajectories_lsh.png", "success_vs_memory_bits.png"} <= names
+    assert "fig4a_success_vs_nkc.png" not in names       # one N_KC per model: no curve to draw
     md = (sweep / "report" / "summary.md").read_text()
+    assert "no curve of success against N_KC" in md
     names = [cells(ln)[0] for ln in md.splitlines() if ln.startswith("| ")]
     assert "LSH" in names and "FlyHash κ=0.1" in names
 
