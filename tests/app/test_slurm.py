@@ -94,7 +94,8 @@ SlurmUser=root
 SlurmdUser=root
 AuthType=auth/munge
 CredType=cred/munge
-AuthInfo=socket={sock}
+# cred_expire: also how long a requeued job waits before it starts again (default 120 s)
+AuthInfo=socket={sock},cred_expire=10
 SlurmctldPort={_free_port()}
 SlurmdPort={_free_port()}
 StateSaveLocation={root / "state"}
@@ -165,7 +166,7 @@ def test_slurm_launcher_config_composes():
     assert launcher["cpus_per_task"] == 3 and launcher["partition"] == "cpu"
     assert (launcher["mem_gb"], launcher["timeout_min"], launcher["array_parallelism"]) == \
            (2, 120, 64)
-    assert launcher["account"] is None and launcher["max_num_timeout"] == 0
+    assert launcher["account"] is None and launcher["max_num_timeout"] == 3
 
 
 @pytest.fixture(scope="module")
@@ -321,3 +322,45 @@ def test_sweep_on_slurm_equals_joblib_and_resumes(slurm, tmp_path):
     assert len(_tasks(on_slurm)) == 4                     # a second array of two tasks
     _assert_same_results(on_slurm, on_joblib)
     print(f"slurm sweep {t_slurm:.1f} s, joblib {t_joblib:.1f} s, slurm resume {t_resume:.1f} s")
+
+
+@pytest.mark.slow
+def test_a_timed_out_job_is_requeued_and_resumes(slurm, tmp_path):
+    """SIGUSR2 to the running job, the signal SLURM sends signal_delay_s before its time limit:
+    submitit takes it as a timeout (it does for any job of 10 minutes or less), requeues the job
+    (max_num_timeout=3 in slurm.yaml), and the requeued job skips the trials it had finished."""
+    env = {k: v for k, v in slurm.items() if k != "HYDRA_FULL_ERROR"}
+    sweep = tmp_path / "sweep"
+    cmd = [sys.executable, "-m", "mbnav.run", "-m", "hydra/launcher=slurm",
+           f"hydra.launcher.partition={PARTITION}", "hydra.launcher.timeout_min=10",
+           "route=living", "figures=false", "trial.duration=3", "encoder.n_kc=300", "trials=40",
+           f"cache_dir={tmp_path / 'cache'}", f"hydra.sweep.dir={sweep}"]
+    t0 = time.monotonic()
+    with open(tmp_path / "sweep.log", "w") as out:
+        proc = subprocess.Popen(cmd, cwd=tmp_path, env=env, stdout=out, stderr=subprocess.STDOUT)
+    try:
+        first = sweep / "encoder.n_kc=300,route=living,trial.duration=3" / "trials" / "000000.json"
+        assert _wait(lambda: first.is_file() or proc.poll() is not None, 300), "no trial in 300 s"
+        assert proc.poll() is None, _tail(tmp_path / "sweep.log", 30)
+        jobs = subprocess.run(["squeue", "-h", "-o", "%i"], env=env, capture_output=True,
+                              text=True, timeout=30).stdout.split()
+        assert len(jobs) == 1, jobs
+        subprocess.run(["scancel", "--signal=USR2", jobs[0]], env=env, check=True, timeout=30)
+        assert proc.wait(timeout=400) == 0, _tail(tmp_path / "sweep.log", 30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    wall = time.monotonic() - t0
+    run = _runs(sweep)[0]
+    done = re.search(r"resuming .*: (\d+) of 40 trials already done", (run / "run.log").read_text())
+    assert done and 1 <= int(done.group(1)) < 40, (run / "run.log").read_text()[-2000:]
+    log = (sweep / ".submitit" / jobs[0] / f"{jobs[0]}_0_log.out").read_text()
+    assert "this job is timed-out" in log, log[-2000:]
+    assert f"Requeued job {jobs[0]} (2 remaining timeouts)" in log, log[-2000:]
+    assert "Job completed successfully" in log
+    ctld = Path(env["SLURM_CONF"]).parent / "log" / "slurmctld.log"
+    assert f"Requeuing JobId={jobs[0]}" in ctld.read_text(), _tail(ctld, 30)
+    table = pd.read_csv(run / "trials.csv")
+    assert list(table["trial"]) == list(range(40))
+    print(f"requeued after trial {int(done.group(1)) - 1}; sweep {wall:.1f} s")

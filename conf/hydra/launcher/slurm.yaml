@@ -14,3 +14,5 @@ timeout_min: 120         # per job; the paper_fig3 grid's largest job is the 32,
 cpus_per_task: ${threads}   # torch threads of one job (threads=1: one core a job)
 mem_gb: 2                # per job; paper_fig3's largest process peaks at about 0.7 GB
 array_parallelism: 64    # jobs of the array that may run at once
+max_num_timeout: 3       # a job that reaches timeout_min is requeued (3 times at most) and skips
+                         # the trials it had finished; a preempted job is requeued every time
