@@ -60,31 +60,27 @@ def test_notebook_committed_clean(name):
 
 @pytest.mark.parametrize("name", NAMES)
 def test_notebook_opens_on_shipped_results(name, monkeypatch):
-    """A fresh clone: no variable set, the notebooks read docs/results/* and say so."""
+    """A fresh clone: the notebooks read docs/results/* and say so. memory_vs_mbon runs with
+    $MBNAV_RESULTS set (to the folder its first section opens on anyway): its readout section
+    still reads its own folder, docs/results/readouts, and its table counts those trials."""
     from mbnav import analysis as an
 
     for var in ENV:
         monkeypatch.delenv(var, raising=False)
-    for folder in SHIPPED[name]:
-        assert an.is_packed(ROOT / "docs" / "results" / folder), unpacked(folder)
-    _, printed = execute(name)
-    for folder in SHIPPED[name]:
-        assert f"in {ROOT / 'docs' / 'results' / folder}\n" in printed, printed
-
-
-def test_readout_section_reads_its_own_folder(monkeypatch):
-    """Setting the first section's folder leaves the readout section on its own: the readouts
-    table counts the trials of docs/results/readouts, not those of $MBNAV_RESULTS."""
-    from mbnav import analysis as an
-
-    first, readouts = (ROOT / "docs" / "results" / f for f in ("memory_vs_mbon", "readouts"))
-    monkeypatch.setenv("MBNAV_RESULTS", str(first))
-    monkeypatch.delenv("MBNAV_READOUTS", raising=False)
-    outputs, printed = execute("memory_vs_mbon.ipynb")
-    assert f"{len(an.load_results(readouts))} trials in {readouts}\n" in printed
-    table = next(o["data"]["text/html"] for o in outputs if "text/html" in o.get("data", {})
-                 and "silenced" in o["data"]["text/html"])
-    assert "LSH" not in table and "MBON" in table
+    folders = [ROOT / "docs" / "results" / f for f in SHIPPED[name]]
+    for folder in folders:
+        assert an.is_packed(folder), unpacked(folder.name)
+        assert an.results_path(f"docs/results/{folder.name}") == folder
+    if name == "memory_vs_mbon.ipynb":
+        monkeypatch.setenv("MBNAV_RESULTS", str(folders[0]))
+    outputs, printed = execute(name)
+    for folder in folders:
+        assert f"trials in {folder}\n" in printed or f"runs in {folder}\n" in printed, printed
+    if name == "memory_vs_mbon.ipynb":
+        assert f"{len(an.load_results(folders[1]))} trials in {folders[1]}\n" in printed
+        table = next(o["data"]["text/html"] for o in outputs if "text/html" in o.get("data", {})
+                     and "silenced_fraction" in o["data"]["text/html"])
+        assert "LSH" not in table and "MBON" in table
 
 
 @pytest.mark.slow
