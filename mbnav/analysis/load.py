@@ -179,10 +179,14 @@ def load_results(path: str | Path) -> pd.DataFrame:
 
     Adds ``run_dir`` (absolute path of the trial's run folder) and, when the files lack it,
     ``trial`` (index within the run). Raises ValueError if no trials are found. ``path`` may be
-    a packed folder (:mod:`mbnav.analysis.pack`): the same rows and columns, plus ``final_x``
-    and ``final_y``.
+    a packed folder (:mod:`mbnav.analysis.pack`), or one of its runs' ``run_dir``: the same rows
+    and columns, plus ``final_x`` and ``final_y``.
     """
-    if Path(path).is_dir() and is_packed(path):
+    packed_run = None if Path(path).is_dir() else _packed_run(path)
+    if packed_run is not None:      # one run of a packed folder: its rows
+        df = _load_packed(packed_run[0])
+        df = df[df[RUN_COLUMN] == str(Path(path).resolve())].reset_index(drop=True)
+    elif Path(path).is_dir() and is_packed(path):
         df = _load_packed(Path(path))
     else:
         frames = [f for f in (load_run(r) for r in find_run_dirs(path)) if len(f)]

@@ -55,6 +55,10 @@ def test_packed_runs_read_like_the_sweep_runs(tiny_results, packed):
         with pytest.raises(ValueError, match=r"^trial=2 is invalid: must be a trial whose arrays"
                                              r" the packed folder .* keeps .*\(trials 0–1\)$"):
             an.trial_arrays(run_b, 2)
+        one = an.load_results(run_b)          # one packed run, as one run folder
+        assert len(one) == 3 and set(one["run_dir"]) == {run_b}
+    with pytest.raises(ValueError, match=r"^run_dir='.*nope' is invalid: must be a run of the "):
+        an.load_results(packed / "nope")
     assert np.array_equal(an.route_views(packed), an.route_views(tiny_results))
     # one world and one training file for the five runs of one world and route
     assert len(list(packed.glob("world-*.json"))) == 1
