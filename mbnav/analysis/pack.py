@@ -155,10 +155,11 @@ def pack_results(sweep_dir: str | Path, out_dir: str | Path, n_trajectories: int
     README. ``trajectory_dtype``: "float32" (default: half the size; positions to about a
     micrometre) or "float64" (the arrays as the runs wrote them). ``final_x`` / ``final_y`` are
     always the float64 values. Files already in ``out_dir`` other than the pack's own are left
-    alone; every file is written atomically, ``pack.json`` last.
+    alone (an earlier pack's worlds and trainings that this one no longer uses are removed);
+    every file is written atomically, ``pack.json`` before the removals.
     """
     sweep = Path(sweep_dir)
-    if isinstance(n_trajectories, bool) or int(n_trajectories) != n_trajectories \
+    if isinstance(n_trajectories, bool) or not isinstance(n_trajectories, (int, np.integer)) \
             or n_trajectories < 0:
         raise fail("n_trajectories", n_trajectories, "an integer >= 0")
     if trajectory_dtype not in ("float32", "float64"):
@@ -229,6 +230,9 @@ def pack_results(sweep_dir: str | Path, out_dir: str | Path, n_trajectories: int
     atomic_write_json(out / PACK_FILE, {"format": PACK_FORMAT, "provenance": provenance,
                                         "n_trajectories": int(n_trajectories),
                                         "trajectory_dtype": trajectory_dtype, "runs": index})
+    for stale in [*out.glob("world-*.json"), *out.glob("training-*.npz")]:
+        if stale.name not in written:   # of an earlier pack into this folder
+            stale.unlink()
     return out
 
 

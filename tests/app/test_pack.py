@@ -73,8 +73,12 @@ def test_packed_figures_draw_the_same_paths(tiny_results, packed):
 
 
 def test_float32_pack_and_readme(tiny_results, tmp_path):
+    (tmp_path / "p").mkdir()
+    for other in ("world-000000000000.json", "summary.md"):   # an earlier pack's, someone's
+        (tmp_path / "p" / other).write_text("{}")
     out = pk.pack_results(tiny_results, tmp_path / "p", n_trajectories=1, command="my command",
                           note="A note.")
+    assert not (out / "world-000000000000.json").exists() and (out / "summary.md").is_file()
     run = an.load_results(out)["run_dir"].iloc[0]
     a = an.trial_arrays(run, 0)
     b = an.trial_arrays(an.load_results(tiny_results)["run_dir"].iloc[0], 0)
@@ -98,6 +102,7 @@ def test_pack_command_line(tiny_results, tmp_path, capsys):
 @pytest.mark.parametrize("kwargs, message", [
     ({"n_trajectories": -1}, r"^n_trajectories=-1 is invalid: must be an integer >= 0$"),
     ({"n_trajectories": 1.5}, r"^n_trajectories=1.5 is invalid: must be an integer >= 0$"),
+    ({"n_trajectories": None}, r"^n_trajectories=None is invalid: must be an integer >= 0$"),
     ({"trajectory_dtype": "float16"},
      r"^trajectory_dtype='float16' is invalid: must be 'float32' or 'float64'$"),
 ])
