@@ -107,8 +107,15 @@ def check_present_keys(cfg: DictConfig) -> None:
                         if g == name and getattr(c, "_target_", None) == target), None)
         if cls is None:
             continue
-        present = set(node.keys())
-        for key in _schema_fields(cls):
+        present = {k for k in node.keys()
+                   if not (cls is hint and OmegaConf.is_missing(node, k))}  # ??? = deleted
+        fields = _schema_fields(cls)
+        if cls is hint and not present & set(fields):     # a schema's section, emptied
+            if name in _GROUPS:
+                raise _deleted(name, f"one of {', '.join(_group_options(name))} "
+                                     f"(choose it with {name}=...)")
+            raise _deleted(name, f"a section with keys {', '.join(fields)}")
+        for key in fields:
             if key not in present:
                 raise _deleted(f"{name}.{key}", f"set (e.g. {name}.{key}=<value>)")
 

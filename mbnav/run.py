@@ -652,7 +652,11 @@ def cli(argv: list[str] | None = None) -> int:
         lead = "\n" if _PLAN.get("sweep") else ""    # the jobs' progress bars end in no newline
         print(f"{lead}mbnav.run: {interrupted_line()}", file=sys.stderr, flush=True)
         _to_log_file(interrupted_line())
-        return 128 + int(getattr(err, "signum", signal.SIGINT))
+        code = 128 + int(getattr(err, "signum", signal.SIGINT))
+        if argv is None:      # the command itself: end now. Tearing down what the interrupted
+            logging.shutdown()   # launcher holds (submitit's jobs, torch) can take seconds; its
+            os._exit(code)       # workers end on their own (mbnav.workers), files are whole
+        return code
     except Exception as err:
         if _FULL_ERROR or not is_bad_input(err):
             raise

@@ -280,3 +280,12 @@ def test_an_added_key_is_recorded_in_the_params_at_its_value():
     assert p["encoder.exact_signs"] is False and p["encoder.n_kc"] == 300
     p = trial_params(make([*base, "encoder.exact_signs=true"]), 0, 726, 300, 0.5, 0.2)
     assert p["encoder.exact_signs"] is True
+
+
+def test_each_world_takes_its_own_default_route():
+    """world=tussocks alone drives its own route (conf/world/tussocks.yaml names it); a route on
+    the command line wins; the apartments keep route=paper."""
+    assert make(["world=tussocks"]).route.name == "tussock_east"
+    assert make(["world=tussocks", "route=tussock_north"]).route.name == "tussock_north"
+    assert make(["route=living", "world=tussocks"]).route.name == "living"
+    assert make([]).route.name == make(["world=apartment"]).route.name == "paper"

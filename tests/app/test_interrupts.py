@@ -51,12 +51,19 @@ def _trial_files(folder: Path) -> int:
     return sum(1 for _ in folder.rglob("trials/[0-9]*.json"))
 
 
+def _default_sigint() -> None:
+    """In the child: Ctrl-C's default, even where this test runs as a background job (whose
+    shell ignores SIGINT, and children inherit that)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _start(args: list[str], tmp_path: Path):
     env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"}
     env["PYTHONUNBUFFERED"] = "1"
     out, err = open(tmp_path / "stdout", "w"), open(tmp_path / "stderr", "w")
     p = subprocess.Popen([sys.executable, "-m", "mbnav.run", *args], cwd=tmp_path, env=env,
-                         stdout=out, stderr=err, start_new_session=True)
+                         stdout=out, stderr=err, start_new_session=True,
+                         preexec_fn=_default_sigint)
     out.close()
     err.close()
     return p

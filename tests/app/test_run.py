@@ -81,9 +81,11 @@ def _check_main_command(tmp_path, extra):
     df = pd.read_csv(run_dir / "trials.csv")
     assert (run_dir / ".hydra" / "config.yaml").is_file()
     assert "trials" in p.stderr                                    # the tqdm bar
+    log = (run_dir / "run.log").read_text()                         # the table, logged too
     for text in ("success rate", "95% Wilson interval", "median final distance",
                  "mean deviation", "bits measured", "entropy bound", "time per step"):
         assert text in p.stdout, text
+        assert text in log, text
     return df
 
 
