@@ -205,34 +205,33 @@ def slurm():
 
         files = [log / "munged.out"] + [log / f"{d}.log" if seen(log / f"{d}.log")
                                         else log / f"{d}.out" for d in DAEMONS[1:]]
-        tails = " || ".join(_tail(f, 6) for f in files if seen(f))
-        _stop(procs)
-        shutil.rmtree(root, ignore_errors=True)
+        tails = " || ".join(_tail(f, 6) for f in files if seen(f))     # before they stop
         pytest.skip(f"{why}; {tails}")
 
     procs: list[subprocess.Popen] = []
     t0 = time.monotonic()
-    procs.append(start([SBIN / "munged", "-F", "--force", f"--socket={sock}",
-                        f"--key-file={key}", f"--log-file={log / 'munged.log'}",
-                        f"--pid-file={root / 'munge' / 'munged.pid'}",
-                        f"--seed-file={root / 'munge' / 'munged.seed'}"], "munged"))
-    if not _wait(lambda: _ok(["munge", "-S", str(sock), "-n"], env), 30):
-        give_up("munged did not start")
-    procs.append(start([SBIN / "slurmctld", "-D", "-i", "-f", str(conf)], "slurmctld"))
-    if not _wait(lambda: _ok(["scontrol", "ping"], env), 60):
-        give_up("slurmctld did not answer scontrol ping")
-    procs.append(start([SBIN / "slurmd", "-D", "-N", "localhost", "-f", str(conf)], "slurmd"))
-    # idle, or a state it will not leave (inval: slurm.conf does not fit the machine)
-    if not _wait(lambda: _node_state(env).startswith(("idle", "inval")), 90) \
-            or _node_state(env) != "idle":
-        give_up(f"the node is not idle (sinfo: {_node_state(env)!r})")
-    print(f"one-node SLURM up in {time.monotonic() - t0:.1f} s: {conf}")
     try:
+        procs.append(start([SBIN / "munged", "-F", "--force", f"--socket={sock}",
+                            f"--key-file={key}", f"--log-file={log / 'munged.log'}",
+                            f"--pid-file={root / 'munge' / 'munged.pid'}",
+                            f"--seed-file={root / 'munge' / 'munged.seed'}"], "munged"))
+        if not _wait(lambda: _ok(["munge", "-S", str(sock), "-n"], env), 30):
+            give_up("munged did not start")
+        procs.append(start([SBIN / "slurmctld", "-D", "-i", "-f", str(conf)], "slurmctld"))
+        if not _wait(lambda: _ok(["scontrol", "ping"], env), 60):
+            give_up("slurmctld did not answer scontrol ping")
+        procs.append(start([SBIN / "slurmd", "-D", "-N", "localhost", "-f", str(conf)],
+                           "slurmd"))
+        # idle, or a state it will not leave (inval: slurm.conf does not fit the machine)
+        if not _wait(lambda: _node_state(env).startswith(("idle", "inval")), 90) \
+                or _node_state(env) != "idle":
+            give_up(f"the node is not idle (sinfo: {_node_state(env)!r})")
+        print(f"one-node SLURM up in {time.monotonic() - t0:.1f} s: {conf}")
         yield env
-    finally:
         subprocess.run(["scancel", "--user=root"], env=env, capture_output=True, timeout=30)
         _wait(lambda: not subprocess.run(["squeue", "-h"], env=env, capture_output=True,
                                          text=True, timeout=30).stdout.strip(), 30)
+    finally:                        # on a skip or an error too: nothing is left running
         _stop(procs)
         shutil.rmtree(root, ignore_errors=True)
 
