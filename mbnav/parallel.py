@@ -5,6 +5,7 @@ Hydra sweeps (``python -m mbnav.run -m``) get their parallelism from Hydra's lau
 submitit); this helper is for functions called from Python. Workers are *spawned* processes (no
 fork: PyBullet and torch state are not fork-safe), so ``fn`` must be importable by module path
 and ``jobs`` picklable; each worker should set its own torch threads (``torch.set_num_threads(1)``).
+Each worker ends as soon as the calling process is gone (killed, too), like a sweep's workers.
 """
 
 from __future__ import annotations
@@ -14,6 +15,8 @@ from collections.abc import Callable, Iterable
 from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
 from typing import Any
+
+from mbnav.workers import LAUNCHER_PID, exit_with_parent, process_start
 
 
 def default_workers() -> int:
@@ -39,5 +42,14 @@ def map_jobs(fn: Callable[[Any], Any], jobs: Iterable[Any], workers: int | None 
     n = min(workers, len(jobs))
     if n <= 1:
         return [fn(j) for j in jobs]
-    with ProcessPoolExecutor(max_workers=n, mp_context=get_context("spawn")) as ex:
+    parent = f"{os.getpid()}:{process_start(os.getpid())}"
+    with ProcessPoolExecutor(max_workers=n, mp_context=get_context("spawn"),
+                             initializer=_die_with, initargs=(parent,)) as ex:
         return list(ex.map(fn, jobs))
+
+
+def _die_with(parent: str) -> None:
+    """Worker initializer: end this worker as soon as the process that made the pool is gone
+    (:func:`mbnav.workers.exit_with_parent`), so a killed caller leaves no worker computing."""
+    os.environ[LAUNCHER_PID] = parent
+    exit_with_parent()

@@ -314,7 +314,8 @@ def test_a_bad_value_in_a_sweep_is_one_line_and_no_job_starts(tmp_path, args, ke
     sweep = tmp_path / "sweep"
     given = [a.split("=")[0] for a in args]
     folder = [] if "hydra.sweep.dir" in given else [f"hydra.sweep.dir={sweep}"]
-    p = _cli(["-m", *_fill(args, paths), *folder, "trials=1", "route=living"], tmp_path)
+    base = [o for o in ("trials=1", "route=living") if o.split("=")[0] not in given]
+    p = _cli(["-m", *_fill(args, paths), *folder, *base], tmp_path)
     lines = [ln for ln in p.stderr.splitlines() if ln.strip()]
     assert p.returncode == 2 and len(lines) == 1, (p.stdout + p.stderr)[-3000:]
     assert lines[0].startswith(f"mbnav.run: error: {key}="), lines[0]
