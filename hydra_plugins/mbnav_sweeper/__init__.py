@@ -202,6 +202,18 @@ def check_launcher(config: DictConfig) -> None:
             raise ValueError(f"hydra.launcher.n_jobs={n_jobs} is invalid: must be an integer "
                              f">= 1, or -1 for every core (-2 all but one, ..., down to "
                              f"-{cores})")
+    if target.endswith(("SlurmLauncher", "LocalLauncher")):      # submitit: sbatch's bounds
+        lowest = {"timeout_min": (1, False), "nodes": (1, False), "tasks_per_node": (1, False),
+                  "cpus_per_task": (1, True), "mem_gb": (1, True),    # (minimum, null allowed)
+                  "array_parallelism": (1, False), "max_num_timeout": (0, False)}
+        for key, (low, nullable) in lowest.items():
+            value = launcher.get(key)
+            if key not in launcher or (nullable and value is None):
+                continue
+            if not isinstance(value, int) or isinstance(value, bool) or value < low:
+                null = "null or " if nullable else ""
+                raise ValueError(f"hydra.launcher.{key}={value} is invalid: must be {null}an "
+                                 f"integer >= {low}")
 
 
 def _sweep_string(value: object) -> str:

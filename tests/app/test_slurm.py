@@ -152,21 +152,62 @@ def _stop(procs: list[subprocess.Popen]) -> None:
 
 def test_slurm_launcher_config_composes():
     """hydra/launcher=slurm: submitit's SLURM launcher with mbnav's defaults, one core a thread."""
-    from hydra import compose, initialize_config_dir
     from omegaconf import OmegaConf
 
-    from mbnav.run import CONF_DIR
-
-    with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
-        cfg = compose("config", overrides=["hydra/launcher=slurm", "threads=3",
-                                           "hydra.launcher.partition=cpu"],
-                      return_hydra_config=True)
+    cfg = _compose(["hydra/launcher=slurm", "threads=3", "hydra.launcher.partition=cpu"])
     launcher = OmegaConf.to_container(cfg.hydra.launcher, resolve=True)
     assert launcher["_target_"].endswith("submitit_launcher.SlurmLauncher")
     assert launcher["cpus_per_task"] == 3 and launcher["partition"] == "cpu"
     assert (launcher["mem_gb"], launcher["timeout_min"], launcher["array_parallelism"]) == \
            (2, 120, 64)
     assert launcher["account"] is None and launcher["max_num_timeout"] == 3
+
+
+def _compose(overrides):
+    from hydra import compose, initialize_config_dir
+
+    from mbnav.run import CONF_DIR
+
+    with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
+        return compose("config", overrides=overrides, return_hydra_config=True)
+
+
+BAD_LAUNCHER = [
+    ("timeout_min=0", "must be an integer >= 1"),
+    ("cpus_per_task=0", "must be null or an integer >= 1"),
+    ("mem_gb=-2", "must be null or an integer >= 1"),
+    ("array_parallelism=0", "must be an integer >= 1"),
+    ("max_num_timeout=-1", "must be an integer >= 0"),
+    ("nodes=0", "must be an integer >= 1"),
+]
+
+
+@pytest.mark.parametrize("setting,allowed", BAD_LAUNCHER, ids=[b for b, _ in BAD_LAUNCHER])
+def test_bad_slurm_settings_are_refused_before_submitting(setting, allowed):
+    from hydra_plugins.mbnav_sweeper import check_launcher
+
+    cfg = _compose(["hydra/launcher=slurm", f"hydra.launcher.{setting}"])
+    with pytest.raises(ValueError) as err:
+        check_launcher(cfg)
+    assert str(err.value) == f"hydra.launcher.{setting} is invalid: {allowed}"
+    check_launcher(_compose(["hydra/launcher=slurm", "hydra.launcher.mem_gb=null",
+                             "hydra.launcher.max_num_timeout=0"]))            # allowed
+    for defaults in ("submitit_slurm", "submitit_local"):
+        check_launcher(_compose([f"hydra/launcher={defaults}"]))
+
+
+def test_a_bad_slurm_setting_is_one_line_and_nothing_is_submitted(tmp_path):
+    sweep = tmp_path / "sweep"
+    env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"}
+    p = subprocess.run([sys.executable, "-m", "mbnav.run", "-m", "hydra/launcher=slurm",
+                        "hydra.launcher.mem_gb=0", "encoder.n_kc=300,400", "trials=1",
+                        f"hydra.sweep.dir={sweep}"], cwd=tmp_path, env=env,
+                       capture_output=True, text=True, timeout=120)
+    lines = [ln for ln in p.stderr.splitlines() if ln.strip()]
+    assert p.returncode == 2 and lines == ["mbnav.run: error: hydra.launcher.mem_gb=0 is "
+                                           "invalid: must be null or an integer >= 1"], \
+        (p.stdout + p.stderr)[-3000:]
+    assert not sweep.exists()
 
 
 @pytest.fixture(scope="module")
