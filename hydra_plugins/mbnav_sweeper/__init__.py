@@ -190,7 +190,8 @@ class GridsSweeper(BasicSweeper):
 
 def check_launcher(config: DictConfig) -> None:
     """Refuse launcher settings that would fail once jobs are launched: joblib's ``n_jobs``
-    must be an integer >= 1, or -1 (every core) down to -(cores) (all but |n_jobs| - 1)."""
+    must be an integer >= 1, or -1 (every core) down to -(cores) (all but |n_jobs| - 1);
+    submitit's counts (timeout_min, cpus_per_task, mem_gb, ...) integers within sbatch's bounds."""
     launcher = config.hydra.get("launcher") or {}
     target = str(launcher.get("_target_", ""))
     if target.endswith("JoblibLauncher"):
