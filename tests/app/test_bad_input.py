@@ -285,10 +285,12 @@ def test_shape_cases_through_the_command_line(tmp_path, cache, args, key):
     no run folder left behind, or exit 0 with finite results."""
     paths = _paths(tmp_path)
     run_dir = tmp_path / "run"
-    p = _cli(_fill(_shape_overrides(args, cache, run_dir), paths), tmp_path)
+    full = _fill(_shape_overrides(args, cache, run_dir), paths)
+    p = _cli(full, tmp_path)
     if key is None:
         assert p.returncode == 0, p.stderr[-3000:]
-        assert_finite_results(run_dir)
+        given = [a.split("=", 1)[1] for a in full if a.startswith("hydra.run.dir=")]
+        assert_finite_results(Path(given[-1]))
         return
     lines = [ln for ln in p.stderr.splitlines() if ln.strip()]
     assert p.returncode == 2 and len(lines) == 1, p.stderr[-3000:]
