@@ -35,7 +35,7 @@ from mbnav import config as _config
 from mbnav import results as res
 from mbnav.checks import fail
 from mbnav.cli_errors import is_bad_input, one_line
-from mbnav.workers import exit_with_parent, mark_launcher
+from mbnav.workers import exit_with_parent, mark_launcher, stop_descendants
 
 # conf/: the wheel installs it as the package mbnav.conf (mbnav/conf/); a checkout or an
 # editable install has it beside the package, at the top of the repository.
@@ -647,6 +647,8 @@ def cli(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt as err:
         if _FULL_ERROR:
             raise
+        if argv is None:     # the command itself: what is on disk now is all that is saved
+            stop_descendants()
         _close_progress_bars()
         sys.stdout.flush()
         lead = "\n" if _PLAN.get("sweep") else ""    # the jobs' progress bars end in no newline
@@ -654,8 +656,8 @@ def cli(argv: list[str] | None = None) -> int:
         _to_log_file(interrupted_line())
         code = 128 + int(getattr(err, "signum", signal.SIGINT))
         if argv is None:      # the command itself: end now. Tearing down what the interrupted
-            logging.shutdown()   # launcher holds (submitit's jobs, torch) can take seconds; its
-            os._exit(code)       # workers end on their own (mbnav.workers), files are whole
+            logging.shutdown()   # launcher holds (submitit's job objects, torch) can take
+            os._exit(code)       # seconds; its workers are gone, every file is whole
         return code
     except Exception as err:
         if _FULL_ERROR or not is_bad_input(err):

@@ -17,11 +17,15 @@ child; after a SIGKILL of the launcher the controller is re-parented and lives o
 its job. Once the job has ended, the controller ends too. Files stay whole (every write is
 atomic, :mod:`mbnav.io`) and the next run removes the dead writer's temporaries, so the killed
 jobs resume like any interrupted run.
+
+An interrupted launcher (Ctrl-C, SIGTERM) first ends what it started (:func:`stop_descendants`),
+so that the trials it then counts on disk are all that the interrupt saved.
 """
 
 from __future__ import annotations
 
 import os
+import signal
 import threading
 import time
 
@@ -101,3 +105,54 @@ def exit_with_parent(poll_s: float = 0.2) -> bool:
 
     threading.Thread(target=watch, name="mbnav-exit-with-parent", daemon=True).start()
     return True
+
+
+def _children_map() -> dict[int, list[int]]:
+    children: dict[int, list[int]] = {}
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                fields = open(f"/proc/{entry}/stat", encoding="ascii",
+                              errors="replace").read().rpartition(")")[2].split()
+            except OSError:
+                continue
+            children.setdefault(int(fields[1]), []).append(int(entry))
+    return children
+
+
+def _cmdline(pid: int) -> str:
+    try:
+        return open(f"/proc/{pid}/cmdline", "rb").read().replace(b"\0", b" ").decode(
+            errors="replace")
+    except OSError:
+        return ""
+
+
+def stop_descendants(timeout: float = 5.0) -> list[int]:
+    """SIGKILL every process this one started, and theirs (a sweep's workers, submitit's
+    controllers and jobs), except the multiprocessing resource trackers, which remove what the
+    killed workers leave; wait up to ``timeout`` s for them to end. For an interrupted launcher,
+    so that the trials it counts are all that will be saved. Returns the pids signalled (none
+    where there is no /proc)."""
+    if not os.path.isdir("/proc"):
+        return []
+    tree, todo, found = _children_map(), [os.getpid()], []
+    while todo:
+        for child in tree.get(todo.pop(), []):
+            found.append(child)
+            todo.append(child)
+    found = [pid for pid in found if "resource_tracker" not in _cmdline(pid)]
+    for pid in found:
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except (ProcessLookupError, PermissionError):
+            pass
+    end = time.monotonic() + timeout
+    while any(alive(pid) for pid in found) and time.monotonic() < end:
+        for pid in found:                          # reap this process's own children
+            try:
+                os.waitpid(pid, os.WNOHANG)
+            except ChildProcessError:
+                pass
+        time.sleep(0.05)
+    return found
