@@ -89,14 +89,18 @@ def _missing(v: object) -> bool:
 
 
 def column_format(values) -> str:
-    """The one format spec for a column's numbers: ``,d`` if every number is a whole number,
-    ``,.0f`` if none is below 100 in size, else ``.3g`` (3 significant digits)."""
+    """The one format spec for a column's numbers: ``,d`` if every number is a whole number;
+    ``.3g`` (3 significant digits) if none reaches 1000; else fixed decimals with thousands
+    separators, as many (0 to 3) as give its smallest value 3 significant digits (``,.0f`` when
+    none is below 100), so 32,000 never turns into 3.2e+04 beside 71.6."""
     nums = [float(v) for v in values if _is_number(v) and not _missing(v)]
+    finite = [abs(v) for v in nums if np.isfinite(v)]
     if all(np.isfinite(v) and v.is_integer() for v in nums):
         return ",d"
-    if all(abs(v) >= 100 or not np.isfinite(v) for v in nums):
-        return ",.0f"
-    return ".3g"
+    if not finite or max(finite) < 1000:
+        return ".3g"
+    smallest = min((v for v in finite if v > 0), default=1.0)
+    return f",.{int(np.clip(2 - np.floor(np.log10(smallest)), 0, 3))}f"
 
 
 def format_column(values) -> list[str]:

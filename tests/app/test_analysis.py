@@ -390,6 +390,8 @@ def test_to_markdown_keeps_the_numbers_in_one_format_per_column():
                                                  ["0.0001", "25,000", "c"]]
     assert an.summary.column_format([1.0, 2.0, np.nan]) == ",d"
     assert an.summary.column_format([150.5, 9240.0]) == ",.0f"
+    assert an.summary.column_format([71.6, 32000.0]) == ",.1f"          # not 3.2e+04
+    assert an.summary.format_column([71.6, 32000.0, np.nan]) == ["71.6", "32,000.0", "–"]
 
 
 def test_world_json_has_route_endpoints(tiny_results):
