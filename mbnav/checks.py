@@ -121,6 +121,8 @@ FENCE: dict[str, Rule] = {
     "readout.turn_deg": Rule(0.0, 180.0, low_open=True, high_open=True,
                              unit="degrees"),                           # readout=mbon_opponent
     "readout.repulsive_learning_rate": Pos(1.0, none="readout.learning_rate"),
+    "readout.n_hidden": Int(1, 100_000, "hidden units", none="readout.n_kc"),  # readout=infomax
+    "readout.passes": Int(1, 1000, "passes over each training view"),
     "robot.wheel_radius": Pos(0.5, "m"),
     "robot.axle_track": Pos(2.0, "m"),
     "robot.base_radius": Pos(1.0, "m"),

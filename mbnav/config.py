@@ -65,6 +65,16 @@ class MBONConfig:
 
 
 @dataclass
+class InfoMaxConfig:
+    _target_: str = "mbnav.models.InfoMax"
+    n_kc: int = MISSING
+    seed: int = MISSING
+    n_hidden: int | None = MISSING
+    learning_rate: float = MISSING
+    passes: int = MISSING
+
+
+@dataclass
 class WorldConfig:
     name: str = MISSING
     seed: int = MISSING
@@ -166,6 +176,7 @@ OPTIONS = (
     ("encoder", "perfect", PerfectMemoryConfig),
     ("readout", "memory", StoredMemoryConfig),
     ("readout", "mbon", MBONConfig),
+    ("readout", "infomax", InfoMaxConfig),
     ("world", "world", WorldConfig),
     ("route", "route", RouteConfig),
 )

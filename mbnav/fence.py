@@ -5,7 +5,8 @@
 
 1. unknown keys (``+foo=1``, ``+encoder.bar=2``): every key must be a field of its schema
    (:mod:`mbnav.config`);
-2. run-time sizes (``encoder.n_pn``, ``encoder.seed``, ``readout.n_kc``) must stay ``???``;
+2. run-time sizes (``encoder.n_pn``, ``encoder.seed``, ``readout.n_kc``, ``readout.seed``) must
+   stay ``???``;
 3. each numeric key against its rule in :data:`mbnav.checks.FENCE` (type, finite, range);
 4. relations: a known world, texture keys only for textured worlds,
    1 <= k = round(κ·N_KC) <= N_KC − 1, fan_in <= N_PN, physics_dt divides control_dt, a trial
@@ -25,7 +26,7 @@ from omegaconf import DictConfig, OmegaConf
 from mbnav.checks import CHOICES, FENCE, check_kappa, fail, invalid
 
 #: Keys that :func:`mbnav.run.build_model` fills in; a user value would be silently wrong.
-RUNTIME = ("encoder.n_pn", "encoder.seed", "readout.n_kc")
+RUNTIME = ("encoder.n_pn", "encoder.seed", "readout.n_kc", "readout.seed")
 
 
 def _memory_limit() -> int:
