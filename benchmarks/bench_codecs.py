@@ -37,8 +37,8 @@ def route_views(path: str | None, cache_dir: str | None) -> np.ndarray:
             return f["views"]
     from hydra import compose, initialize_config_dir
 
+    from mbnav.experiment import CONF_DIR, build_sim
     from mbnav.nav import Vision, get_route, train
-    from mbnav.run import CONF_DIR, build_sim
 
     with initialize_config_dir(CONF_DIR, version_base="1.3"):
         cfg = compose("config", overrides=["encoder=flyhash"])

@@ -29,7 +29,7 @@ from matplotlib.figure import Figure
 
 from mbnav import DEFAULT_WORLD
 from mbnav.analysis import imagestats as S
-from mbnav.checks import fail, fence
+from mbnav.config import fail, fence
 from mbnav.nav import Vision
 
 TEXTURED = ("apartment_textured",)  # worlds that take world.texture_contrast

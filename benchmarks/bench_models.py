@@ -13,7 +13,7 @@ import argparse
 
 import torch
 
-from mbnav.benchmarking import format_table, measure
+from mbnav.measure.timing import format_table, measure
 
 
 def _pick(rows, op, model_prefix, n_kc):

@@ -43,10 +43,10 @@ import torch
 
 import mbnav.sim.build as build_module
 from mbnav import DEFAULT_WORLD
+from mbnav.experiment import build_model, compose
 from mbnav.models import MushroomBody
 from mbnav.nav import Vision, get_route, run_trial, train
 from mbnav.nav.route import PAPER_ALPHA
-from mbnav.run import build_model, compose
 from mbnav.sim import Simulation, make_world
 from mbnav.sim.build import build
 from mbnav.sim.camera import Camera

@@ -3,8 +3,8 @@
 #   python -m mbnav.run encoder=flyhash                  # ~1 min, prints a table
 #   python -m mbnav.run encoder=lsh encoder.n_kc=4000 trials=100
 #   python -m mbnav.run -m experiment=paper_fig3         # the paper's grid (joblib, all cores)
-# Values live here; mbnav/config.py holds only the types, mbnav/checks.py (FENCE) the ranges, checked
-# with the relations between keys by mbnav.fence.validate before anything is built.
+# Values live here; mbnav/config/schema.py holds only the types, mbnav/config/rules.py (FENCE) the ranges, checked
+# with the relations between keys by mbnav.config.validation.validate before anything is built.
 defaults:
   - schema
   - _self_
@@ -74,9 +74,9 @@ hydra:
     subdir: ${mbnav.dirname:${hydra.job.override_dirname}}
   callbacks:
     check_first:           # a single run's config is refused before Hydra makes its folder
-      _target_: mbnav.run.CheckFirst
+      _target_: mbnav.cli.run.CheckFirst
     sweep_table:           # after -m: one success table over the sweep folder (and failed jobs)
-      _target_: mbnav.run.SweepTable
+      _target_: mbnav.cli.run.SweepTable
   help:
     app_name: mbnav.run
     header: |

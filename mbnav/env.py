@@ -7,7 +7,8 @@
 
 An episode is one closed-loop trial of :func:`mbnav.nav.run_trial`: the world, the route and
 every default (noise, speeds, duration, camera, vision) come from the app's composed config
-(:func:`mbnav.run.compose`), so ``overrides`` take the same strings as ``python -m mbnav.run``.
+(:func:`mbnav.experiment.compose`), so
+``overrides`` take the same strings as ``python -m mbnav.run``.
 The route is driven once at construction (:func:`mbnav.nav.train`; ``env.unwrapped.training``
 holds its views, path and end), and it is what reward and distances are measured against.
 
@@ -47,7 +48,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from mbnav.checks import fail, fence
+from mbnav.config import fail, fence
 
 ENV_ID = "mbnav/RouteFollowing-v0"
 #: The worlds and the route each one follows unless told otherwise.
@@ -56,7 +57,7 @@ DEFAULT_ROUTES = {"apartment_textured": "paper", "apartment": "paper",
 
 
 def _names(group: str) -> list[str]:
-    from mbnav.run import CONF_DIR
+    from mbnav.experiment import CONF_DIR
 
     return sorted(p.stem for p in (Path(CONF_DIR) / group).glob("*.yaml"))
 
@@ -72,10 +73,10 @@ class RouteFollowingEnv(gym.Env):
                  goal_radius: float | None = None, end_at_goal: bool = True,
                  end_on_collision: bool = True,
                  overrides: list[str] | tuple[str, ...] = (), render_mode: str | None = None):
-        from mbnav.fence import validate
+        from mbnav.config.validation import validate
+        from mbnav.experiment import build_sim, compose, scaled_route, training_views
         from mbnav.nav import Noise, Vision
         from mbnav.nav.route import PAPER_V_UNIT, PAPER_W_UNIT
-        from mbnav.run import _scaled_route, _training, build_sim, compose
 
         if world not in DEFAULT_ROUTES:
             raise fail("world", world, f"one of {', '.join(DEFAULT_ROUTES)}")
@@ -108,8 +109,8 @@ class RouteFollowingEnv(gym.Env):
         self.noise, self.vision = Noise(**cfg.noise), Vision(**cfg.vision)
         self.sim = build_sim(cfg)
         try:
-            scaled, v_train = _scaled_route(cfg, cfg.physics.control_dt)
-            self.training = _training(cfg, self.sim, scaled, self.vision, v_train)
+            scaled, v_train = scaled_route(cfg, cfg.physics.control_dt)
+            self.training = training_views(cfg, self.sim, scaled, self.vision, v_train)
         except Exception:
             self.sim.close()
             raise
@@ -137,7 +138,7 @@ class RouteFollowingEnv(gym.Env):
 
     # ---- Gymnasium API -------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        from mbnav.checks import check_finite
+        from mbnav.config import check_finite
         from mbnav.nav.trial import place_start
 
         super().reset(seed=seed)
@@ -243,7 +244,7 @@ class MushroomBodyAgent:
     def from_config(cls, env, seed: int = 0) -> MushroomBodyAgent:
         """The app's model for the env's config (``encoder=``, ``readout=`` overrides), encoder
         seed ``seed`` (the app's trial i uses ``seed + i``)."""
-        from mbnav.run import build_model
+        from mbnav.experiment import build_model
 
         return cls(build_model(env.unwrapped.cfg, env.unwrapped.vision.n_pn, seed), env)
 

@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from mbnav.checks import fail
+from mbnav.config import fail
 
 
 def _jsonable(x: Any) -> Any:

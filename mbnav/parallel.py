@@ -16,7 +16,7 @@ from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
 from typing import Any
 
-from mbnav.workers import LAUNCHER_PID, exit_with_parent, process_start
+from mbnav.cli.workers import LAUNCHER_PID, exit_with_parent, process_start
 
 
 def default_workers() -> int:
@@ -50,6 +50,6 @@ def map_jobs(fn: Callable[[Any], Any], jobs: Iterable[Any], workers: int | None 
 
 def _die_with(parent: str) -> None:
     """Worker initializer: end this worker as soon as the process that made the pool is gone
-    (:func:`mbnav.workers.exit_with_parent`), so a killed caller leaves no worker computing."""
+    (:func:`mbnav.cli.workers.exit_with_parent`), so a killed caller leaves no worker computing."""
     os.environ[LAUNCHER_PID] = parent
     exit_with_parent()

@@ -36,7 +36,7 @@ import numpy as np
 import pandas as pd
 from filelock import FileLock, Timeout
 
-from mbnav.checks import invalid
+from mbnav.config import invalid
 from mbnav.io import (  # noqa: F401  (re-exported: results.atomic_write_json, ...)
     atomic_save_npz,
     atomic_write_bytes,

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 
-from mbnav.checks import check_int, check_real, fail
+from mbnav.config import check_int, check_real, fail
 
 # Kept free of torch (and of mbnav.models) so that analysis code can import it cheaply.
 

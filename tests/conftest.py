@@ -1,7 +1,7 @@
 """Shared fixtures.
 
 ``texture_cache`` (autouse): textured worlds cache their atlases in the session's temporary folder.
-``tiny_results``: a real results folder made once per session by ``mbnav.run.run`` (real
+``tiny_results``: a real results folder made once per session by ``mbnav.experiment.run`` (real
 PyBullet, real torch models, real Hydra composition): five configurations × 3 short trials,
 laid out like a multirun folder (``<root>/0 … <root>/4``). Analysis, report and notebook tests
 read it.
@@ -26,13 +26,13 @@ TINY_COMMON = ["seed=0", "trial.duration=10.0"]
 
 
 def build_tiny_results(base: Path) -> Path:
-    """Run TINY_GRID with mbnav.run.run into ``base/multi/<i>``; reuse it if already complete."""
+    """Run TINY_GRID with mbnav.experiment.run into ``base/multi/<i>``; reuse it if already complete."""
     root = base / "multi"
     if (root / "COMPLETE").is_file():
         return root
     from hydra import compose, initialize_config_dir
 
-    from mbnav.run import CONF_DIR, run
+    from mbnav.experiment import CONF_DIR, run
 
     with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
         for i, (overrides, trials) in enumerate(TINY_GRID):

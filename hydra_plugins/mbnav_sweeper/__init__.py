@@ -139,9 +139,9 @@ class GridsSweeper(BasicSweeper):
 
     def check_jobs(self, jobs: Sequence[Sequence[str]]) -> None:
         """Before any job starts or any folder is made: the launcher's settings, then every
-        job's config (:func:`mbnav.run.check_first`: the fence, routes, folders); records the
+        job's config (:func:`mbnav.experiment.check_first`: the fence, routes, folders); records the
         sweep's folder and its trials in all for the line an interrupt prints."""
-        from mbnav import run as app
+        from mbnav.cli import run as app
 
         check_launcher(self.config)
         total, built = 0, set()
@@ -155,13 +155,13 @@ class GridsSweeper(BasicSweeper):
 
     def sweep(self, arguments: list[str]) -> Any:
         """The basic sweeper's loop, except that a job that fails does not end the sweep: its
-        overrides and its error, in one line, go to :data:`mbnav.run.SWEEP_FAILURES` (printed
+        overrides and its error, in one line, go to :data:`mbnav.cli.run.SWEEP_FAILURES` (printed
         under the sweep's table), and the other jobs' results stay. With HYDRA_FULL_ERROR=1
         set by the user, the first failure is raised as before."""
         from hydra.core.utils import JobStatus
 
-        from mbnav import run as app
-        from mbnav.cli_errors import one_line
+        from mbnav.cli import run as app
+        from mbnav.config.errors import one_line
 
         if app._FULL_ERROR:
             return super().sweep(arguments)

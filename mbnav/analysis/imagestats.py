@@ -37,7 +37,7 @@ import cv2
 import numpy as np
 
 from mbnav import DEFAULT_WORLD
-from mbnav.checks import fail
+from mbnav.config import fail
 
 #: Default turns of :func:`world_stats` (degrees): -180 ... 180 in 5-degree steps, 1-degree steps
 #: within ±20 degrees (the RIDF's trough is about ±10 degrees wide at half depth).

@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from mbnav.checks import fail
+from mbnav.config import fail
 from mbnav.io import load_npz, loads
 
 log = logging.getLogger(__name__)

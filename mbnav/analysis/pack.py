@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from mbnav.checks import fail
+from mbnav.config import fail
 from mbnav.io import (
     atomic_save_npz,
     atomic_write_bytes,

@@ -2,7 +2,7 @@
 and time tables: measured encode/novelty times and the per-step times recorded by runs.
 
 ``mbnav.theory`` is pure Python (no torch), so these tables import nothing heavy; only
-:func:`timing_table` builds real models (lazily, through ``mbnav.benchmarking.measure``) and the
+:func:`timing_table` builds real models (lazily, through ``mbnav.measure.timing.measure``) and the
 "measured compressed" columns run a real codec (lazily, :mod:`mbnav.models.codecs`) — with
 ``capacity``, the only places in ``mbnav.analysis`` that touch torch.
 """
@@ -121,7 +121,7 @@ def step_time_table(df: pd.DataFrame) -> pd.DataFrame:
 
 
 def _label(bench_name: str) -> str:
-    """``mbnav.benchmarking`` model names → this package's ``model`` labels."""
+    """``mbnav.measure.timing`` model names → this package's ``model`` labels."""
     if bench_name.startswith("perfect"):
         return "PerfectMemory"
     if bench_name.startswith("lsh"):
@@ -136,10 +136,10 @@ def timing_table(n_pn: int = 726, n_kcs: list[int] = (1000, 4000), kappa: float 
     """Measured µs per image to encode, to compute novelty against ``n_stored`` items, and both
     (a control step's model work), per model and N_KC, on one torch thread.
 
-    Builds real models through ``mbnav.benchmarking.measure`` (imported lazily: it needs torch),
+    Builds real models through ``mbnav.measure.timing.measure`` (imported lazily: it needs torch),
     the timing function of ``benchmarks/bench_models.py``, so the notebook and the benchmark agree.
     """
-    from mbnav.benchmarking import measure
+    from mbnav.measure.timing import measure
 
     rows = []
     for n_kc in n_kcs:

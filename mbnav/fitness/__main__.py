@@ -11,14 +11,15 @@ import sys
 import pandas as pd
 
 from mbnav import DEFAULT_WORLD
-from mbnav.checks import FENCE, SEED_MAX, Int, Rule, check_kappa, fence
-from mbnav.console import Parser, output_folder
+from mbnav.cli.console import Parser, output_folder
+from mbnav.config import FENCE, SEED_MAX, Int, Rule, check_kappa, fence
 from mbnav.fitness import __doc__ as _DOC
 from mbnav.fitness.cells import CONTROLLERS
 from mbnav.fitness.check import fitness
 from mbnav.fitness.routes import check_routes
 
-#: option -> (fence key, attribute): each numeric option is checked against mbnav.checks.FENCE.
+#: option -> (fence key, attribute): each numeric option is checked against
+#: mbnav.config.rules.FENCE.
 _FENCED = {"--trials": ("trials", "trials"), "--alpha": ("steering.alpha", "alpha"),
            "--v-test": ("trial.v_test", "v_test"), "--seed": ("seed", "seed"),
            "--success-radius": ("trial.success_radius", "success_radius"),
@@ -56,8 +57,8 @@ def check_args(a: argparse.Namespace) -> None:
 
 
 def _check_memory(a: argparse.Namespace) -> None:
-    """--n-kc small enough that the FlyHash model fits (``mbnav.fence.model_bytes``)."""
-    from mbnav.fence import MAX_MODEL_BYTES, model_bytes
+    """--n-kc small enough that the FlyHash model fits (``mbnav.config.validation.model_bytes``)."""
+    from mbnav.config.validation import MAX_MODEL_BYTES, model_bytes
     from mbnav.fitness.cells import model_config
 
     cfg = model_config("flyhash", n_kc=a.n_kc, kappa=a.kappa, seed=a.seed, world=a.world)

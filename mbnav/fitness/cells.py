@@ -27,10 +27,11 @@ DEFAULT_NOISE = {"start_pose": 0.05, "start_heading": math.radians(2.0), "motor"
 
 def model_config(model: str, *, n_kc: int = 16000, kappa: float = 0.5, seed: int = 0,
                  world: str = DEFAULT_WORLD, noise: dict | None = None):
-    """The app's config (``mbnav.run.compose``) of one fitness model: ``pm_<metric>`` (perfect
+    """The app's config (``mbnav.experiment.compose``) of one fitness model:
+    ``pm_<metric>`` (perfect
     memory, stored views compared by that metric) or ``flyhash`` (stored hashes, Hamming), with
     the cell's world, seed and trial ``noise`` (``noise.*`` keys over DEFAULT_NOISE)."""
-    from mbnav.run import compose
+    from mbnav.experiment import compose
 
     if model.startswith("pm_") and model[3:] in METRICS:
         parts = ["encoder=perfect", f"readout.metric={model[3:]}"]
@@ -48,17 +49,17 @@ def _world_defaults() -> list[str]:
     """``world.<knob>=null`` for every world knob: the named world keeps its own defaults."""
     import dataclasses
 
-    from mbnav.config import WorldConfig
+    from mbnav.config.schema import WorldConfig
 
     return [f"world.{f.name}=null" for f in dataclasses.fields(WorldConfig)
             if f.name not in ("name", "seed")]
 
 
 def learned(cfg, views, seed: int):
-    """``mbnav.run.build_model(cfg, n_pn, seed)`` after learning ``views`` (N, n_pn)."""
+    """``mbnav.experiment.build_model(cfg, n_pn, seed)`` after learning ``views`` (N, n_pn)."""
     import torch
 
-    from mbnav.run import build_model
+    from mbnav.experiment import build_model
 
     x = torch.as_tensor(np.asarray(views))
     mb = build_model(cfg, x.shape[1], seed)
@@ -133,9 +134,9 @@ def run_cell(job: dict) -> dict:
     """
     import torch
 
+    from mbnav.experiment import build_sim
     from mbnav.nav.training import train
     from mbnav.nav.vision import Vision
-    from mbnav.run import build_sim
 
     torch.set_num_threads(1)
     t0 = time.perf_counter()

@@ -1,7 +1,7 @@
 """The fitness check itself: validate the arguments, describe one job per world seed × route, run
 them (``mbnav.parallel.map_jobs``: inline or on spawned workers), and print and write the tables
 and figures. Every model, the simulation, the vision pipeline and the trial noise come from the
-app's config (``mbnav.fitness.cells.model_config``, ``mbnav.run.build_model``)."""
+app's config (``mbnav.fitness.cells.model_config``, ``mbnav.experiment.build_model``)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from pathlib import Path
 import pandas as pd
 
 from mbnav import DEFAULT_WORLD
-from mbnav.console import output_folder
+from mbnav.cli.console import output_folder
 from mbnav.fitness.cells import (
     CONTROLLERS,
     METRICS,

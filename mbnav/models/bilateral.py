@@ -25,7 +25,7 @@ import torch
 from torch import nn
 
 from mbnav import theory
-from mbnav.checks import fail
+from mbnav.config import fail
 from mbnav.models._validate import as_codes
 from mbnav.models.mbon import MBON
 

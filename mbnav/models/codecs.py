@@ -36,7 +36,7 @@ import zlib
 
 import numpy as np
 
-from mbnav.checks import check_int, fail
+from mbnav.config import check_int, fail
 from mbnav.models import entropy_coding as ec
 from mbnav.models._validate import _to_numpy
 

@@ -18,7 +18,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from mbnav.checks import check_int, check_real
+from mbnav.config import check_int, check_real
 from mbnav.models._validate import as_pixels, check_kappa
 from mbnav.models.kwta import kwta, tie_priority
 from mbnav.models.projections import DenseGaussianProjection, SparseBinaryProjection

@@ -28,7 +28,7 @@ import torch
 from torch import nn
 
 from mbnav import theory
-from mbnav.checks import check_int, check_real, fail
+from mbnav.config import check_int, check_real, fail
 from mbnav.models._validate import as_codes
 from mbnav.models.protocols import require_learned
 

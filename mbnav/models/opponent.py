@@ -27,7 +27,7 @@ import torch
 from torch import nn
 
 from mbnav import theory
-from mbnav.checks import check_real
+from mbnav.config import check_real
 from mbnav.models._validate import as_codes
 from mbnav.models.mbon import MBON
 

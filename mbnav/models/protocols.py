@@ -64,7 +64,7 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 import torch
 
-from mbnav.checks import fail, invalid
+from mbnav.config import fail, invalid
 
 
 @runtime_checkable
@@ -198,9 +198,9 @@ def target_schema(group: str, keys: Iterable[str], target: object,
                   filled: Collection[str] = ()) -> type | None:
     """A schema for a ``<group>`` option whose ``_target_`` has none in :mod:`mbnav.config` (a
     class of one's own, or a shipped readout without a dataclass): its fields are ``_target_``
-    and the constructor's arguments, so that :func:`mbnav.fence.check_known_keys` names an
-    unknown key and the keys there are. ``filled`` are the run-time sizes
-    :func:`mbnav.run.build_model` passes when the constructor takes them. ValueError if the
+    and the constructor's arguments, so that :func:`mbnav.config.validation.check_known_keys`
+    names an unknown key and the keys there are. ``filled`` are the run-time sizes
+    :func:`mbnav.experiment.build_model` passes when the constructor takes them. ValueError if the
     target does not import or a required argument is neither a key nor filled; None when the
     constructor takes ``**kwargs``."""
     key = f"{group}._target_"

@@ -25,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 
 from mbnav import theory
-from mbnav.checks import check_int
+from mbnav.config import check_int
 
 
 def capacity_stats(model, n_queries: int = 200, seed: int = 0) -> dict[str, float]:

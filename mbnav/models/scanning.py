@@ -18,7 +18,7 @@ Example:
 
 from __future__ import annotations
 
-from mbnav.checks import check_int, check_real
+from mbnav.config import check_int, check_real
 from mbnav.models.mbon import MBON
 
 

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mbnav.checks import check_int, check_real
+from mbnav.config import check_int, check_real
 
 
 @dataclass(frozen=True)

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 
-from mbnav.checks import fail, fence
+from mbnav.config import fail, fence
 
 
 def _novelty(name: str, d) -> float:

@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from mbnav.checks import fail, fence
+from mbnav.config import fail, fence
 from mbnav.nav.metrics import path_metrics
 from mbnav.nav.scanning import Scan
 from mbnav.nav.steering import steer

@@ -25,7 +25,7 @@ import math
 import pybullet as p
 
 from mbnav import DEFAULT_WORLD
-from mbnav.checks import check_finite
+from mbnav.config import check_finite
 from mbnav.sim.apartment import make_world
 from mbnav.sim.build import build, touched
 from mbnav.sim.camera import Camera

@@ -1,7 +1,7 @@
 """Tests of mbnav.analysis: intervals against known values; every plot against a real tiny run.
 
 The results folder (``tiny_results``, tests/conftest.py) is made once per session by
-``mbnav.run.run``: real PyBullet, real torch models, real Hydra composition.
+``mbnav.experiment.run``: real PyBullet, real torch models, real Hydra composition.
 """
 
 from __future__ import annotations

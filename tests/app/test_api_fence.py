@@ -10,7 +10,7 @@ import sys
 
 import pytest
 
-from mbnav.checks import FENCE, check_kappa, fence
+from mbnav.config import FENCE, check_kappa, fence
 from mbnav.nav import Noise
 from mbnav.nav.steering import steer
 

@@ -2,7 +2,7 @@
 
 Each case either runs correctly (exit 0, every number in trials.csv, summary.json and the trial
 files finite, strict JSON) or is refused with exactly one line naming that key (exit 2). The
-default suite drives the validation layer and :func:`mbnav.run.run` in-process with one short
+default suite drives the validation layer and :func:`mbnav.experiment.run` in-process with one short
 trial; ``-m slow`` repeats every case through ``python -m mbnav.run`` in a subprocess.
 """
 
@@ -21,9 +21,9 @@ from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
 from mbnav import config
-from mbnav.cli_errors import is_bad_input, one_line
+from mbnav.config.errors import is_bad_input, one_line
+from mbnav.experiment import CONF_DIR, run
 from mbnav.io import read_json
-from mbnav.run import CONF_DIR, run
 
 BASE = ["route=living", "encoder.n_kc=300", "trials=1", "figures=false", "trial.duration=0.5"]
 VALUES = ("nan", "inf", "-inf", "-1", "0", "huge")
@@ -244,12 +244,13 @@ def test_shape_cases_cover_each_kind():
 
 def test_shape_cases_in_process(tmp_path, cache):
     """Each case composed as the command line would compose it and checked as
-    ``python -m mbnav.run`` checks it before it makes a folder (:func:`mbnav.run.check_first`):
+    ``python -m mbnav.run`` checks it before it makes a folder
+    (:func:`mbnav.experiment.check_first`):
     refused in one line naming the key, or accepted (the slow test below runs every accepted
     case for real)."""
     from hydra.errors import MissingConfigException
 
-    from mbnav.run import check_first
+    from mbnav.experiment import check_first
 
     paths = _paths(tmp_path)
     refused, ran = 0, 0

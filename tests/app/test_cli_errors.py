@@ -79,7 +79,7 @@ def test_full_error_still_available(tmp_path):
 def test_only_bad_input_loses_its_traceback():
     from hydra.errors import ConfigCompositionException
 
-    from mbnav.cli_errors import is_bad_input
+    from mbnav.config.errors import is_bad_input
 
     assert is_bad_input(ValueError("encoder.kappa=2.0 is invalid: must be in (0, 1)"))
     assert is_bad_input(ConfigCompositionException("Error merging override trials=x"))

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mbnav import diagnose, replay
+from mbnav.cli import diagnose, replay
 from mbnav.fitness import __main__ as fitness_cli
 
 BIN = Path(sys.executable).parent

@@ -14,10 +14,10 @@ from hydra.errors import ConfigCompositionException, MissingConfigException
 from omegaconf import OmegaConf
 
 from mbnav import config as mbconfig
+from mbnav.experiment import CONF_DIR, build_model, trial_params
 from mbnav.models import LSH, MBON, FlyHash, MushroomBody, PerfectMemory, StoredMemory
 from mbnav.nav import ROUTES
 from mbnav.nav.planner import WAYPOINT_ROUTES
-from mbnav.run import CONF_DIR, build_model, trial_params
 
 ENCODERS = {"flyhash": FlyHash, "lsh": LSH, "perfect": PerfectMemory}
 READOUTS = {"memory": StoredMemory, "mbon": MBON}
@@ -256,11 +256,11 @@ def test_defaults_live_only_in_the_yaml():
 
 
 def test_v_train_too_fast_for_the_route_is_one_line():
-    from mbnav.run import _scaled_route
+    from mbnav.experiment import scaled_route
 
     with pytest.raises(ValueError, match=r"^trial.v_train=1.9 is invalid: must be <= .* m/s, so "
                                          r"that route=living lasts"):
-        _scaled_route(make(["route=living", "trial.v_train=1.9", "physics.control_dt=1.0",
+        scaled_route(make(["route=living", "trial.v_train=1.9", "physics.control_dt=1.0",
                             "physics.physics_dt=0.1"]), 1.0)
 
 
@@ -274,7 +274,7 @@ def test_lsh_exact_signs_key_reaches_the_encoder():
 
 def test_an_added_key_is_recorded_in_the_params_at_its_value():
     """encoder.exact_signs is in every LSH trial's params, at its default too (folders recorded
-    before it existed resume through mbnav.run.config_defaults, tests/app/test_run_folder.py)."""
+    before it existed resume through mbnav.experiment.config_defaults, tests/app/test_run_folder.py)."""
     base = ["encoder=lsh", "encoder.n_kc=300"]
     p = trial_params(make(base), 0, 726, 300, 0.5, 0.2)
     assert p["encoder.exact_signs"] is False and p["encoder.n_kc"] == 300

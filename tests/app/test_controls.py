@@ -13,7 +13,7 @@ import pytest
 from hydra import compose, initialize_config_dir
 
 from mbnav.analysis import load_results
-from mbnav.run import CONF_DIR, run
+from mbnav.experiment import CONF_DIR, run
 
 
 def test_controls_experiment_bounds_route_following(tmp_path):
@@ -64,7 +64,7 @@ def test_train_name_takes_a_planned_route(tmp_path):
 
 
 def test_diagnose_perfect_memory_steers_back(tmp_path, capsys):
-    from mbnav.diagnose import main
+    from mbnav.cli.diagnose import main
 
     table = main(["--models", "encoder=perfect", "--every", "12", "--out", str(tmp_path)])
     row = table.splitlines()[2].split("|")

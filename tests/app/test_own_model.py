@@ -18,7 +18,7 @@ from omegaconf import OmegaConf
 
 from mbnav.analysis import load_results
 from mbnav.config import validate
-from mbnav.run import CONF_DIR, build_model, compose
+from mbnav.experiment import CONF_DIR, build_model, compose
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "docs" / "examples"
 # A short trial in the flat apartment: a run takes seconds, most of it start-up and training.

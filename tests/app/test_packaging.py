@@ -120,10 +120,11 @@ def test_editable_install_runs_a_sweep_from_another_folder(tmp_path):
     _pip(py, "--no-build-isolation", "-e", str(ROOT))
     work = tmp_path / "elsewhere"
     work.mkdir()
-    where = subprocess.run([py, "-c", "import mbnav.run as r; print(r.__file__, r.CONF_DIR)"],
+    where = subprocess.run([py, "-c", "import mbnav.experiment.compose as r; print(r.__file__, r.CONF_DIR)"],
                            cwd=work, env=_clean_env(), capture_output=True, text=True, check=True)
     module, conf = where.stdout.split()
-    assert Path(module) == ROOT / "mbnav" / "run.py" and Path(conf) == ROOT / "conf"
+    assert Path(module) == ROOT / "mbnav" / "experiment" / "compose.py"
+    assert Path(conf) == ROOT / "conf"
     _check_sweep([py, "-m", "mbnav.run"], work)
 
 
@@ -146,11 +147,11 @@ def test_wheel_runs_the_main_command_from_another_folder(tmp_path):
     _pip(py, str(wheel))
     work = tmp_path / "elsewhere"
     work.mkdir()
-    where = subprocess.run([py, "-c", "import mbnav.run as r; print(r.__file__, r.CONF_DIR)"],
+    where = subprocess.run([py, "-c", "import mbnav.experiment.compose as r; print(r.__file__, r.CONF_DIR)"],
                            cwd=work, env=_clean_env(), capture_output=True, text=True, check=True)
     module, conf = where.stdout.split()
     assert Path(module).is_relative_to(tmp_path / "venv")
-    assert Path(conf) == Path(module).parent / "conf"
+    assert Path(conf) == Path(module).parents[1] / "conf"
 
     out = subprocess.run([tmp_path / "venv" / "bin" / "mbnav-run", *SMALL], cwd=work,
                          env=_clean_env(), capture_output=True, text=True, timeout=300)

@@ -13,7 +13,7 @@ import pytest
 from conftest import TINY_COMMON, TINY_GRID
 from PIL import Image
 
-from mbnav import replay
+from mbnav.cli import replay
 
 
 def _count_frames(path) -> tuple[int, int, tuple[int, int]]:
@@ -115,7 +115,7 @@ def test_rerendered_views_give_the_stored_novelty(tiny_results):
     from hydra import compose, initialize_config_dir
 
     from mbnav.analysis.load import load_training
-    from mbnav.run import CONF_DIR, build_model
+    from mbnav.experiment import CONF_DIR, build_model
 
     run = tiny_results / "0"
     params, a = replay.load_trial(run, 1)

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 from conftest import TINY_COMMON, TINY_GRID
 
-from mbnav import report
+from mbnav.cli import report
 
 
 @pytest.fixture(scope="session")
@@ -140,7 +140,7 @@ def test_report_of_a_ladder_sweep_adds_its_figure_and_tables(tmp_path):
     draws the paper's figures at the lowest level only."""
     from hydra import compose, initialize_config_dir
 
-    from mbnav.run import CONF_DIR, run
+    from mbnav.experiment import CONF_DIR, run
 
     root = tmp_path / "ladder"
     grid = [(enc, level) for enc in (["encoder=lsh", "encoder.n_kc=300"], ["encoder=perfect"])

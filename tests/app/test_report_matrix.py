@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from mbnav import report
+from mbnav.cli import report
 
 RUN = "1"       # FlyHash κ = 0.1, 300 KCs, stored memory: one configuration, quick to report
 

@@ -16,7 +16,7 @@ import pytest
 from hydra import compose, initialize_config_dir
 
 from mbnav import results as res
-from mbnav.run import CONF_DIR, run
+from mbnav.experiment import CONF_DIR, run
 
 SMALL = ["route=living", "encoder.n_kc=300", "figures=false"]
 
@@ -199,7 +199,7 @@ def test_smaller_trials_on_a_finished_folder_keeps_every_trial(tmp_path, caplog)
 _RUN_ONE = """
 import json, sys
 from hydra import compose, initialize_config_dir
-from mbnav.run import CONF_DIR, run
+from mbnav.experiment import CONF_DIR, run
 with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
     cfg = compose("config", overrides=sys.argv[2:])
 print(json.dumps(run(cfg, sys.argv[1])["computed"]))

@@ -13,7 +13,7 @@ import pytest
 from hydra import compose, initialize_config_dir
 
 from mbnav.analysis import load_results
-from mbnav.run import CONF_DIR, run
+from mbnav.experiment import CONF_DIR, run
 
 SMALL = ["route=living", "encoder.n_kc=300", "trials=2"]
 

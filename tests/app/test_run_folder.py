@@ -21,7 +21,7 @@ from filelock import Timeout
 from hydra import compose, initialize_config_dir
 
 from mbnav import results as res
-from mbnav.run import CONF_DIR, config_defaults, run
+from mbnav.experiment import CONF_DIR, config_defaults, run
 
 BASE = ["route=living", "encoder.n_kc=300", "figures=false", "trial.duration=0.5"]
 REFUSED = (r"^hydra\.run\.dir=\S+ is invalid: it holds trials run with {}, not {}; rerun with "

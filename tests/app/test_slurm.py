@@ -166,7 +166,7 @@ def test_slurm_launcher_config_composes():
 def _compose(overrides):
     from hydra import compose, initialize_config_dir
 
-    from mbnav.run import CONF_DIR
+    from mbnav.experiment import CONF_DIR
 
     with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
         return compose("config", overrides=overrides, return_hydra_config=True)

@@ -12,7 +12,7 @@ import pytest
 from hydra import compose, initialize_config_dir
 
 from mbnav.analysis import load_results
-from mbnav.run import CONF_DIR
+from mbnav.experiment import CONF_DIR
 
 
 def _multirun(args, cwd):

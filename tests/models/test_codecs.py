@@ -234,7 +234,7 @@ def test_summary_prints_compressed_bits_beside_the_bound():
 def test_codec_from_the_config():
     from hydra import compose, initialize_config_dir
 
-    from mbnav.run import CONF_DIR, build_model
+    from mbnav.experiment import CONF_DIR, build_model
 
     with initialize_config_dir(CONF_DIR, version_base="1.3"):
         good = compose("config", overrides=["encoder=flyhash", "readout.codec=exact_k"])

@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 import torch
 
+from mbnav.experiment import CONF_DIR, build_model
 from mbnav.models import LSH, FlyHash, MushroomBody, PerfectMemory, StoredMemory
 from mbnav.models.distances import hamming_packed, pack_bits
-from mbnav.run import CONF_DIR, build_model
 
 N_PN = 726
 

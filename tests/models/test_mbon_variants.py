@@ -7,6 +7,7 @@ import torch
 from hydra import compose, initialize_config_dir
 
 from mbnav import theory
+from mbnav.experiment import CONF_DIR, build_model, run
 from mbnav.models import (
     MBON,
     BilateralMBON,
@@ -20,7 +21,6 @@ from mbnav.models.readout_capacity import capacity_stats
 from mbnav.nav import Noise, Vision, get_route, run_trial, train
 from mbnav.nav.scanning import Scan
 from mbnav.nav.training import teach
-from mbnav.run import CONF_DIR, build_model, run
 from mbnav.sim import Simulation
 
 torch.set_num_threads(1)

@@ -138,7 +138,7 @@ def test_docstring_examples_run(module):
 
 
 def test_benchmark_measure_runs():
-    from mbnav.benchmarking import format_table, measure
+    from mbnav.measure.timing import format_table, measure
 
     rows = measure(300, repeats=1, number=1)
     assert {r["operation"] for r in rows} == {"encode", "novelty", "step"}

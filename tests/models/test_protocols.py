@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import torch
 
-from mbnav.checks import fail
+from mbnav.config import fail
 from mbnav.models import (
     LSH,
     MBON,

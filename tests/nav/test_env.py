@@ -14,9 +14,9 @@ import torch
 from gymnasium.utils.env_checker import check_env
 
 from mbnav.env import DEFAULT_ROUTES, ENV_ID, MushroomBodyAgent, RouteFollowingEnv, run_episode
+from mbnav.experiment import build_model, build_sim
 from mbnav.nav import Noise, run_trial
 from mbnav.nav.route import PAPER_V_UNIT, PAPER_W_UNIT
-from mbnav.run import build_model, build_sim
 
 torch.set_num_threads(1)
 NORMALIZE = "symmetric and normalized space"   # check_env's advice for a Box in physical units

@@ -156,7 +156,7 @@ def test_config_keys_are_fenced_and_belong_to_the_tussock_world(overrides, messa
     from hydra import compose, initialize_config_dir
 
     from mbnav import config as mbconfig
-    from mbnav.run import CONF_DIR, world_options
+    from mbnav.experiment import CONF_DIR, world_options
 
     with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
         cfg = compose("config", overrides=overrides)

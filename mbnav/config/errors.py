@@ -77,7 +77,8 @@ def is_bad_input(err: BaseException) -> bool:
 
     Composition errors (Hydra, OmegaConf) are bad input; a ValueError only when it has the
     project's ``<key>=<value> is invalid: ...`` form; an OSError only when raised outside the
-    task (Hydra creating or writing the output folder), not from inside :func:`mbnav.run.run`.
+    task (Hydra creating or writing the output folder), not from inside
+    :func:`mbnav.experiment.run`.
     """
     from hydra.errors import HydraException
     from omegaconf.errors import OmegaConfBaseException
@@ -91,7 +92,7 @@ def is_bad_input(err: BaseException) -> bool:
         while tb is not None:
             frames.append(tb.tb_frame.f_code)
             tb = tb.tb_next
-        return not any(c.co_name == "run" and c.co_filename.endswith("mbnav/run.py")
+        return not any(c.co_name == "run" and c.co_filename.endswith("mbnav/experiment/trials.py")
                        for c in frames)
     return False
 

@@ -110,7 +110,7 @@ FENCE: dict[str, Rule] = {
                           none="the world's default (others: null)"),
     "world.skyline_radius": Rule(10.5, 14.0, low_open=True, unit="m",
                                  none="the world's default (others: null)"),
-    "encoder.n_kc": Int(1, 2**31 - 1),       # and the memory estimate (mbnav.fence)
+    "encoder.n_kc": Int(1, 2**31 - 1),       # and the memory estimate (mbnav.config.validation)
     "encoder.kappa": Rule(0.0, 1.0, low_open=True, high_open=True),
     "encoder.fan_in": Rule(1.0, 100_000.0),
     "readout.learning_rate": Pos(1.0),

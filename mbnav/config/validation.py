@@ -7,7 +7,7 @@
    (:mod:`mbnav.config`);
 2. run-time sizes (``encoder.n_pn``, ``encoder.seed``, ``readout.n_kc``, ``readout.seed``) must
    stay ``???``;
-3. each numeric key against its rule in :data:`mbnav.checks.FENCE` (type, finite, range);
+3. each numeric key against its rule in :data:`mbnav.config.rules.FENCE` (type, finite, range);
 4. relations: a known world, texture keys only for textured worlds,
    1 <= k = round(κ·N_KC) <= N_KC − 1, fan_in <= N_PN, physics_dt divides control_dt, a trial
    lasts at least one control period, snapshot_interval is a multiple of control_dt, the fields
@@ -23,9 +23,9 @@ import typing
 
 from omegaconf import DictConfig, OmegaConf
 
-from mbnav.checks import CHOICES, FENCE, check_kappa, fail, invalid
+from mbnav.config import CHOICES, FENCE, check_kappa, fail, invalid
 
-#: Keys that :func:`mbnav.run.build_model` fills in; a user value would be silently wrong.
+#: Keys that :func:`mbnav.experiment.build_model` fills in; a user value would be silently wrong.
 RUNTIME = ("encoder.n_pn", "encoder.seed", "readout.n_kc", "readout.seed")
 
 
@@ -49,7 +49,7 @@ def _option_schema(group: str, node: DictConfig) -> type | None:
     """The schema of a group option, found by its ``_target_``; for a target without one (a
     class of one's own), its constructor's arguments (:func:`mbnav.models.protocols.target_schema`;
     None if it takes ``**kwargs``)."""
-    from mbnav import config
+    from mbnav.config import schema as config
 
     target = node.get("_target_")
     schema = next((cls for g, _, cls in config.OPTIONS
@@ -84,7 +84,7 @@ def _deleted(key: str, allowed: str) -> ValueError:
 def check_present_keys(cfg: DictConfig) -> None:
     """Refuse a config missing a section or key that its schema declares (``~trial``,
     ``~camera``, ``~trial.duration``, ``~encoder``): set a value instead of deleting it."""
-    from mbnav import config
+    from mbnav.config import schema as config
 
     top = _schema_fields(config.Config)
     for name, hint in top.items():
@@ -123,7 +123,7 @@ def check_present_keys(cfg: DictConfig) -> None:
 
 def check_known_keys(cfg: DictConfig) -> None:
     """Refuse keys that no schema declares (they would be ignored, and name the run folder)."""
-    from mbnav import config
+    from mbnav.config import schema as config
 
     top = _schema_fields(config.Config)
     for name in cfg.keys():

@@ -52,9 +52,9 @@ def time_calls(fns: dict, repeats: int = 7, number: int = 20) -> dict:
 
 
 def _models(n_pn: int, n_kc: int, kappa: float, seed: int):
-    """(name, encoder, readout) per timed model, built by ``mbnav.run.build_model``; the two
+    """(name, encoder, readout) per timed model, built by ``mbnav.experiment.build_model``; the two
     FlyHash models share one encoder (timed once)."""
-    from mbnav.run import build_model, compose
+    from mbnav.experiment import build_model, compose
 
     fh = ["encoder=flyhash", f"encoder.n_kc={n_kc}", f"encoder.kappa={kappa}"]
     specs = {f"flyhash k={kappa:g}": fh, f"flyhash k={kappa:g} + MBON": [*fh, "readout=mbon"],

@@ -5,12 +5,13 @@ file it types (``conf/config.yaml`` starts with ``- schema``, ``conf/encoder/fly
 ``- /schema_encoder_flyhash@_here_``, ...). Hydra then rejects a value of the wrong type while
 composing, e.g. ``encoder.n_kc=abc``. Model parts keep ``_target_`` plus exactly their
 constructor's arguments; ``???`` (MISSING) in a YAML marks sizes known only at run time
-(``n_pn``, ``seed``, the MBON's ``n_kc``), which :func:`mbnav.run.build_model` fills in before
+(``n_pn``, ``seed``, the MBON's ``n_kc``), which :func:`mbnav.experiment.build_model` fills
+in before
 ``hydra.utils.instantiate``.
 
 One source per default: the dataclasses hold only types (every field ``MISSING``); the values
-live in the YAML files. :func:`validate` (:mod:`mbnav.fence`) checks ranges, relations between
-keys, unknown keys and model sizes, and raises
+live in the YAML files. :func:`validate` (:mod:`mbnav.config.validation`) checks ranges,
+relations between keys, unknown keys and model sizes, and raises
 ``ValueError("<key>=<value> is invalid: must be <allowed>")`` with the key as the user types it.
 """
 
@@ -193,8 +194,6 @@ def register() -> None:
 
 register()
 
-
-from mbnav.fence import validate  # noqa: E402,F401  (re-exported: config.validate)
 
 
 # --- folder names -----------------------------------------------------------------------------
