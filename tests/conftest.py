@@ -26,7 +26,7 @@ TINY_COMMON = ["seed=0", "trial.duration=10.0"]
 
 
 def build_tiny_results(base: Path) -> Path:
-    """Run TINY_GRID with mbnav.experiment.run into ``base/multi/<i>``; reuse it if already complete."""
+    """Run TINY_GRID with mbnav.experiment.run into ``base/multi/<i>``; reuse it if complete."""
     root = base / "multi"
     if (root / "COMPLETE").is_file():
         return root

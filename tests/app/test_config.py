@@ -274,7 +274,8 @@ def test_lsh_exact_signs_key_reaches_the_encoder():
 
 def test_an_added_key_is_recorded_in_the_params_at_its_value():
     """encoder.exact_signs is in every LSH trial's params, at its default too (folders recorded
-    before it existed resume through mbnav.experiment.config_defaults, tests/app/test_run_folder.py)."""
+    before it existed resume through mbnav.experiment.config_defaults,
+    tests/app/test_run_folder.py)."""
     base = ["encoder=lsh", "encoder.n_kc=300"]
     p = trial_params(make(base), 0, 726, 300, 0.5, 0.2)
     assert p["encoder.exact_signs"] is False and p["encoder.n_kc"] == 300
