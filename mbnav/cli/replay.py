@@ -268,7 +268,7 @@ def check_trial(run_dir: str | Path, trial: int) -> tuple[dict, dict[str, np.nda
     """(params, arrays, map panel) of a trial, every file checked: ValueError naming the file
     for a missing, unreadable, corrupt or incomplete ``world.json`` or ``training.npz``."""
     from mbnav.nav import Vision
-    from mbnav.sim.apartment import WORLDS
+    from mbnav.sim.worlds import WORLDS
 
     params, a = load_trial(run_dir, trial)
     run = Path(run_dir)

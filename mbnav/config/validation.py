@@ -62,7 +62,7 @@ def _option_schema(group: str, node: DictConfig) -> type | None:
     return schema
 
 
-_GROUPS = ("encoder", "readout", "world", "route")
+_GROUPS = ("encoder", "readout", "steering", "world", "route")
 
 
 def _group_options(group: str) -> list[str]:
@@ -203,7 +203,7 @@ def _whole(ratio: float) -> bool:
 
 def check_relations(f: dict[str, object]) -> None:
     """Relations between keys of the flat config ``f`` (each key already in its own range)."""
-    from mbnav.sim.apartment import WORLD_OPTIONS, WORLDS
+    from mbnav.sim.worlds import WORLD_OPTIONS, WORLDS
 
     world = f.get("world.name")
     if world not in WORLDS:

@@ -30,7 +30,7 @@ _WORKERS = Int(1, 1024, "processes")
 
 
 def _worlds() -> list[str]:
-    from mbnav.sim.apartment import WORLDS
+    from mbnav.sim.worlds import WORLDS
 
     return sorted(WORLDS)
 

@@ -22,15 +22,14 @@ def _import_pybullet_quietly() -> None:
 
 _import_pybullet_quietly()
 
+# The world modules register their worlds with mbnav.sim.worlds as they are imported.
 from mbnav.sim import textures  # noqa: E402
-from mbnav.sim.apartment import (  # noqa: E402
-    apartment,
-    apartment_textured,
-    empty_room,
-    make_world,
-)
+from mbnav.sim.apartment import apartment, apartment_textured, empty_room  # noqa: E402
 from mbnav.sim.simulation import Simulation  # noqa: E402
+from mbnav.sim.tussocks import tussocks  # noqa: E402
 from mbnav.sim.world import Box, World  # noqa: E402
+from mbnav.sim.worlds import WORLD_OPTIONS, WORLDS, make_world, register_world  # noqa: E402
 
-__all__ = ["Box", "Simulation", "World", "apartment", "apartment_textured", "empty_room",
-           "make_world", "textures"]
+__all__ = ["WORLDS", "WORLD_OPTIONS", "Box", "Simulation", "World", "apartment",
+           "apartment_textured", "empty_room", "make_world", "register_world", "textures",
+           "tussocks"]

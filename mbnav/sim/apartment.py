@@ -42,8 +42,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from mbnav.sim.tussocks import tussocks
 from mbnav.sim.world import Box, World
+from mbnav.sim.worlds import register_world
 
 XMIN, XMAX, YMIN, YMAX = -4.02, 1.94, -4.12, 3.51
 HEIGHT = 2.4
@@ -276,21 +276,6 @@ def apartment_textured(seed: int = 0, texture_contrast: float = TEXTURE_CONTRAST
     return w
 
 
-WORLDS = {"apartment": apartment, "apartment_textured": apartment_textured, "empty": empty_room,
-          "tussocks": tussocks}
-#: Options each world takes beyond its seed (the world.* config keys).
-WORLD_OPTIONS = {"apartment_textured": ("texture_contrast", "texel_size"),
-                 "tussocks": ("texture_contrast", "texel_size", "n_tussocks", "density",
-                              "skyline_radius")}
-
-
-def make_world(name: str, seed: int = 0, **options) -> World:
-    """The world ``name`` for ``seed``; ``options``: that world's knobs (:data:`WORLD_OPTIONS`)."""
-    if name not in WORLDS:
-        raise ValueError(f"world={name!r} is invalid: must be one of {sorted(WORLDS)}")
-    allowed = WORLD_OPTIONS.get(name, ())
-    extra = sorted(set(options) - set(allowed))
-    if extra:
-        raise ValueError(f"world.{extra[0]}={options[extra[0]]} is invalid for world={name!r}: "
-                         f"it takes {', '.join(allowed) if allowed else 'no options'}")
-    return WORLDS[name](seed, **options)
+register_world("apartment", apartment)
+register_world("apartment_textured", apartment_textured, ("texture_contrast", "texel_size"))
+register_world("empty", empty_room)

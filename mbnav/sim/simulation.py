@@ -26,11 +26,11 @@ import pybullet as p
 
 from mbnav import DEFAULT_WORLD
 from mbnav.config import check_finite
-from mbnav.sim.apartment import make_world
 from mbnav.sim.build import build, touched
 from mbnav.sim.camera import Camera
 from mbnav.sim.robot import Robot
 from mbnav.sim.world import World
+from mbnav.sim.worlds import make_world
 
 # 12 physics steps of 1/120 s per control period with 15 constraint-solver iterations (PyBullet's
 # default is 50) keep (v, ω) within ~4% of the command on a flat floor (tests/test_sim_robot.py;

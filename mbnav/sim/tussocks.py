@@ -38,6 +38,7 @@ import math
 import numpy as np
 
 from mbnav.sim.world import Box, World
+from mbnav.sim.worlds import register_world
 
 HALF = 10.0  # m: the field is [-HALF, HALF]²
 FLOOR_MARGIN = 0.5  # m the floor slab reaches beyond the bounds (mbnav.sim.build._shell)
@@ -208,3 +209,7 @@ def tussocks(seed: int = 0, n_tussocks: int = N_TUSSOCKS, density: float = DENSI
                  floor_rgb=FLOOR, ceiling_rgb=None,
                  texture={"contrast": float(texture_contrast), "texel": float(texel_size)},
                  floor_material="grass")
+
+
+register_world("tussocks", tussocks, ("texture_contrast", "texel_size", "n_tussocks", "density",
+                                      "skyline_radius"))
