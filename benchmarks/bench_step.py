@@ -145,7 +145,8 @@ def _overrides(n_kc: int) -> dict:
             f"FlyHash κ=0.05 N={n_kc}": ["encoder=flyhash", "encoder.kappa=0.05", n],
             f"FlyHash κ=0.05 N={n_kc}, plain path": ["encoder=flyhash", "encoder.kappa=0.05", n],
             f"FlyHash κ=0.1 N={n_kc}": ["encoder=flyhash", "encoder.kappa=0.1", n],
-            f"LSH N={n_kc}": ["encoder=lsh", n]}
+            f"LSH N={n_kc}": ["encoder=lsh", n],
+            "InfoMax on pixels": ["encoder=perfect", "readout=infomax"]}
 
 
 def _models(n_kc: int) -> dict:

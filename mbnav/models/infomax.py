@@ -72,7 +72,7 @@ class InfoMax(nn.Module):
 
     ``weights`` (N_H, N) float32 and ``learned`` (the number of views learned) are buffers, so
     ``state_dict()`` holds what was learned. The update runs in float64 and is stored back as
-    float32 after each ``learn`` call.
+    float32 after each ``learn`` call; novelty is computed in float32.
     """
 
     def __init__(self, n_kc: int, seed: int = 0, n_hidden: int | None = None,
@@ -126,7 +126,7 @@ class InfoMax(nn.Module):
         """d = Σ_i |h_i|, h = W x, for each code: (B,) float32 (0-d for a 1-D code)."""
         require_learned(self.n_learned)
         x, was_1d = self._inputs(codes)               # (B, N)
-        d = (x @ self.weights.to(torch.float64).T).abs().sum(dim=1).float()   # (B,)
+        d = (x.float() @ self.weights.T).abs().sum(dim=1)   # h = W x: (B, N_H) -> (B,)
         return d[0] if was_1d else d
 
     def size_bits(self) -> int:
