@@ -17,7 +17,7 @@ its (costly) fragment shader on every pixel that passes the depth test at that m
 wall drawn before the sofa in front of it is shaded twice where they overlap. Bodies are
 therefore created small first (by their largest face), then the ceiling, then the floor: the
 depth test then rejects most hidden pixels of the big room shell before they are shaded. The
-image does not depend on the order (benchmarks/bench_step.py and tests/test_sim_world.py
+image does not depend on the order (benchmarks/bench_step.py and tests/sim/test_sim_world.py
 check it pixel for pixel); the render is about 1.2× faster.
 """
 

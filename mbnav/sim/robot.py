@@ -19,7 +19,7 @@ command is tracked:
 
 ``mbnav/assets/freight.urdf`` is :func:`urdf_text` at the default sizes with visuals (for use
 outside this package); the simulation writes its own copy for the sizes it is given. Measured on a
-flat floor, (v, ω) is tracked within ~5% (tests/test_sim_robot.py). The pose is the axle centre
+flat floor, (v, ω) is tracked within ~5% (tests/sim/test_sim_robot.py). The pose is the axle centre
 (PyBullet reports the centre of mass; :meth:`Robot.pose` corrects for the offset).
 """
 

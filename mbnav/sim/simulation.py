@@ -33,13 +33,13 @@ from mbnav.sim.world import World
 from mbnav.sim.worlds import make_world
 
 # 12 physics steps of 1/120 s per control period with 15 constraint-solver iterations (PyBullet's
-# default is 50) keep (v, ω) within ~4% of the command on a flat floor (tests/test_sim_robot.py;
+# default is 50) keep (v, ω) within ~4% of the command on a flat floor (tests/sim/test_sim_robot.py;
 # 24 steps of 1/240 s with 10 iterations: ~3%) at 0.55x the physics time. 1/120 s with 10
 # iterations loosens the tracking to ~7%, 1/60 s to ~24%. Measured in benchmarks/bench_physics.py.
 SOLVER_ITERATIONS = 15
 # Two orthogonal friction directions per contact (Bullet's pyramid approximation) instead of the
 # friction cone: about 15% less physics time per step, and (v, ω) is still tracked within ~2%
-# (tests/test_sim_robot.py). Measured in benchmarks/bench_step.py.
+# (tests/sim/test_sim_robot.py). Measured in benchmarks/bench_step.py.
 CONE_FRICTION = False
 
 
