@@ -1,8 +1,25 @@
 """mbnav: insect-inspired visual route following with mushroom-body models.
 
-Layers (dependencies point one way): ``run`` -> ``nav`` -> (``models``, ``sim``);
-``analysis`` reads result files only. ``models`` imports neither Hydra nor PyBullet;
-``sim`` imports no torch.
+Layers, dependencies pointing one way (tests/app/test_layers.py checks them and that no import
+cycle exists)::
+
+    cli, env  ->  experiment  ->  measure, nav  ->  models, sim  ->  config, io, results, theory
+                                  analysis (result files only)  ->  config, io, results, theory
+
+- :mod:`mbnav.cli`: the commands (``python -m mbnav.run|report|replay|diagnose|fitness``; the
+  modules ``mbnav.run`` etc. are their entry shims) and the ``grids`` sweeper in
+  ``hydra_plugins``; :mod:`mbnav.env`: the Gymnasium environment, a second front end. Nothing
+  else imports :mod:`mbnav.cli`.
+- :mod:`mbnav.experiment`: the library under them: compose a config, build the model, sim and
+  route, run a folder's trials; :mod:`mbnav.fitness` (the world-fitness check) and
+  :func:`mbnav.config.validate` (the whole composed config) sit here too.
+- :mod:`mbnav.measure`: measurements that run models or the simulator for figures and tables;
+  :mod:`mbnav.nav`: the closed loop (vision, training, steering, routes, the trial).
+- :mod:`mbnav.models`: the mushroom-body models (torch; no Hydra, no PyBullet);
+  :mod:`mbnav.sim`: the PyBullet world, robot and camera (no torch, no nav).
+- :mod:`mbnav.analysis`: tables and figures from result files (no torch, no PyBullet).
+- At the bottom: :mod:`mbnav.config` (rules, schema, error wording), :mod:`mbnav.io` (atomic
+  files), :mod:`mbnav.results` (rows of trials), :mod:`mbnav.theory`, :mod:`mbnav.parallel`.
 """
 
 __version__ = "0.1.0"
