@@ -6,13 +6,13 @@
     python benchmarks/bench_image_stats.py --smoke        # tiny: 3 views, 3 turns, 3 moves
 
 For each world and world seed: the route's training views (mbnav.nav.train, 25 views for
-``paper``) measured by mbnav.analysis.imagestats: amplitude-spectrum slope (mean ± sd over the
+``paper``) measured by mbnav.measure.views.world_stats: amplitude-spectrum slope (mean ± sd over the
 views) through the robot's pipeline (33x33 grey, 7x7 blur) and without the blur (33x33 grey),
 RMS contrast (std/mean), the RIDF half-width (turn at which the mean RIDF first reaches half its
 value at 90 degrees) and the TIDF at 0.1 m and 0.5 m (mean over poses and both directions along
 the heading, grey levels RMS). The last rows: scikit-image's photographs through the same
 pipeline (each whole photo treated as a 48x48 render): the reference set of scenes and objects
-(imagestats.SCENES), and apart from it the surface textures (grass, gravel, brick).
+(mbnav.measure.photos.SCENES), and apart from it the surface textures (grass, gravel, brick).
 ``--figures DIR`` writes spectra.png, ridf.png, tidf.png and a montage of each world's route
 views (views_<world>_seed<k>.png).
 """
@@ -30,6 +30,8 @@ from matplotlib.figure import Figure
 from mbnav import DEFAULT_WORLD
 from mbnav.analysis import imagestats as S
 from mbnav.config import fail, fence
+from mbnav.measure import photos as P
+from mbnav.measure import views as V
 from mbnav.nav import Vision
 
 TEXTURED = ("apartment_textured",)  # worlds that take world.texture_contrast
@@ -64,11 +66,11 @@ def table(rows: list[dict], refs: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def reference(vision: Vision, names=S.SCENES, tiles: int = 1,
+def reference(vision: Vision, names=P.SCENES, tiles: int = 1,
               label: str = "reference photos") -> dict:
     """View statistics of the reference photos, with and without the blur."""
-    views = S.reference_photos(vision, names=names, tiles=tiles)
-    sharp = S.reference_photos(S.unblurred(vision), names=names, tiles=tiles)
+    views = P.reference_photos(vision, names=names, tiles=tiles)
+    sharp = P.reference_photos(V.unblurred(vision), names=names, tiles=tiles)
     allv, alls = np.concatenate(list(views.values())), np.concatenate(list(sharp.values()))
     out = {"label": label, "names": sorted(views), "views": allv, **S.view_stats(allv),
            **{f"{k}_unblurred": v for k, v in S.view_stats(alls).items() if k.startswith("slope")}}
@@ -166,8 +168,7 @@ def _parse(argv):
     ap.add_argument("--smoke", action="store_true",
                     help="tiny sizes: 3 views, 3 turns, 3 moves, 2 photos")
     a = ap.parse_args(argv)
-    from mbnav.nav import ROUTES
-    from mbnav.nav.planner import WAYPOINT_ROUTES
+    from mbnav.nav.routes import RANDOM, route_kind, route_names
     from mbnav.sim import make_world
 
     a.worlds = [w.strip() for w in a.worlds.split(",") if w.strip()]
@@ -184,8 +185,8 @@ def _parse(argv):
         a.seeds = [fence("world.seed", int(s), "--seeds") for s in seeds]
         for w in a.worlds:
             make_world(w, 0)
-        if a.route not in ROUTES and a.route not in WAYPOINT_ROUTES:
-            raise fail("--route", a.route, f"one of {sorted({*ROUTES, *WAYPOINT_ROUTES})}")
+        if route_kind(a.route) in (None, RANDOM):   # random needs a route.seed: not taken here
+            raise fail("--route", a.route, f"one of {[n for n in route_names() if n != RANDOM]}")
     except ValueError as err:
         ap.error(str(err).splitlines()[0])
     if not a.worlds or not a.seeds:
@@ -202,13 +203,13 @@ def main(argv=None) -> list[dict]:
         for c in (a.texture_contrasts if w in TEXTURED else [None]):
             opts = None if c is None else {"texture_contrast": c}
             for s in a.seeds:
-                r = S.world_stats(w, s, a.route, world_options=opts, **sizes)
+                r = V.world_stats(w, s, a.route, world_options=opts, **sizes)
                 if c is not None and a.texture_contrasts != [None]:
                     r["world"] = f"{w} (texture_contrast {c:g})"
                     r["world_options"] = opts
                 rows.append(r)
-    refs = [reference(Vision(), names=("astronaut",) if a.smoke else S.SCENES),
-            reference(Vision(), names=("grass",) if a.smoke else S.SURFACES,
+    refs = [reference(Vision(), names=("astronaut",) if a.smoke else P.SCENES),
+            reference(Vision(), names=("grass",) if a.smoke else P.SURFACES,
                       label="surface textures")]
     print(f"route={a.route}; slopes of the 33x33 views' amplitude spectra, mean ± sd over the "
           f"views; TIDF in RMS grey levels ({time.perf_counter() - t0:.1f} s)")

@@ -8,17 +8,14 @@ Jupyter as the value of a cell.
 calls (docs/architecture.md); the rest are the plots and tables the notebooks and
 ``python -m mbnav.report`` use. :func:`pack_results` (``python -m mbnav.analysis.pack``) packs a
 sweep into the small folder that ships in ``docs/results/``; every reader takes either.
-:mod:`.imagestats` measures views (spectra, contrast, RIDF, TIDF); only its
-:func:`~.imagestats.world_stats` builds a simulation (PyBullet, imported there).
+:mod:`.imagestats` holds the numbers of given views (spectrum slope, contrast, RIDF half-width).
+What renders views, builds models or times them (image statistics of a world, capacity probes,
+Tables 1 and 2 with real codecs, model timings) is :mod:`mbnav.measure`; nothing in this package
+imports torch, PyBullet or the layers that do (tests/app/test_analysis_imports.py).
 """
 
 from . import imagestats, worldmap
-from .capacity import (
-    capacity_table,
-    false_familiar_rates,
-    plot_false_familiar,
-    predicted_false_familiar,
-)
+from .capacity import plot_false_familiar, predicted_false_familiar
 from .load import (
     find_run_dirs,
     is_packed,
@@ -47,13 +44,7 @@ from .performance import (
 from .readouts import plot_readouts, readout_table, variant_label
 from .stats import mcnemar_exact, paired_success, success_table, wilson_interval
 from .summary import config_table, paired_table, to_markdown
-from .tables import (
-    model_size_table,
-    operation_table,
-    operations_with_times,
-    step_time_table,
-    timing_table,
-)
+from .tables import operations_with_times, step_time_table
 from .trajectories import final_xy, plot_final_positions, plot_trajectories, save_run_figures
 from .worldmap import draw_world
 
@@ -71,14 +62,9 @@ def pack_results(sweep_dir, out_dir, n_trajectories=10, command=None, note="",
 __all__ = [
     "imagestats",
     "worldmap",
-    "model_size_table",
-    "operation_table",
     "operations_with_times",
     "step_time_table",
-    "timing_table",
     "add_memory_bits",
-    "capacity_table",
-    "false_familiar_rates",
     "plot_false_familiar",
     "predicted_false_familiar",
     "route_views",

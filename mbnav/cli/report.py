@@ -50,6 +50,7 @@ from mbnav.analysis.trajectories import save_figure, where_label
 from mbnav.cli.console import Parser
 from mbnav.config import fail
 from mbnav.io import atomic_write_bytes
+from mbnav.measure import capacity_table, model_size_table, operation_table
 
 PROG = "mbnav-report"
 FRAMES = ("world", "paper")
@@ -144,7 +145,7 @@ def capacity_figure(results: Path, kappas=(0.05, 0.1)) -> tuple[dict[str, tuple]
         views = an.route_views(results)
     except ValueError:
         return {}, None
-    table = an.capacity_table(views, CAPACITY_KCS, kappas=list(kappas), n_seeds=4, n_random=100)
+    table = capacity_table(views, CAPACITY_KCS, kappas=list(kappas), n_seeds=4, n_random=100)
     caption = (f"MBON false-familiar rate: formula vs measured on {len(views)} route views "
                "(even stored, odd queried), random images and random k-subsets")
     return {"capacity_false_familiar.png": (an.plot_false_familiar(table), caption)}, table
@@ -166,8 +167,8 @@ def theory_tables(df) -> tuple[pd.DataFrame, pd.DataFrame, str]:
             ran.add((label, int(r["encoder.n_kc"])))
     sizes, ops = [], []
     for i, kappa in enumerate(kappas or [0.05]):
-        size, op = (an.model_size_table(n_kcs=n_kcs, kappa=kappa),
-                    an.operation_table(n_kcs=n_kcs, kappa=kappa))
+        size, op = (model_size_table(n_kcs=n_kcs, kappa=kappa),
+                    operation_table(n_kcs=n_kcs, kappa=kappa))
         keep = pd.Series([(m, None if pd.isna(n) else int(n)) in ran
                           for m, n in zip(size["model"], size["N_KC"], strict=True)])
         if i > 0:

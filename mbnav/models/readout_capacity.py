@@ -8,7 +8,7 @@ of a bilateral pair, the attractive one of an opponent pair) after training:
     formula    = (1 − κ (1 − κ)^M)^{N_KC}   with M = views m learned (:func:`mbnav.theory.p_err`)
 
 averaged over those MBONs. Random images are not independent of the route views the formula
-assumes (see :mod:`mbnav.analysis.capacity`), so measured and formula may differ by orders of
+assumes (see :mod:`mbnav.measure.capacity`), so measured and formula may differ by orders of
 magnitude; both are reported. Stored memory has no such quantities (empty dict).
 
 Example:

@@ -16,6 +16,7 @@ import pytest
 from conftest import TINY_GRID
 
 from mbnav import analysis as an
+from mbnav import measure
 from mbnav.analysis import wilson_interval
 
 
@@ -364,7 +365,7 @@ def _cells(md: str) -> list[list[str]]:
 def test_to_markdown_keeps_the_numbers_in_one_format_per_column():
     """Through ``DataFrame.to_markdown``: every cell reads back as the table's number (whole
     numbers exactly, others to 3 significant digits), and each column has one format."""
-    t = an.model_size_table()
+    t = measure.model_size_table()
     rows = _cells(an.to_markdown(t))
     assert rows[0] == [str(c) for c in t.columns] and len(rows) == len(t) + 1
     for j, col in enumerate(t.columns):
@@ -404,7 +405,7 @@ def test_world_json_has_route_endpoints(tiny_results):
     assert xmin < start[0] < xmax and ymin < end[1] < ymax
 
 
-# --- capacity (the one analysis module that builds models) ----------------------------------------
+# --- capacity (mbnav.measure.capacity builds the models; analysis plots) --------------------------
 def test_route_views_are_the_runs_training_views(tiny_results):
     views = an.route_views(tiny_results)
     poses = an.load_training(tiny_results / "0")["snapshot_poses"]
@@ -416,7 +417,7 @@ def test_false_familiar_rates_against_formula_on_real_views(tiny_results):
     from mbnav import theory
 
     views = an.route_views(tiny_results)
-    t = an.false_familiar_rates(views, n_kcs=[40, 400], kappa=0.1, n_seeds=4, n_random=100)
+    t = measure.false_familiar_rates(views, n_kcs=[40, 400], kappa=0.1, n_seeds=4, n_random=100)
     assert list(t["n_kc"]) == [40, 400] and (t["m"] == (len(views) + 1) // 2).all()
     np.testing.assert_allclose(t["predicted"], [theory.p_err(m, n, 0.1)
                                                 for m, n in zip(t["m"], t["n_kc"], strict=True)])
@@ -436,14 +437,14 @@ def test_false_familiar_rates_against_formula_on_real_views(tiny_results):
 
 def test_false_familiar_rates_rejects_bad_input():
     with pytest.raises(ValueError, match="views.shape"):
-        an.false_familiar_rates(np.zeros((1, 726), np.uint8), [100])
+        measure.false_familiar_rates(np.zeros((1, 726), np.uint8), [100])
     with pytest.raises(ValueError, match="n_seeds"):
-        an.false_familiar_rates(np.zeros((4, 726), np.uint8), [100], n_seeds=0)
+        measure.false_familiar_rates(np.zeros((4, 726), np.uint8), [100], n_seeds=0)
 
 
-# --- tables -------------------------------------------------------------------------------------
+# --- tables (Tables 1 and 2: mbnav.measure.tables) ------------------------------------------------
 def test_model_size_table_matches_paper_table1():
-    t = an.model_size_table(n_pn=726, n_kcs=[16000, 32000], kappa=0.05, n_items=25)
+    t = measure.model_size_table(n_pn=726, n_kcs=[16000, 32000], kappa=0.05, n_items=25)
     fh = t[t["model"] == "FlyHash κ=0.05"].set_index("N_KC")
     lsh = t[t["model"] == "LSH"].set_index("N_KC")
     assert fh.loc[32000, "W bits (paper)"] == 726 * 32000          # binary W
@@ -457,7 +458,7 @@ def test_model_size_table_matches_paper_table1():
 
 
 def test_operation_table_matches_paper_table2():
-    t = an.operation_table(n_pn=726, n_kcs=[1000], kappa=0.05).set_index("model")
+    t = measure.operation_table(n_pn=726, n_kcs=[1000], kappa=0.05).set_index("model")
     assert t.loc["FlyHash κ=0.05", "encoding: addition"] == 9 * 1000
     assert t.loc["FlyHash κ=0.05", "encoding: multiplication"] == 0
     assert t.loc["FlyHash κ=0.05", "evaluating: addition"] == pytest.approx(2 * 0.05 * 1000)

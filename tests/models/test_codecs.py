@@ -198,20 +198,20 @@ def test_unknown_codec_name():
 
 # --- where the measured sizes are reported -----------------------------------------------------
 def test_tables_gain_measured_compressed_columns():
-    from mbnav import analysis as an
+    from mbnav import measure
 
-    t = an.model_size_table(n_kcs=[32000], kappa=0.05).set_index("model")
+    t = measure.model_size_table(n_kcs=[32000], kappa=0.05).set_index("model")
     col = "item bits (measured compressed, exact_k)"
     fh = t.loc["FlyHash κ=0.05"]
     assert fh["item entropy bound"] < fh[col] <= 1.01 * fh["item entropy bound"]
     assert t.loc["LSH", col] == 32000 + 80                     # packed bits + header
     assert np.isnan(t.loc["PerfectMemory", col])
     assert t.loc["LSH", "memory bits (25 items, measured compressed)"] == 25 * (32000 + 80)
-    ops = an.operation_table(n_kcs=[1000], kappa=0.1).set_index("model")
+    ops = measure.operation_table(n_kcs=[1000], kappa=0.1).set_index("model")
     per_item = ops.loc["FlyHash κ=0.1", "evaluating: stored bits per item (measured compressed, "
                                         "exact_k)"]
     assert 1000 * theory.entropy(0.1) < per_item < 1000
-    assert "item bits (measured compressed, exact_k)" not in an.model_size_table(codec=None)
+    assert "item bits (measured compressed, exact_k)" not in measure.model_size_table(codec=None)
 
 
 def test_summary_prints_compressed_bits_beside_the_bound():

@@ -1,5 +1,6 @@
-"""Image statistics (mbnav.analysis.imagestats): spectra of synthetic images, contrast, RIDF and
-TIDF on the real apartment, and the reference photographs through the robot's pipeline."""
+"""Image statistics: spectra of synthetic images and contrast (mbnav.analysis.imagestats), RIDF,
+TIDF and world_stats on the real apartment (mbnav.measure.views), and the reference photographs
+through the robot's pipeline (mbnav.measure.photos)."""
 
 from __future__ import annotations
 
@@ -9,6 +10,8 @@ import numpy as np
 import pytest
 
 from mbnav.analysis import imagestats as S
+from mbnav.measure import photos as P
+from mbnav.measure import views as V
 from mbnav.nav import Vision, get_route, train
 
 
@@ -90,7 +93,7 @@ def apartment():
 
 def test_training_views_are_the_renders_at_the_snapshot_poses(apartment):
     sim, vision, training = apartment
-    views = S.training_views(training, vision)            # put together from the fields
+    views = V.training_views(training, vision)            # put together from the fields
     assert views.shape == (25, 33, 33) and views.dtype == np.uint8
     for i in (0, 12, 24):
         np.testing.assert_array_equal(views[i], vision.process(
@@ -101,7 +104,7 @@ def test_training_views_are_the_renders_at_the_snapshot_poses(apartment):
 def test_ridf_is_zero_at_zero_and_grows_with_the_turn(apartment):
     sim, vision, training = apartment
     for pose in training.snapshot_poses[[0, 12]]:
-        r = S.ridf(sim, *pose, vision, [0, 2, 10, 45])
+        r = V.ridf(sim, *pose, vision, [0, 2, 10, 45])
         assert r[0] == 0.0
         assert 0 < r[1] < r[2] < r[3], r
 
@@ -109,13 +112,13 @@ def test_ridf_is_zero_at_zero_and_grows_with_the_turn(apartment):
 def test_tidf_is_zero_at_zero_and_nan_where_the_robot_does_not_fit(apartment):
     sim, vision, training = apartment
     x, y, th = training.snapshot_poses[12]
-    t = S.tidf(sim, x, y, th, vision, [0.0, 0.05, 0.3, 20.0])
+    t = V.tidf(sim, x, y, th, vision, [0.0, 0.05, 0.3, 20.0])
     assert t[0] == 0.0
     assert 0 < t[1] < t[2], t
     assert math.isnan(t[3])                                 # 20 m ahead: outside the walls
 
 
-@pytest.mark.parametrize("fn, name", [(S.ridf, "angles_deg"), (S.tidf, "offsets_m")])
+@pytest.mark.parametrize("fn, name", [(V.ridf, "angles_deg"), (V.tidf, "offsets_m")])
 @pytest.mark.parametrize("bad", [[], [0.0, float("nan")], [[0.0, 1.0]], ["left"], 5.0])
 def test_empty_or_bad_lists_are_refused(apartment, fn, name, bad):
     sim, vision, training = apartment
@@ -123,28 +126,47 @@ def test_empty_or_bad_lists_are_refused(apartment, fn, name, bad):
         fn(sim, *training.snapshot_poses[0], vision, bad)
 
 
+
+def test_world_stats_are_the_curves_and_numbers_of_the_training_views(apartment):
+    """world_stats on world seed 0 (its own simulation and training) gives the same views as the
+    apartment fixture's training, and its numbers are the pure functions of those views."""
+    sim, vision, training = apartment
+    angles, offsets = [-90, -10, 0, 10, 90], [-0.1, 0.0, 0.1]
+    out = V.world_stats(world_seed=0, n_views=2, angles_deg=angles, offsets_m=offsets)
+    views = V.training_views(training, vision)[:2]
+    np.testing.assert_array_equal(out["views"], views)
+    np.testing.assert_array_equal(out["poses"], training.snapshot_poses[:2])
+    for i, pose in enumerate(training.snapshot_poses[:2]):
+        np.testing.assert_array_equal(out["ridf"][i], V.ridf(sim, *pose, vision, angles))
+        np.testing.assert_array_equal(out["tidf"][i], V.tidf(sim, *pose, vision, offsets))
+    assert out["slope_mean"] == S.view_stats(views)["slope_mean"]
+    assert out["ridf_half_width_deg"] == S.half_width(angles, out["ridf"].mean(axis=0))
+    assert out["ridf_90"] == pytest.approx(out["ridf"][:, [0, 4]].mean())
+    assert out["tidf_0.1"] == S.at_distance(offsets, np.nanmean(out["tidf"], axis=0), 0.1)
+    assert out["slope_mean_unblurred"] > out["slope_mean"]   # the blur steepens the spectrum
+
 def test_reference_photos_through_the_pipeline():
     vision = Vision()
-    every = S.reference_photos(vision, names=None)
-    assert sorted(every) == sorted(S.PHOTOS)                 # all ship in the wheel
+    every = P.reference_photos(vision, names=None)
+    assert sorted(every) == sorted(P.PHOTOS)                 # all ship in the wheel
     assert all(v.shape[1:] == (33, 33) and v.dtype == np.uint8 for v in every.values())
-    assert len(S.reference_photos(vision, tiles=2)["astronaut"]) == 4  # 512x512: 2x2 crops
-    views = S.reference_photos(vision)                       # the reference set: whole scenes
-    assert sorted(views) == sorted(S.SCENES) and len(views["astronaut"]) == 1
+    assert len(P.reference_photos(vision, tiles=2)["astronaut"]) == 4  # 512x512: 2x2 crops
+    views = P.reference_photos(vision)                       # the reference set: whole scenes
+    assert sorted(views) == sorted(P.SCENES) and len(views["astronaut"]) == 1
     blurred = np.concatenate(list(views.values()))
-    sharp = np.concatenate(list(S.reference_photos(S.unblurred(vision)).values()))
+    sharp = np.concatenate(list(P.reference_photos(V.unblurred(vision)).values()))
     s_sharp = S.view_stats(sharp)["slope_mean"]
     s_blur = S.view_stats(blurred)["slope_mean"]
     assert -1.6 < s_sharp < -1.0, s_sharp             # photographs of scenes at 33x33
     assert s_blur < s_sharp - 0.5, (s_blur, s_sharp)  # the 7x7 blur steepens it (to about -2.3)
-    surfaces = np.concatenate(list(S.reference_photos(S.unblurred(vision),
-                                                      names=S.SURFACES).values()))
+    surfaces = np.concatenate(list(P.reference_photos(V.unblurred(vision),
+                                                      names=P.SURFACES).values()))
     assert S.view_stats(surfaces)["slope_mean"] > s_sharp + 0.5  # one fine pattern: flatter
 
 
 def test_unknown_photo_is_refused():
     with pytest.raises(ValueError, match=r"^photo='skin' is invalid: must be one of"):
-        S.reference_photos(Vision(), names=["skin"])
+        P.reference_photos(Vision(), names=["skin"])
 
 
 def test_docstring_examples_run():
