@@ -9,8 +9,9 @@ edge of the module graph. The tests fail on
 - an import one layer may not make (``MAY_IMPORT``), or a third-party package a layer must not
   use (``MUST_NOT_USE``),
 - a module that no layer claims (``LAYERS``: a new top-level module is placed there first),
-- a private name (``_x``) imported from another module, or a private module (``_x.py``)
-  imported from outside its package.
+- a private name (``_x``) imported from another module or read from one (``module._x``, on a
+  module bound by an import), or a private module (``_x.py``) imported from outside its
+  package.
 
 ``from p import n`` is an edge to the module ``p.n`` when that is a module, else to ``p``.
 Imports through ``importlib.import_module(<variable>)`` are not seen.
@@ -160,6 +161,7 @@ def _graph() -> tuple[dict, dict, dict, dict]:
         package = mod if path.name == "__init__.py" else mod.rpartition(".")[0]
         visitor = _Imports()
         visitor.visit(tree)
+        aliases: dict[str, str] = {}  # local name -> the mbnav module it is bound to
         for line, node in visitor.found:
             if isinstance(node, ast.Import):
                 for alias in node.names:
@@ -167,6 +169,8 @@ def _graph() -> tuple[dict, dict, dict, dict]:
                         target = owner(alias.name)
                         if target:
                             edges[mod].setdefault(target, line)
+                        if alias.asname and alias.name in files:
+                            aliases[alias.asname] = alias.name
                         _check_private_module(mod, alias.name, line, private)
                     else:
                         external[mod].setdefault(alias.name.split(".")[0], line)
@@ -186,10 +190,17 @@ def _graph() -> tuple[dict, dict, dict, dict]:
                 if target and target != mod:
                     edges[mod].setdefault(target, line)
                 if full in files:
+                    aliases[alias.asname or alias.name] = full
                     _check_private_module(mod, full, line, private)
                 elif alias.name.startswith("_") and not alias.name.startswith("__"):
                     private[mod].append((line, f"from {source} import {alias.name}"))
             _check_private_module(mod, source, line, private)
+        # module._name, on a module bound by an import above (other objects are not followed).
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) \
+                    and node.value.id in aliases and aliases[node.value.id] != mod \
+                    and node.attr.startswith("_") and not node.attr.startswith("__"):
+                private[mod].append((node.lineno, f"{aliases[node.value.id]}.{node.attr}"))
     return edges, external, private, files
 
 
@@ -396,7 +407,8 @@ def test_rules_on_a_small_tree(tree):
                                     "if TYPE_CHECKING:\n    import torch\n"
                                     "from mbnav.models.encoders import _helper\n"),
         "mbnav/nav/__init__.py": "from . import trial\n",
-        "mbnav/nav/trial.py": "from ..models import _private_module\n",
+        "mbnav/nav/trial.py": ("from ..models import _private_module\n"
+                               "from mbnav.sim import simulation as s\nx = s._cache\n"),
         "mbnav/models/_private_module.py": "",
         "hydra_plugins/mbnav_sweeper/__init__.py": "def f():\n    from mbnav.cli import run\n",
         "mbnav/cli/__init__.py": "",
@@ -406,12 +418,13 @@ def test_rules_on_a_small_tree(tree):
     assert _cycle_path(cycles()[0])[0] == _cycle_path(cycles()[0])[-1]
     found = layer_violations()
     # models -> sim (a deferred import counts), sim -> models, and so sim reaches torch (the
-    # direct import under TYPE_CHECKING is exempt); the plugin may call the command.
+    # direct import under TYPE_CHECKING is exempt; mbnav.sim reaches it through its own layer's
+    # simulation, where it is reported); the plugin may call the command.
     assert [v.split(": ", 1)[1] for v in found] == [
         "mbnav.models.encoders (models) imports mbnav.sim (sim)",
-        "mbnav.sim (sim) imports torch through mbnav.sim.simulation -> mbnav.models.encoders:1",
         "mbnav.sim.simulation (sim) imports mbnav.models.encoders (models)",
         "mbnav.sim.simulation (sim) imports torch through mbnav.models.encoders:1"]
     assert [p.split(": ", 2)[2] for p in private_imports()] == [
         "import of mbnav.models._private_module from outside mbnav.models",
+        "mbnav.sim.simulation._cache",
         "from mbnav.models.encoders import _helper"]
