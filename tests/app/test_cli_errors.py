@@ -10,8 +10,8 @@ import pytest
 
 CASES = [
     (["encoder=foo"], "encoder=foo is invalid: must be one of flyhash, lsh, perfect"),
-    (["readout=bar"], "readout=bar is invalid: must be one of mbon, mbon_bilateral, mbon_graded, "
-                      "mbon_opponent, mbon_scan, memory"),
+    (["readout=bar"], "readout=bar is invalid: must be one of infomax, mbon, mbon_bilateral, "
+                      "mbon_graded, mbon_opponent, mbon_scan, memory"),
     (["experiment=nope"], "experiment=nope is invalid: must be one of authors_pipeline, "
                           "controls, ladder, memory_vs_mbon, paper_fig3, readouts, smoke"),
     (["encoder.kappa=1.5"], "encoder.kappa=1.5 is invalid: must be a finite number in (0, 1)"),

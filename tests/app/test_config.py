@@ -33,8 +33,8 @@ def test_group_options_are_the_documented_ones():
     opts = {g: sorted(p.stem for p in (Path(CONF_DIR) / g).glob("*.yaml"))
             for g in ("encoder", "readout", "world", "experiment")}
     assert opts == {"encoder": ["flyhash", "lsh", "perfect"],
-                    "readout": ["mbon", "mbon_bilateral", "mbon_graded", "mbon_opponent",
-                                "mbon_scan", "memory"],
+                    "readout": ["infomax", "mbon", "mbon_bilateral", "mbon_graded",
+                                "mbon_opponent", "mbon_scan", "memory"],
                     "world": ["apartment", "apartment_textured", "tussocks"],
                     "experiment": ["authors_pipeline", "controls", "ladder", "memory_vs_mbon",
                                    "paper_fig3", "readouts", "smoke"]}
