@@ -3,18 +3,19 @@
 Layers, dependencies pointing one way (tests/app/test_layers.py checks them and that no import
 cycle exists)::
 
-    cli, env  ->  experiment  ->  measure, nav  ->  models, sim  ->  config, io, results, theory
-                                  analysis (result files only)  ->  config, io, results, theory
+    cli, env  ->  measure  ->  experiment  ->  nav  ->  models, sim  ->  config, io, results, ...
+                                 analysis (result files only)  ->  config, io, results, ...
 
 - :mod:`mbnav.cli`: the commands (``python -m mbnav.run|report|replay|diagnose|fitness``; the
   modules ``mbnav.run`` etc. are their entry shims) and the ``grids`` sweeper in
   ``hydra_plugins``; :mod:`mbnav.env`: the Gymnasium environment, a second front end. Nothing
   else imports :mod:`mbnav.cli`.
-- :mod:`mbnav.experiment`: the library under them: compose a config, build the model, sim and
-  route, run a folder's trials; :mod:`mbnav.fitness` (the world-fitness check) and
-  :func:`mbnav.config.validate` (the whole composed config) sit here too.
-- :mod:`mbnav.measure`: measurements that run models or the simulator for figures and tables;
-  :mod:`mbnav.nav`: the closed loop (vision, training, steering, routes, the trial).
+- :mod:`mbnav.measure`: measurements that run models or the simulator for figures and tables,
+  and :mod:`mbnav.fitness`, the world-fitness check; both use the library below.
+- :mod:`mbnav.experiment`: the library under the commands: compose a config, build the model,
+  sim and route, run a folder's trials; :func:`mbnav.config.validate` (the whole composed
+  config, checked against the worlds and the models) sits here too.
+- :mod:`mbnav.nav`: the closed loop (vision, training, steering, routes, the trial).
 - :mod:`mbnav.models`: the mushroom-body models (torch; no Hydra, no PyBullet);
   :mod:`mbnav.sim`: the PyBullet world, robot and camera (no torch, no nav).
 - :mod:`mbnav.analysis`: tables and figures from result files (no torch, no PyBullet).

@@ -30,8 +30,10 @@ ROOT = Path(__file__).resolve().parents[2]
 PACKAGES = ("mbnav", "hydra_plugins")
 
 # ---------------------------------------------------------------------------------------------
-# The layer table. Each layer is claimed by dotted module prefixes (the longest prefix wins:
-# "mbnav.fitness.__main__" is a command although "mbnav.fitness" is the library's).
+# The layer table, top to bottom:
+#     cli, env -> measure -> experiment -> nav -> models, sim -> base;   analysis -> base
+# Each layer is claimed by dotted module prefixes (the longest prefix wins:
+# "mbnav.fitness.__main__" is a command although "mbnav.fitness" is a measurement).
 LAYERS: dict[str, tuple[str, ...]] = {
     # The commands: Hydra's main and its callbacks, argparse commands, the python -m shims, the
     # sweeper plugin Hydra loads for `-m` (it calls the run command, so it is part of it).
@@ -39,11 +41,12 @@ LAYERS: dict[str, tuple[str, ...]] = {
             "mbnav.fitness.__main__", "hydra_plugins"),
     # The Gymnasium environment: a second front end beside the commands, on the library layer.
     "env": ("mbnav.env",),
+    # Measurements that run models or the simulator for figures and tables, and the
+    # world-fitness check: both use the library below, as the commands do.
+    "measure": ("mbnav.measure", "mbnav.fitness"),
     # The library under the commands: compose and validate a config, build model/sim/route, run
-    # the trials; the world-fitness check runs its cells on it.
-    "experiment": ("mbnav.experiment", "mbnav.fitness", "mbnav.config.validation"),
-    # Measurements for figures and tables that run models or the simulator.
-    "measure": ("mbnav.measure",),
+    # a folder's trials.
+    "experiment": ("mbnav.experiment", "mbnav.config.validation"),
     # The closed loop: vision, training, steering, routes, the trial.
     "nav": ("mbnav.nav",),
     # Tables and figures from result files.
@@ -66,11 +69,11 @@ MAY_IMPORT: dict[str, set[str]] = {
     "cli": {"env", "experiment", "measure", "nav", "analysis", "models", "sim", "base"},
     # The environment uses the library, never the commands.
     "env": {"experiment", "nav", "models", "sim", "base"},
-    # The library composes the closed loop from nav, models and sim, and may summarise results.
-    "experiment": {"measure", "nav", "analysis", "models", "sim", "base"},
     # Measurements build models and sims (through the library's builders where a config makes
-    # them) and reuse the pure array functions of analysis.
+    # them) and reuse the pure functions of analysis.
     "measure": {"experiment", "nav", "analysis", "models", "sim", "base"},
+    # The library composes the closed loop from nav, models and sim, and summarises results.
+    "experiment": {"nav", "analysis", "models", "sim", "base"},
     # The closed loop drives a model in a sim.
     "nav": {"models", "sim", "base"},
     # Analysis reads result files only.
