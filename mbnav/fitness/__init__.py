@@ -42,11 +42,15 @@ something there) and the bodies most often touched first (``first_contacts``).
 ``success_rate`` uses ``success_radius`` (default 2 m, the experiment's); ``within_1m`` is the
 stricter fraction of final distances under 1 m.
 
-Routes: scripted ``mbnav.nav.ROUTES`` names, planned ``mbnav.nav.planner.WAYPOINT_ROUTES`` names
-(default second route: the scripted ``dining_sofa``), or waypoints ``"x,y;x,y;..."`` planned
-on each world.
+Routes (``mbnav.nav.routes.resolve_route``, the route registry): scripted ``mbnav.nav.ROUTES``
+names, planned ``mbnav.nav.routes.WAYPOINT_ROUTES`` names, a world's trails (default second
+route: the scripted ``dining_sofa``), or waypoints ``"x,y;x,y;..."`` planned on each world.
 
-Command (quick look: ``--trials 3 --world-seeds 0 1``; a 30 s trial takes ~3 s per worker)::
+Trial noise, speeds, gain and snapshot interval are the app's (conf/config.yaml under
+conf/experiment/world_fitness.yaml: 5 cm and exactly 2° of start noise, no ω noise).
+
+Command (``mbnav.cli.fitness``; quick look: ``--trials 3 --world-seeds 0 1``; a 30 s trial
+takes ~3 s per worker)::
 
     python -m mbnav.fitness --world-seeds 0 1 2 3 4 --routes paper dining_sofa \
         --trials 10 --out DIR
@@ -57,22 +61,25 @@ per-controller table, and writes into DIR ``cells.csv`` (one row per seed × rou
 ``views_s<seed>_<route>.png`` (renders and 33×33 views along the route),
 ``familiarity_s<seed>_<route>.png`` (novelty and steering signal vs heading, per metric) and
 ``trajectories_s<seed>_<route>.png`` (every trial on the map, per controller) and
-``steering_s<seed>_<route>.png`` (on-route ω commanded vs needed, per model).
+``steering_s<seed>_<route>.png`` (on-route ω commanded vs needed, per model). The folder
+resumes: ``fitness.json`` (its parameters; a folder of others is refused) and
+``cells/s<seed>_<route>.pkl`` (each finished cell), so a rerun computes only the missing cells.
 """
 from __future__ import annotations
 
 from mbnav.fitness.cells import (
     CONTROLLERS,
-    DEFAULT_NOISE,
+    EXPERIMENT,
     METRICS,
     OFFSETS_DEG,
     flyhash,
     learned,
     model_config,
     perfect_memory,
+    read_cell,
     run_cell,
 )
-from mbnav.fitness.check import fitness
+from mbnav.fitness.check import check_routes, fitness
 from mbnav.fitness.figures import (
     plot_familiarity,
     plot_steering,
@@ -80,12 +87,10 @@ from mbnav.fitness.figures import (
     plot_views,
     save_figures,
 )
-from mbnav.fitness.routes import check_routes, resolve_route, route_label
 from mbnav.fitness.scores import (
-    SNAPSHOT_INTERVAL,
-    _pose_indices,
     between_snapshots,
     familiarity_scores,
+    pose_indices,
     route_steering,
     signal_score,
     signal_slope,
@@ -94,29 +99,18 @@ from mbnav.fitness.scores import (
 from mbnav.fitness.tables import (
     CELL_COLUMNS,
     TARGETS,
-    _merge_counts,
     cell_table,
     format_cells,
     format_summary,
+    merge_counts,
     summary_table,
 )
 
 __all__ = [
-    "CELL_COLUMNS", "CONTROLLERS", "DEFAULT_NOISE", "METRICS", "OFFSETS_DEG", "SNAPSHOT_INTERVAL",
-    "TARGETS", "_merge_counts", "_pose_indices", "between_snapshots", "cell_table", "check_routes",
-    "familiarity_scores", "fitness", "flyhash", "format_cells", "format_summary", "learned", "main",
-    "model_config",
-    "perfect_memory", "plot_familiarity", "plot_steering", "plot_trajectories", "plot_views",
-    "resolve_route", "route_label", "route_steering", "run_cell", "save_figures", "signal_score",
-    "signal_slope", "summary_table", "turn_gain",
+    "CELL_COLUMNS", "CONTROLLERS", "EXPERIMENT", "METRICS", "OFFSETS_DEG", "TARGETS",
+    "between_snapshots", "cell_table", "check_routes", "familiarity_scores", "fitness", "flyhash",
+    "format_cells", "format_summary", "learned", "merge_counts", "model_config", "perfect_memory",
+    "plot_familiarity", "plot_steering", "plot_trajectories", "plot_views", "pose_indices",
+    "read_cell", "route_steering", "run_cell", "save_figures",
+    "signal_score", "signal_slope", "summary_table", "turn_gain",
 ]
-
-
-def __getattr__(name: str):
-    """``main`` (the CLI in ``__main__.py``) on first use: importing it here eagerly would make
-    ``python -m mbnav.fitness`` find ``mbnav.fitness.__main__`` already imported (runpy warns)."""
-    if name == "main":
-        from mbnav.fitness.__main__ import main
-
-        return main
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -1,6 +1,9 @@
 """One cell of the fitness check (world seed × route): train along the route, run every
 controller's trials from shared noisy start poses, and record the rotational-familiarity
-diagnostic. ``run_cell`` is the worker function (picklable by module path for a spawn pool).
+diagnostic. ``run_cell`` is the worker function (picklable by module path for a spawn pool); it
+writes its result to the job's ``cell_file`` (atomically) before returning, so that an interrupted
+check keeps every finished cell. The trial noise, the snapshot interval and the test-speed rule
+are the app's (conf/config.yaml under conf/experiment/world_fitness.yaml).
 
 Torch and ``mbnav.nav`` / ``mbnav.sim`` are imported inside the functions so that importing
 ``mbnav.fitness`` stays light.
@@ -9,28 +12,33 @@ Torch and ``mbnav.nav`` / ``mbnav.sim`` are imported inside the functions so tha
 from __future__ import annotations
 
 import math
+import pickle
 import time
+from pathlib import Path
 
 import numpy as np
 
 from mbnav import DEFAULT_WORLD
-from mbnav.fitness.routes import resolve_route
-from mbnav.fitness.scores import SNAPSHOT_INTERVAL, _pose_indices, between_snapshots, route_steering
+from mbnav.config import fail
+from mbnav.fitness.scores import between_snapshots, pose_indices, route_steering
+from mbnav.io import atomic_write_bytes
 
 METRICS = ("euclidean", "l1", "cosine")
 CONTROLLERS = ("pm_euclidean", "pm_l1", "pm_cosine", "blind", "flyhash")
 OFFSETS_DEG = tuple(range(-90, 91, 5))
-# Trial noise as ``noise.*`` of the app's config (conf/config.yaml), overridden: start pose 5 cm
-# and exactly 2° as there, but no ω noise, so that a cell's outcome depends on the world alone.
-DEFAULT_NOISE = {"start_pose": 0.05, "start_heading": math.radians(2.0), "motor": 0.0}
+#: The experiment of the app's config whose trial noise the check uses (conf/experiment/).
+EXPERIMENT = "world_fitness"
 
 
 def model_config(model: str, *, n_kc: int = 16000, kappa: float = 0.5, seed: int = 0,
-                 world: str = DEFAULT_WORLD, noise: dict | None = None):
-    """The app's config (``mbnav.experiment.compose``) of one fitness model:
-    ``pm_<metric>`` (perfect
-    memory, stored views compared by that metric) or ``flyhash`` (stored hashes, Hamming), with
-    the cell's world, seed and trial ``noise`` (``noise.*`` keys over DEFAULT_NOISE)."""
+                 world: str = DEFAULT_WORLD, noise: dict | None = None,
+                 settings: dict | None = None):
+    """The app's config (``mbnav.experiment.compose``) of one fitness model under
+    ``experiment=world_fitness``: ``pm_<metric>`` (perfect memory, stored views compared by that
+    metric) or ``flyhash`` (stored hashes, Hamming), with the cell's world, seed, trial ``noise``
+    (``noise.*`` keys over the experiment's: 5 cm, 2°, no ω noise) and ``settings`` (dotted key
+    -> number, e.g. ``{"trial.v_test": 0.2, "steering.alpha": 3.97}``; None values: the
+    config's)."""
     from mbnav.experiment import compose
 
     if model.startswith("pm_") and model[3:] in METRICS:
@@ -39,10 +47,11 @@ def model_config(model: str, *, n_kc: int = 16000, kappa: float = 0.5, seed: int
         parts = ["encoder=flyhash", f"encoder.n_kc={n_kc}", f"encoder.kappa={kappa}",
                  "readout.metric=hamming"]
     else:
-        raise ValueError(f"model={model!r} is invalid: must be flyhash or pm_<{'|'.join(METRICS)}>")
-    noise = {**DEFAULT_NOISE, **(noise or {})}
-    return compose([*parts, f"seed={seed}", f"world.name={world}", *_world_defaults(),
-                    *(f"noise.{k}={float(v)!r}" for k, v in noise.items())])
+        raise fail("model", model, f"flyhash or pm_<{'|'.join(METRICS)}>")
+    given = [f"{k}={float(v)!r}" for k, v in (settings or {}).items() if v is not None]
+    return compose([f"experiment={EXPERIMENT}", *parts, f"seed={seed}", f"world.name={world}",
+                    *_world_defaults(), *given,
+                    *(f"noise.{k}={float(v)!r}" for k, v in (noise or {}).items())])
 
 
 def _world_defaults() -> list[str]:
@@ -88,12 +97,14 @@ def _trial_rows(job, sim, training, vision, pms, v_test: float) -> tuple[list, d
         fh = (learned(cfgs["flyhash"], training.views, cfgs["flyhash"].seed + t)
               if "flyhash" in ctrls else None)
         for ctrl in ctrls:
-            model = fh if ctrl == "flyhash" else pms["pm_euclidean" if ctrl == "blind" else ctrl]
+            model = fh if ctrl == "flyhash" else pms[config_of(ctrl)]
             rng = np.random.default_rng([job["seed"], job["world_seed"], t])
+            cfg = cfgs[config_of(ctrl)]
             res = run_trial(sim, model, training, vision=vision, v_test=v_test,
-                            alpha=0.0 if ctrl == "blind" else job["alpha"],
-                            duration=job["duration"], success_radius=job["success_radius"],
-                            noise=Noise(**cfgs[_config_of(ctrl)].noise), rng=rng)
+                            alpha=0.0 if ctrl == "blind" else float(cfg.steering.alpha),
+                            duration=cfg.trial.duration,
+                            success_radius=float(cfg.trial.success_radius),
+                            noise=Noise(**cfg.noise), rng=rng)
             hit = res.collisions[0] if res.collisions else (math.nan, "")
             rows.append({"world_seed": job["world_seed"], "route": job["label"],
                          "controller": ctrl, "trial": t, **res.summary(),
@@ -102,7 +113,7 @@ def _trial_rows(job, sim, training, vision, pms, v_test: float) -> tuple[list, d
     return rows, paths
 
 
-def _config_of(controller: str) -> str:
+def config_of(controller: str) -> str:
     """The model config a controller drives with (blind: Euclidean perfect memory, α = 0)."""
     return "pm_euclidean" if controller == "blind" else controller
 
@@ -114,14 +125,15 @@ def _familiarity(job, sim, training, vision, models) -> dict:
                 "curves": {}, "signals": {}, "steering": {}}
     from mbnav.nav.familiarity import rotational_familiarity
 
-    poses = between_snapshots(training, job["familiarity_poses"], sim.control_dt)
+    interval = job["snapshot_interval"]
+    poses = between_snapshots(training, job["familiarity_poses"], sim.control_dt, interval)
     curves, signals, steering = {}, {}, {}
     for name, model in models.items():
         out = rotational_familiarity(model, sim, training, poses, job["offsets_deg"], vision)
         curves[name] = np.asarray(out["novelty"], float)
         signals[name] = np.asarray(out["signal"], float)
         steering[name] = route_steering(model, sim, training, vision, job["alpha"],
-                                        job["v_ratio"])
+                                        job["v_ratio"], interval)
     return {"poses": poses, "offsets_deg": np.asarray(job["offsets_deg"], float),
             "curves": curves, "signals": signals, "steering": steering}
 
@@ -130,38 +142,53 @@ def run_cell(job: dict) -> dict:
     """Train along one route in one world seed, run every controller's trials, and diagnose.
 
     ``job`` holds the fields ``fitness`` fills in (world, world_seed, route, trials, ...).
-    Returns trial rows, familiarity curves, views along the route and the training path.
+    Returns trial rows, familiarity curves, views along the route and the training path (its
+    ``job`` without the configs), written first to ``job["cell_file"]`` where that is set.
     """
     import torch
 
     from mbnav.experiment import build_sim
+    from mbnav.nav.routes import resolve_route
     from mbnav.nav.training import train
     from mbnav.nav.vision import Vision
 
     torch.set_num_threads(1)
     t0 = time.perf_counter()
-    cfgs = job["configs"]
+    cfgs, cell_file = job["configs"], job.get("cell_file")
     base = cfgs["pm_euclidean"].copy()
     base.world.seed = job["world_seed"]
     with build_sim(base) as sim:
-        route = resolve_route(job["route"], sim.world, job["v_train"])
+        route = resolve_route(job["route"], sim.world, base.trial.v_train)
         vision = Vision(**base.vision)
-        training = train(sim, route, vision, snapshot_interval=SNAPSHOT_INTERVAL)
+        interval = float(base.trial.snapshot_interval)
+        training = train(sim, route, vision, snapshot_interval=interval)
         pms = {f"pm_{m}": learned(cfgs[f"pm_{m}"], training.views, base.seed) for m in METRICS}
-        v_train = max(abs(c[0]) for c in route.commands)
-        v_test = job["v_test"] or 0.4 * v_train
-        job = {**job, "v_ratio": v_test / v_train}
+        v_train = route.speed()
+        # trial.v_test: null = 0.4 * v_train, as mbnav.experiment.run reads it
+        v_test = float(base.trial.v_test) if base.trial.v_test is not None else 0.4 * v_train
+        job = {**job, "v_ratio": v_test / v_train, "snapshot_interval": interval,
+               "alpha": float(base.steering.alpha),
+               "success_radius": float(base.trial.success_radius)}
         rows, paths = _trial_rows(job, sim, training, vision, pms, v_test)
         models = dict(pms)
         if "flyhash" in job["controllers"]:
             models["flyhash"] = learned(cfgs["flyhash"], training.views, cfgs["flyhash"].seed)
         fam = _familiarity(job, sim, training, vision, models)
-        idx = _pose_indices(len(training.snapshot_poses), job["n_views"])
+        idx = pose_indices(len(training.snapshot_poses), job["n_views"])
         poses = np.asarray(training.snapshot_poses)[idx]
         rgb = [sim.render_at(*map(float, p)) for p in poses]
         world = sim.world.to_dict()
-    return {"job": job, "trials": rows, "paths": paths, "familiarity": fam, "view_poses": poses,
-            "rgb": rgb,
-            "grey": [vision.process(im) for im in rgb], "path": np.asarray(training.path),
-            "route_length": float(training.length), "world": world,
-            "seconds": time.perf_counter() - t0}
+    job = {k: v for k, v in job.items() if k not in ("configs", "cell_file")}
+    res = {"job": job, "trials": rows, "paths": paths, "familiarity": fam, "view_poses": poses,
+           "rgb": rgb,
+           "grey": [vision.process(im) for im in rgb], "path": np.asarray(training.path),
+           "route_length": float(training.length), "world": world,
+           "seconds": time.perf_counter() - t0}
+    if cell_file is not None:
+        atomic_write_bytes(cell_file, pickle.dumps(res, protocol=pickle.HIGHEST_PROTOCOL))
+    return res
+
+
+def read_cell(path: str | Path) -> dict:
+    """A cell's result as ``run_cell`` wrote it (a pickle this check made in its own folder)."""
+    return pickle.loads(Path(path).read_bytes())

@@ -4,7 +4,8 @@
 fraction of restoring steering signals s = (d_L − d_R)/(d_L + d_R), ``signal_slope`` the slope
 ds/dδ near δ = 0, and ``turn_gain`` the ratio Σ p·n / Σ n² of the ω the law commands on the
 training path (``route_steering``) to the ω the route needs. Poses for the diagnostic lie between
-stored views (``between_snapshots``). Definitions: the ``mbnav.fitness`` package docstring.
+stored views (``between_snapshots``), ``snapshot_interval`` apart (the app's
+``trial.snapshot_interval``). Definitions: the ``mbnav.fitness`` package docstring.
 """
 
 from __future__ import annotations
@@ -12,8 +13,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-
-SNAPSHOT_INTERVAL = 0.5  # s between stored views (the paper's)
 
 
 def familiarity_scores(offsets_deg, novelty) -> tuple[float, float]:
@@ -60,21 +59,24 @@ def signal_slope(offsets_deg, signal, max_offset: float = 20.0) -> float:
     return float(np.median(sig[:, m] @ x / (x @ x)))
 
 
-def _pose_indices(n_snapshots: int, n: int) -> np.ndarray:
+def pose_indices(n_snapshots: int, n: int) -> np.ndarray:
     """``n`` snapshot indices spread over the route's interior (not its first/last view)."""
     return np.unique(np.linspace(0, n_snapshots - 1, n + 2).round().astype(int)[1:-1])
 
 
-def between_snapshots(training, n: int, control_dt: float) -> np.ndarray:
-    """``n`` poses (n, 3) of the training path between two stored views (0.2 s after one), so that
-    the diagnostic tests generalisation (novelty at offset 0 is not trivially zero)."""
-    every = int(round(SNAPSHOT_INTERVAL / control_dt))
-    idx = _pose_indices(len(training.snapshot_poses) - 1, n) * every + every // 2
+def between_snapshots(training, n: int, control_dt: float,
+                      snapshot_interval: float) -> np.ndarray:
+    """``n`` poses (n, 3) of the training path between two stored views (0.2 s after one, at the
+    paper's 0.5 s interval), so that the diagnostic tests generalisation (novelty at offset 0 is
+    not trivially zero)."""
+    every = int(round(snapshot_interval / control_dt))
+    idx = pose_indices(len(training.snapshot_poses) - 1, n) * every + every // 2
     path = np.asarray(training.path)
     return path[np.clip(idx, 0, len(path) - 1), 1:4]
 
 
-def route_steering(model, sim, training, vision, alpha: float, v_ratio: float) -> dict:
+def route_steering(model, sim, training, vision, alpha: float, v_ratio: float,
+                   snapshot_interval: float) -> dict:
     """The steering law evaluated *on* the training path, heading exact, between views.
 
     Returns arrays t, ``predicted`` = ω the law would command there (−α·s at offset 0, s the
@@ -84,7 +86,7 @@ def route_steering(model, sim, training, vision, alpha: float, v_ratio: float) -
     from mbnav.nav.familiarity import rotational_familiarity
 
     path = np.asarray(training.path)
-    every = int(round(SNAPSHOT_INTERVAL / sim.control_dt))
+    every = int(round(snapshot_interval / sim.control_dt))
     idx = np.arange(len(training.snapshot_poses) - 1) * every + every // 2
     idx = idx[(idx >= 1) & (idx < len(path) - 1)]
     th = np.unwrap(path[:, 3])

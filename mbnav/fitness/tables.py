@@ -57,7 +57,7 @@ def _count_names(names, top: int = 3) -> str:
     return ", ".join(f"{k}×{v}" for k, v in items)
 
 
-def _merge_counts(strings, top: int = 3) -> str:
+def merge_counts(strings, top: int = 3) -> str:
     """Merge several ``_count_names`` strings into one."""
     total: dict[str, int] = {}
     for s in strings:
@@ -85,7 +85,7 @@ def summary_table(cells: pd.DataFrame) -> pd.DataFrame:
                      "median_final_distance": float(d.median_final_distance.median()),
                      "median_coverage": float(d.median_coverage.median()),
                      "collided": float(d.collisions.sum() / n) if n else math.nan,
-                     "first_contacts": _merge_counts(d.first_contacts),
+                     "first_contacts": merge_counts(d.first_contacts),
                      "cells_all_success": int((d.success_rate == 1).sum()), "cells": len(d),
                      "rf_error_deg": float(d.rf_error_deg.median()),
                      "rf_depth": float(d.rf_depth.median()),

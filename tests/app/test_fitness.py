@@ -8,6 +8,7 @@ import pandas as pd
 import pytest
 
 from mbnav import fitness as F
+from mbnav.cli.fitness import main
 
 OFFSETS = np.arange(-90, 91, 15)
 
@@ -51,7 +52,7 @@ def test_turn_gain_ratio_on_turns_only():
 
 
 def test_pose_indices_avoid_route_ends():
-    idx = F._pose_indices(24, 3)
+    idx = F.pose_indices(24, 3)
     assert len(idx) == 3 and idx.min() > 0 and idx.max() < 23
 
 
@@ -62,7 +63,7 @@ def test_familiarity_poses_lie_between_stored_views():
     path = np.stack([t, 0.4 * t, np.zeros_like(t), np.zeros_like(t)], axis=1)  # 0.4 m/s east
     snaps = path[::5, 1:4]
     tr = Training(get_route("paper"), np.zeros((len(snaps), 726), np.uint8), snaps, path)
-    poses = F.between_snapshots(tr, 3, control_dt=0.1)
+    poses = F.between_snapshots(tr, 3, control_dt=0.1, snapshot_interval=0.5)
     gaps = np.abs(poses[:, None, 0] - snaps[None, :, 0]).min(axis=1)
     assert poses.shape == (3, 3) and np.allclose(gaps, 0.08)  # 0.2 s after a view, 0.3 s before
 
@@ -86,7 +87,7 @@ def test_summary_applies_targets():
     assert s.loc["pm_cosine", "ci_low"] < 0.8 < s.loc["pm_cosine", "ci_high"]
     assert ["pm_cosine", "8/10 = 80%"] == _md_cells(F.format_summary(s.reset_index()))[3][:2]
     assert s.loc["pm_l1", "first_contacts"] == "sofa×2, bed×1"
-    assert F._merge_counts(["sofa×2, bed×1", "bed×3", ""]) == "bed×4, sofa×2"
+    assert F.merge_counts(["sofa×2, bed×1", "bed×3", ""]) == "bed×4, sofa×2"
 
 
 def _md_cells(text: str) -> list[list[str]]:
@@ -188,11 +189,67 @@ def test_fitness_controller_subset(tmp_path, world):
 
 
 @pytest.mark.parametrize("route, words", [
-    ("nowhere", "^python -m mbnav.fitness: error: --routes=nowhere is invalid: must be one of"),
+    ("nowhere", r"^python -m mbnav.fitness: error: --routes=nowhere is invalid: must be a scripted "
+     r"route \("),
     ("0,0;9,9", r"--routes=0,0;9,9 is invalid: waypoints\[1\]=\(9, 9\): outside the world")])
 def test_cli_bad_route_is_one_line_error(route, words, capsys):
     with pytest.raises(SystemExit) as e:
-        F.main(["--world-seeds", "0", "--routes", route, "--trials", "1"])
+        main(["--world-seeds", "0", "--routes", route, "--trials", "1"])
     assert e.value.code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and re.search(words, err[0])
+
+
+SHORT = ["0.3,-1.3;0.3,-0.3"]        # 1 m north in the living room: a second of training
+QUICK = dict(trials=1, duration=2.0, familiarity_poses=0, n_views=1, workers=1, verbose=False,
+             controllers=("pm_euclidean", "blind"))
+
+
+def test_fitness_folder_resumes_only_the_missing_cells(tmp_path):
+    """A rerun reads the finished cells (one file each) and computes only the others; a cell
+    lost to an interrupt (its file missing, a dead writer's temporary beside it) is recomputed
+    exactly as it was; no temporary is left behind."""
+    first = F.fitness([0], SHORT, out=tmp_path, **QUICK)
+    s0 = tmp_path / "cells" / "s0_planned2.pkl"
+    stamp = s0.stat().st_mtime_ns
+    both = F.fitness([0, 1], SHORT, out=tmp_path, **QUICK)
+    assert s0.stat().st_mtime_ns == stamp                   # read, not written again
+    pd.testing.assert_frame_equal(both.iloc[:2].reset_index(drop=True), first)  # seconds too
+    full = _trials_text(tmp_path)
+    assert len(pd.read_csv(tmp_path / "trials.csv")) == 4
+
+    s1 = tmp_path / "cells" / "s1_planned2.pkl"
+    s1.unlink()                                             # as if killed while computing it
+    stale = tmp_path / "cells" / ".s1_planned2.pkl.999999999.x1.tmp"
+    stale.write_bytes(b"half a pickle")
+    (tmp_path / "trials.csv").unlink()
+    again = F.fitness([0, 1], SHORT, out=tmp_path, **QUICK)
+    assert s0.stat().st_mtime_ns == stamp and s1.is_file() and not stale.exists()
+    assert _trials_text(tmp_path) == full                   # the same trials, bit for bit
+    cols = [c for c in F.CELL_COLUMNS if c != "seconds"]
+    pd.testing.assert_frame_equal(again[cols], both[cols])
+    assert not list(tmp_path.rglob("*.tmp"))                # every file written whole
+
+
+def _trials_text(folder) -> list[list[str]]:
+    """trials.csv as text, cell by cell, without its one timing column (time_per_step_s)."""
+    t = pd.read_csv(folder / "trials.csv", dtype=str, keep_default_na=False)
+    return t.drop(columns="time_per_step_s").values.tolist()
+
+
+def test_fitness_folder_of_other_parameters_is_refused(tmp_path, capsys):
+    """A folder holds one check's parameters: another is refused in one line, before any cell
+    runs (Python: out=...; the command: --out=...)."""
+    F.fitness([0], SHORT, out=tmp_path, **QUICK)
+    before = sorted(p.name for p in tmp_path.rglob("*"))
+    with pytest.raises(ValueError, match=r"^out=.* is invalid: must be a new folder or one of "
+                       r"this check's parameters \(it holds trials=1, this check has trials=2\)"):
+        F.fitness([0], SHORT, out=tmp_path, **{**QUICK, "trials": 2})
+    with pytest.raises(SystemExit) as e:
+        main(["--world-seeds", "0", "--routes", SHORT[0], "--trials", "1", "--out",
+              str(tmp_path), "--controllers", "blind"])
+    assert e.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"python -m mbnav.fitness: error: --out={tmp_path}"
+                                               " is invalid: must be a new folder")
+    assert sorted(p.name for p in tmp_path.rglob("*")) == before
