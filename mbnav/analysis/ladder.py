@@ -23,7 +23,9 @@ import pandas as pd
 from matplotlib.figure import Figure
 from matplotlib.ticker import NullFormatter
 
-from .performance import NKC, _figure_legend, plot_success_vs
+from mbnav.config import fail, invalid
+
+from .performance import NKC, figure_legend, plot_success_vs
 from .stats import success_table
 
 KNOB = "noise.image"
@@ -32,7 +34,7 @@ KNOB = "noise.image"
 def _check(df: pd.DataFrame, knob: str) -> None:
     for c in ("model", knob, "success"):
         if c not in df.columns:
-            raise ValueError(f"column={c!r} is invalid: must be one of {list(df.columns)}")
+            raise fail("column", c, f"one of {list(df.columns)}")
 
 
 def crossing(levels, rates, threshold: float = 0.5) -> float:
@@ -43,7 +45,7 @@ def crossing(levels, rates, threshold: float = 0.5) -> float:
     order = np.argsort(np.asarray(levels, float))
     x, y = np.asarray(levels, float)[order], np.asarray(rates, float)[order]
     if len(x) == 0:
-        raise ValueError("levels=[] is invalid: must hold at least one level")
+        raise invalid("levels", [], "must hold at least one level")
     if y[0] <= threshold:
         return -math.inf
     for i in range(1, len(x)):
@@ -131,7 +133,7 @@ def plot_ladder(df: pd.DataFrame, knob: str = KNOB, unit: str = "grey levels") -
         ax.set_xlabel("N_KC")
         if ax is not axes[0]:
             ax.set_ylabel("")             # the panels share their y axis
-    _figure_legend(fig, axes)
+    figure_legend(fig, axes)
     fig.suptitle(f"success against N_KC at each {knob} ({unit}); dotted: perfect memory",
                  fontsize=9)
     return fig

@@ -18,6 +18,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 from matplotlib.ticker import NullFormatter
 
+from mbnav.config import fail, invalid
 from mbnav.theory import entropy
 
 from .stats import success_table
@@ -91,7 +92,7 @@ def plot_success_vs(df: pd.DataFrame, x: str = NKC, hue: str = "model", logx: bo
     """
     for c in (x, hue):
         if c not in df.columns:
-            raise ValueError(f"column={c!r} is invalid: must be one of {list(df.columns)}")
+            raise fail("column", c, f"one of {list(df.columns)}")
     fig = ax.figure if ax is not None else Figure(figsize=(7.5, 4), layout="constrained")
     ax = ax if ax is not None else fig.subplots()
     table = success_table(df, [hue, x])
@@ -140,7 +141,7 @@ def plot_success_vs_nkc_by_world(results: dict[str, pd.DataFrame], hue: str = "m
     """Fig. 4A for several worlds side by side, with the same axes: ``results`` maps a panel
     title (a world and route) to its trials; every panel shows the same N_KC ticks."""
     if not results:
-        raise ValueError("results={} is invalid: must name at least one world's trials")
+        raise invalid("results", results, "must name at least one world's trials")
     values = sorted({float(v) for df in results.values() if NKC in df.columns
                      for v in df[NKC].dropna().unique()})
     fig = Figure(figsize=(5.0 * len(results) + 1.8, 4), layout="constrained")
@@ -150,11 +151,11 @@ def plot_success_vs_nkc_by_world(results: dict[str, pd.DataFrame], hue: str = "m
                         legend=False)
         ax.set_title(title, fontsize=10)
         _nkc_ticks(ax, values, 6)
-    _figure_legend(fig, axes)
+    figure_legend(fig, axes)
     return fig
 
 
-def _figure_legend(fig: Figure, axes) -> None:
+def figure_legend(fig: Figure, axes) -> None:
     """One legend for every panel's labels (first seen first), right of the panels."""
     seen = {}
     for ax in axes:
@@ -178,7 +179,7 @@ def plot_success_vs_item_bits(df: pd.DataFrame, hue: str = "model") -> Figure:
                            (axes[1], "item_entropy_bits", "entropy bound $N_{KC} H(\\kappa)$")):
         plot_success_vs(d, x=col, hue=hue, ax=ax, xlabel=f"{title}", legend=False)
         ax.set_title(title)
-    _figure_legend(fig, axes)
+    figure_legend(fig, axes)
     where = where_label(df)
     if where:
         fig.suptitle(f"success vs bits per stored item — {where}", fontsize=10)

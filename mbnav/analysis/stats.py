@@ -30,15 +30,17 @@ import numpy as np
 import pandas as pd
 from scipy.stats import binomtest
 
+from mbnav.config import fail, invalid
+
 
 def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
     """Wilson score interval (low, high) for ``successes`` out of ``n`` Bernoulli trials."""
     if not 0.0 < confidence < 1.0:
-        raise ValueError(f"confidence={confidence} is invalid: must be in (0, 1)")
+        raise fail("confidence", confidence, "in (0, 1)", as_typed=True)
     if int(n) != n or n < 1:
-        raise ValueError(f"n={n} is invalid: must be an integer >= 1")
+        raise fail("n", n, "an integer >= 1", as_typed=True)
     if int(successes) != successes or not 0 <= successes <= n:
-        raise ValueError(f"successes={successes} is invalid: must be an integer in [0, n={n}]")
+        raise fail("successes", successes, f"an integer in [0, n={n}]", as_typed=True)
     n, k = int(n), int(successes)
     ci = binomtest(k, n).proportion_ci(confidence_level=confidence, method="wilson")
     low = 0.0 if k == 0 else max(0.0, float(ci.low))
@@ -56,9 +58,7 @@ def success_table(
     """
     missing = [c for c in [*by, success] if c not in df.columns]
     if missing:
-        raise ValueError(
-            f"by={missing} is invalid: must be columns of the results {list(df.columns)}"
-        )
+        raise fail("by", missing, f"columns of the results {list(df.columns)}", as_typed=True)
     rows = []
     for key, g in df.groupby(by, dropna=False, sort=True):
         key = key if isinstance(key, tuple) else (key,)
@@ -81,7 +81,7 @@ def mcnemar_exact(only_a: int, only_b: int) -> float:
     (scipy's two-sided ``binomtest``); p = 1 with no discordant pair."""
     for name, v in (("only_a", only_a), ("only_b", only_b)):
         if int(v) != v or v < 0:
-            raise ValueError(f"{name}={v} is invalid: must be an integer >= 0")
+            raise fail(name, v, "an integer >= 0", as_typed=True)
     n, k = int(only_a) + int(only_b), min(int(only_a), int(only_b))
     if n == 0:
         return 1.0
@@ -98,21 +98,21 @@ def paired_success(df: pd.DataFrame, a: str, b: str, on: str = "trial",
     ValueError if a cell is missing, holds a trial twice, or the cells share no trial."""
     for c in (on, success, model):
         if c not in df.columns:
-            raise ValueError(f"column={c!r} is invalid: must be one of {list(df.columns)}")
+            raise fail("column", c, f"one of {list(df.columns)}")
     cells = {}
     for name in (a, b):
         rows = df[df[model] == name]
         if rows.empty:
-            raise ValueError(f"{model}={name!r} is invalid: must be one of "
-                             f"{sorted(df[model].unique())}")
+            raise fail(model, name, f"one of {sorted(df[model].unique())}")
         dup = rows[on][rows[on].duplicated()]
         if len(dup):
-            raise ValueError(f"{model}={name!r} is invalid: it holds {on}={dup.iloc[0]} more "
-                             "than once (several configurations); select one configuration first")
+            raise invalid(model, name, f"it holds {on}={dup.iloc[0]} more than once (several "
+                          "configurations); select one configuration first")
         cells[name] = rows.set_index(on)[success].astype(bool)
     left, right = cells[a].align(cells[b], join="inner")
     if left.empty:
-        raise ValueError(f"{on} is invalid: {model}={a!r} and {model}={b!r} share no {on}")
+        raise fail(model, b, f"a {model} that shares a {on} with {model}={a!r} (they share "
+                   "none)")
     only_a, only_b = int((left & ~right).sum()), int((~left & right).sum())
     return {"pairs": len(left), "both": int((left & right).sum()), "only_a": only_a,
             "only_b": only_b, "neither": int((~left & ~right).sum()),

@@ -13,6 +13,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
+from mbnav.config import check_int, invalid
 from mbnav.io import atomic_write_bytes
 
 from .load import (
@@ -83,7 +84,7 @@ def run_title(df: pd.DataFrame) -> str:
     model) — its worlds, its routes, e.g. "FlyHash κ = 0.1, stored memory — apartment_textured,
     route paper"."""
     if df.empty:
-        raise ValueError("df is invalid: must hold at least one trial")
+        raise invalid("df", "(0 rows)", "must hold at least one trial", as_typed=True)
     rows = df[df["model"] != "PerfectMemory"] if "model" in df.columns else df
     rows = rows if len(rows) else df
     cols = [c for c in ("encoder", "encoder.kappa", "readout", "model") if c in rows.columns]
@@ -106,7 +107,7 @@ def where_label(df: pd.DataFrame) -> str:
 
 def _map_aspect(df: pd.DataFrame, frame: str) -> float:
     """Height / width of the world map in ``frame`` (0.8 if the world has no bounds)."""
-    from .worldmap import _rect, world_bounds
+    from .worldmap import frame_rect, world_bounds
 
     try:
         x0, x1, y0, y1 = _rect(*world_bounds(load_world(df[RUN_COLUMN].iloc[0])), frame)

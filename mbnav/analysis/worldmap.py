@@ -16,7 +16,9 @@ from __future__ import annotations
 from matplotlib.axes import Axes
 from matplotlib.patches import Circle, Rectangle
 
-FRAMES = ("world", "paper")
+from mbnav.config import CHOICES, fail
+
+FRAMES = CHOICES["frame"]
 AXIS_LABELS = {"world": ("x (m)", "y (m)"), "paper": ("world y (m)", "world −x (m)")}
 
 
@@ -26,7 +28,7 @@ def to_frame(x, y, frame: str = "world"):
         return x, y
     if frame == "paper":
         return y, -x
-    raise ValueError(f"frame={frame!r} is invalid: must be one of {list(FRAMES)}")
+    raise fail("frame", frame, f"one of {list(FRAMES)}")
 
 
 def _box(b: dict | list) -> tuple[float, float, float, float, tuple | None]:
@@ -42,7 +44,7 @@ def world_bounds(world: dict) -> tuple[float, float, float, float]:
     if isinstance(b, dict):
         b = [b["xmin"], b["xmax"], b["ymin"], b["ymax"]]
     if b is None or len(b) != 4:
-        raise ValueError(f"world bounds={b!r} is invalid: must be [xmin, xmax, ymin, ymax]")
+        raise fail("world bounds", b, "[xmin, xmax, ymin, ymax]")
     return tuple(float(v) for v in b)
 
 
@@ -53,7 +55,7 @@ def route_endpoints(world: dict) -> tuple[tuple | None, tuple | None]:
     return (tuple(start) if start is not None else None, tuple(end) if end is not None else None)
 
 
-def _rect(x0, x1, y0, y1, frame: str) -> tuple[float, float, float, float]:
+def frame_rect(x0, x1, y0, y1, frame: str) -> tuple[float, float, float, float]:
     """An axis-aligned box (x0, x1, y0, y1) in ``frame``, as (left, right, bottom, top)."""
     (a0, b0), (a1, b1) = to_frame(x0, y0, frame), to_frame(x1, y1, frame)
     return min(a0, a1), max(a0, a1), min(b0, b1), max(b0, b1)
@@ -67,12 +69,12 @@ def draw_world(ax: Axes, world: dict, success_radius: float | None = None,
     star, and ``success_radius`` (m) draws the success circle around the end. ``frame``: see the
     module docstring.
     """
-    xmin, xmax, ymin, ymax = _rect(*world_bounds(world), frame)
+    xmin, xmax, ymin, ymax = frame_rect(*world_bounds(world), frame)
     ax.add_patch(Rectangle((xmin, ymin), xmax - xmin, ymax - ymin, fill=False, lw=2.0,
                            ec="black", gid="walls"))
     for b in world.get("obstacles", []):
         x0, x1, y0, y1, rgb = _box(b)
-        x0, x1, y0, y1 = _rect(x0, x1, y0, y1, frame)
+        x0, x1, y0, y1 = frame_rect(x0, x1, y0, y1, frame)
         face = tuple(rgb[:3]) if rgb is not None else (0.6, 0.6, 0.6)
         ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, fc=face, ec="0.3", lw=0.5,
                                alpha=0.5, gid="obstacle"))

@@ -24,6 +24,8 @@ import re
 import sys
 from pathlib import Path
 
+from mbnav.config import fail, invalid
+
 
 def mbnav_version() -> str:
     """The installed distribution's version (``importlib.metadata``)."""
@@ -57,17 +59,17 @@ class Parser(argparse.ArgumentParser):
         message = " ".join(message.split())
         m = re.fullmatch(r"argument (\S+?)(?:/\S+)?: invalid (\w+) value: '(.*)'", message)
         if m:
-            return f"{m[1]}={m[3]} is invalid: must be {_KINDS.get(m[2], m[2])}"
+            return str(fail(m[1], m[3], _KINDS.get(m[2], m[2]), as_typed=True))
         m = re.fullmatch(r"argument (\S+?)(?:/\S+)?: invalid choice: '(.*)' \(choose from (.*)\)",
                          message)
         if m:
-            return f"{m[1]}={m[2]} is invalid: must be one of {m[3]}"
+            return str(fail(m[1], m[2], f"one of {m[3]}", as_typed=True))
         m = re.fullmatch(r"argument (\S+?)(?:/\S+)?: expected (.*)", message)
         if m:
-            return f"{m[1]}=(nothing) is invalid: must be followed by {m[2]}"
+            return str(invalid(m[1], "(nothing)", f"must be followed by {m[2]}", as_typed=True))
         m = re.fullmatch(r"the following arguments are required: (.*)", message)
         if m:
-            return f"{m[1]}=(missing) is invalid: must be given"
+            return str(fail(m[1], "(missing)", "given", as_typed=True))
         m = re.fullmatch(r"unrecognized arguments: (.*)", message)
         if m:
             return f"{m[1]} is invalid: must be an option of {self.prog} (see --help)"
@@ -79,7 +81,7 @@ class Parser(argparse.ArgumentParser):
 
 
 def _bad_path(option: str, path, allowed: str) -> ValueError:
-    return ValueError(f"{option}={path} is invalid: must be {allowed}")
+    return fail(option, path, allowed, as_typed=True)
 
 
 def _writable_ancestor(option: str, path: Path, what: str) -> None:

@@ -52,19 +52,18 @@ def diagnose(models: dict[str, str], world_seed: int = 0, route: str = "paper", 
     """The markdown table of the module docstring; figures into ``out`` when given."""
     import torch
 
-    from mbnav.experiment import build_model, build_sim, cache_dir, compose
-    from mbnav.nav import Vision, get_route, train
+    from mbnav.experiment import build_model, build_route, build_sim, cache_dir, compose
+    from mbnav.nav import Vision, train
     from mbnav.nav.familiarity import plot_rotational_familiarity, rotational_familiarity
 
-    if every < 1:
-        raise ValueError(f"every={every} is invalid: must be >= 1")
+    EVERY.check("every", every)
     torch.set_num_threads(1)
     base = compose([f"world.seed={world_seed}", f"route.name={route}"])
     vision = Vision(**base.vision)
     offs = np.asarray(OFFSETS_DEG)
     rows = []
     with build_sim(base) as sim:
-        training = train(sim, get_route(route), vision, cache_dir=cache_dir(base))
+        training = train(sim, build_route(base), vision, cache_dir=cache_dir(base))
         poses = training.snapshot_poses[::every]
         for name, overrides in models.items():
             cfg = compose([*overrides.split(), f"world.seed={world_seed}"])
@@ -80,15 +79,15 @@ def diagnose(models: dict[str, str], world_seed: int = 0, route: str = "paper", 
 
 
 def main(argv: list[str] | None = None) -> str:
-    from mbnav.config import SEED_MAX, fence
-    from mbnav.nav.route import ROUTES
+    from mbnav.config import SEED_MAX, fail, fence
+    from mbnav.nav.routes import RANDOM, route_names
 
     ap = Parser(prog="python -m mbnav.diagnose",
                 description=__doc__.splitlines()[0].split(": ", 1)[1].capitalize())
     ap.add_argument("--world-seed", type=int, default=0,
                     help=f"world seed, an integer in [0, {SEED_MAX}] (default 0)")
     ap.add_argument("--route", default="paper",
-                    help="scripted route name (mbnav.nav.ROUTES; default paper)")
+                    help="a scripted, planned or trail route (mbnav.nav.routes; default paper)")
     ap.add_argument("--every", type=int, default=2,
                     help=f"every n-th snapshot pose, n in [1, {EVERY.high:g}] (default 2)")
     ap.add_argument("--models", nargs="+", default=None,
@@ -100,8 +99,9 @@ def main(argv: list[str] | None = None) -> str:
     try:
         fence("world.seed", a.world_seed, "--world-seed")
         EVERY.check("--every", a.every)
-        if a.route not in ROUTES:
-            raise ValueError(f"--route={a.route} is invalid: must be one of {sorted(ROUTES)}")
+        if a.route not in set(route_names()) - {RANDOM}:
+            raise fail("--route", a.route, f"one of {sorted(set(route_names()) - {RANDOM})}",
+                       as_typed=True)
         if a.out is not None:
             output_folder("--out", a.out)
         if a.models is not None:
@@ -114,8 +114,8 @@ def main(argv: list[str] | None = None) -> str:
                 except ValueError:
                     raise
                 except Exception as err:     # Hydra / OmegaConf: an unknown group or key
-                    raise ValueError(f"--models={m!r} is invalid: must be mbnav.run overrides "
-                                     f"({' '.join(str(err).split())})"[:300]) from None
+                    raise fail("--models", m, "mbnav.run overrides ("
+                               f"{' '.join(str(err).split())[:200]})") from None
     except ValueError as err:
         ap.error(str(err))
     models = MODELS if a.models is None else {re.sub(r"[^\w.=-]+", "_", m): m for m in a.models}

@@ -14,7 +14,7 @@ from mbnav.config import check_kappa, fail
 __all__ = ["as_codes", "as_pixels", "check_kappa"]   # check_kappa lives in mbnav.config.rules
 
 
-def _to_numpy(x, name: str) -> np.ndarray:
+def to_numpy(x, name: str) -> np.ndarray:
     if isinstance(x, torch.Tensor):
         return x.detach().cpu().numpy()
     if isinstance(x, np.ndarray):
@@ -38,7 +38,7 @@ def as_pixels(x, n_pn: int, name: str = "x") -> tuple[np.ndarray, bool]:
     Accepts uint8 or floating input, torch or numpy, shape (B, n_pn) or (n_pn,); floating input must
     be finite. Returns (array, was_1d).
     """
-    arr = _to_numpy(x, name)
+    arr = to_numpy(x, name)
     if not (arr.dtype == np.uint8 or np.issubdtype(arr.dtype, np.floating)):
         raise fail(f"{name}.dtype", str(arr.dtype), "uint8 or a floating dtype")
     was_1d = _check_2d(arr, name, n_pn)
@@ -54,7 +54,7 @@ def as_codes(codes, n: int | None, name: str = "codes", *, binary: bool | None =
     ``binary`` True demands bool, False demands non-bool, None accepts either. Returns
     ((B, n) numpy array, was_1d).
     """
-    arr = _to_numpy(codes, name)
+    arr = to_numpy(codes, name)
     is_bool = arr.dtype == np.bool_
     numeric = arr.dtype == np.uint8 or np.issubdtype(arr.dtype, np.floating)
     if binary is True and not is_bool:

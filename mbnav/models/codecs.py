@@ -36,9 +36,9 @@ import zlib
 
 import numpy as np
 
-from mbnav.config import check_int, fail
+from mbnav.config import check_int, fail, invalid
 from mbnav.models import entropy_coding as ec
-from mbnav.models._validate import _to_numpy
+from mbnav.models._validate import to_numpy
 
 PACKED, INVERTED = 1, 2
 CHECKSUM_BYTES = 4
@@ -61,7 +61,8 @@ def _read_varint(data: bytes, pos: int, end: int) -> tuple[int, int]:
         pos, shift = pos + 1, shift + 7
         if not byte & 0x80:
             return value, pos
-    raise ValueError(f"data={len(data)} bytes is invalid: must hold a whole header (truncated)")
+    raise invalid("data", f"{len(data)} bytes", "must hold a whole header (truncated)",
+                  as_typed=True)
 
 
 class Codec:
@@ -85,7 +86,7 @@ class Codec:
     _extra_fields = 0  # varints after k in the header
 
     def _check(self, code) -> tuple[np.ndarray, int]:
-        arr = _to_numpy(code, "code")
+        arr = to_numpy(code, "code")
         if arr.ndim != 1 or arr.shape[0] != self.n:
             raise fail("code.shape", tuple(arr.shape), f"({self.n},), the codec's n")
         if arr.dtype != np.bool_:
@@ -138,8 +139,8 @@ class Codec:
         else:
             code = self._decode_payload(body, flags, ones, extra)
         if self._crc(data[:end], code) != data[end:]:
-            raise ValueError(f"data={len(data)} bytes is invalid: must match its checksum "
-                             "(the data is corrupted or truncated)")
+            raise invalid("data", f"{len(data)} bytes", "must match its checksum (the data is "
+                          "corrupted or truncated)", as_typed=True)
         return code
 
     def bits(self, code) -> int:
@@ -180,7 +181,8 @@ class IndexListCodec(Codec):
                        f"({ones} indices); the data is truncated or corrupted")
         idx = np.frombuffer(body, self.dtype).astype(np.int64)
         if len(idx) and (idx[-1] >= self.n or (np.diff(idx) <= 0).any()):
-            raise ValueError("data is invalid: must list increasing indices < n (corrupted)")
+            raise invalid("data", f"{len(body)} payload bytes", "must list increasing indices "
+                          f"< n={self.n} (corrupted)", as_typed=True)
         code = np.zeros(self.n, dtype=bool)
         code[idx] = True
         return code
@@ -236,7 +238,8 @@ class GolombCodec(Codec):
         gaps, used = ec.golomb_decode(stream, count, m)
         pos = np.cumsum(gaps + 1) - 1
         if (len(pos) and pos[-1] >= self.n) or (len(stream) - used) >= 8:
-            raise ValueError("data is invalid: must hold gaps that fit n bits (corrupted)")
+            raise invalid("data", f"{len(body)} payload bytes", f"must hold gaps that fit "
+                          f"n={self.n} bits (corrupted)", as_typed=True)
         code = np.zeros(self.n, dtype=bool)
         code[pos] = True
         return ~code if flags & INVERTED else code

@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 import torch
 
+from mbnav.config import fail
 from mbnav.models import kernels
 
 METRICS = ("euclidean", "l1", "cosine", "hamming")
@@ -68,5 +69,5 @@ def dense_distance(q: np.ndarray, m: np.ndarray, metric: str) -> np.ndarray:
         one_zero = uz[:, None] ^ vz[None, :]
         d = torch.where(one_zero, torch.ones_like(d), d).clamp_(0.0, 2.0)
     else:
-        raise ValueError(f"metric={metric!r} is invalid: must be one of euclidean, l1, cosine")
+        raise fail("metric", metric, "one of euclidean, l1, cosine")
     return d.numpy()

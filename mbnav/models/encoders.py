@@ -18,7 +18,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from mbnav.config import check_int, check_real
+from mbnav.config import check_int, check_real, fail
 from mbnav.models._validate import as_pixels, check_kappa
 from mbnav.models.kwta import kwta, tie_priority
 from mbnav.models.projections import DenseGaussianProjection, SparseBinaryProjection
@@ -141,7 +141,7 @@ class LSH(nn.Module):
         self.n_kc = self.n_out = check_int("n_kc", n_kc, 1)
         self.seed = check_int("seed", seed, 0)
         if not isinstance(exact_signs, (bool, np.bool_)):
-            raise ValueError(f"exact_signs={exact_signs!r} is invalid: must be true or false")
+            raise fail("exact_signs", exact_signs, "true or false")
         self.exact_signs = bool(exact_signs)
         self.projection = DenseGaussianProjection(self.n_pn, self.n_kc, self.seed)
 

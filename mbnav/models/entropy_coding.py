@@ -26,6 +26,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from mbnav.config import invalid
+
 try:
     from numba import njit
 except ImportError:  # pragma: no cover - exercised where numba is absent
@@ -172,26 +174,31 @@ def golomb_encode(gaps: np.ndarray, m: int) -> np.ndarray:
     return np.concatenate([unary, head, tail])
 
 
+def _truncated(stream: np.ndarray, count: int) -> ValueError:
+    return invalid("data", f"{len(stream)} bits", f"must hold the whole Golomb stream of {count} "
+                   "gaps (truncated)", as_typed=True)
+
+
 def golomb_decode(stream: np.ndarray, count: int, m: int) -> tuple[np.ndarray, int]:
     """Inverse of :func:`golomb_encode`: (count gaps, bits used). ValueError if too short."""
     b, u = _split(m)
     ones = np.flatnonzero(stream)[:count]
     if len(ones) < count:
-        raise ValueError("data is invalid: must hold the whole Golomb stream (truncated)")
+        raise _truncated(stream, count)
     q = np.diff(ones, prepend=-1) - 1
     used = int(ones[-1]) + 1 if count else 0
     if b == 0:
         return q, used
     head = stream[used:used + count * (b - 1)]
     if len(head) < count * (b - 1):
-        raise ValueError("data is invalid: must hold the whole Golomb stream (truncated)")
+        raise _truncated(stream, count)
     weights = 1 << np.arange(b - 2, -1, -1, dtype=np.int64)
     t = head.reshape(count, b - 1).astype(np.int64) @ weights
     used += count * (b - 1)
     long_ = t >= u
     tail = stream[used:used + int(long_.sum())]
     if len(tail) < long_.sum():
-        raise ValueError("data is invalid: must hold the whole Golomb stream (truncated)")
+        raise _truncated(stream, count)
     r = t.copy()
     r[long_] = 2 * t[long_] + tail.astype(np.int64) - u
     return q * m + r, used + len(tail)

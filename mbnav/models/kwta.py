@@ -20,6 +20,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from mbnav.config import fail
+
 
 def tie_priority(n: int, rng: np.random.Generator) -> np.ndarray:
     """A fixed random priority per KC: a permutation of 0..n−1 (int32); higher wins ties."""
@@ -38,7 +40,7 @@ def kwta(a: np.ndarray, k: int, priority: np.ndarray, integer: bool = False) -> 
     """
     b, n = a.shape
     if not 1 <= k <= n:
-        raise ValueError(f"k={k} is invalid: must be an integer in [1, {n}]")
+        raise fail("k", k, f"an integer in [1, {n}]", as_typed=True)
     if integer and b and (float(a.max()) + 1.0) * n < 2**31:
         key = a.astype(np.int32, copy=False) * np.int32(n) + priority  # (B, n) distinct per row
         return key >= np.partition(key, n - k, axis=1)[:, n - k : n - k + 1]

@@ -14,6 +14,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from mbnav.config import fail
 from mbnav.models import kernels
 
 
@@ -40,7 +41,7 @@ def bernoulli_csr(n_rows: int, n_cols: int, theta: float, rng: np.random.Generat
     indptr = np.zeros(n_rows + 1, dtype=np.int64)
     np.cumsum(np.bincount(rows, minlength=n_rows), out=indptr[1:])
     if indptr[-1] >= 2**31:
-        raise ValueError(f"n_kc*fan_in={indptr[-1]} is invalid: must be < 2**31 connections")
+        raise fail("n_kc*fan_in", int(indptr[-1]), "< 2**31 connections")
     return indptr.astype(np.int32), indices
 
 

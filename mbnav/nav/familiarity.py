@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from mbnav.config import fail
 from mbnav.nav.steering import familiarity_signal
 from mbnav.nav.trial import novelties
 
@@ -24,7 +25,7 @@ def rotational_familiarity(model, sim, training, poses, offsets_deg, vision, lea
     poses = np.atleast_2d(np.asarray(poses, float))
     offs = np.asarray(offsets_deg, float)
     if poses.shape[1] != 3:
-        raise ValueError(f"poses.shape={poses.shape} is invalid: must be (P, 3) x, y, theta")
+        raise fail("poses.shape", poses.shape, "(P, 3) x, y, theta", as_typed=True)
     if learn:
         model.reset()
         model.learn(training.views)

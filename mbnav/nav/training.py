@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from mbnav.io import atomic_save_npz, load_npz
+from mbnav.config import fail, fence, invalid
 from mbnav.nav.geometry import polyline_length
 from mbnav.nav.route import Route
 from mbnav.nav.vision import Vision
@@ -53,7 +54,7 @@ class Training:
         """Field ``name`` ("left", "middle", "right") of each snapshot, the camera turned by
         ``offset_deg`` (counter-clockwise positive); turned views need ``sim`` and ``vision``."""
         if name not in ("left", "middle", "right"):
-            raise ValueError(f"field={name!r} is invalid: must be left, middle or right")
+            raise fail("field", name, "left, middle or right")
         if offset_deg == 0.0:
             out = {"middle": self.views, "left": self.views_left, "right": self.views_right}[name]
             if out is not None:
@@ -61,8 +62,8 @@ class Training:
         key = (name, float(offset_deg))
         if key not in self._turned:
             if sim is None or vision is None:
-                raise ValueError(f"sim={sim} is invalid: must be a Simulation (with vision) to "
-                                 f"render the {name} fields turned by {offset_deg} deg")
+                raise fail("sim", sim, f"a Simulation (with vision) to render the {name} "
+                           f"fields turned by {offset_deg} deg", as_typed=True)
             th = np.radians(offset_deg)
             self._turned[key] = np.array([vision.fields(sim.render_at(x, y, t + th))[name]
                                           for x, y, t in self.snapshot_poses], np.uint8)
@@ -98,9 +99,8 @@ def _drive(sim, route: Route, vision: Vision, every: int):
         x, y, th = sim.pose()
         path.append((k * dt, x, y, th))
         if not sim.world.inside(x, y, rad):
-            raise ValueError(f"route={route.name!r} is invalid: it leaves the world at "
-                             f"t={k * dt:.1f}"
-                             f" s, pose ({x:.2f}, {y:.2f}); must stay inside {sim.world.bounds}")
+            raise invalid("route", route.name, f"it leaves the world at t={k * dt:.1f} s, "
+                          f"pose ({x:.2f}, {y:.2f}); must stay inside {sim.world.bounds}")
         if k % every == 0 and (route.last_view is None or k * dt <= route.last_view + 1e-9):
             for name, f in vision.fields(sim.render()).items():
                 views[name].append(f)
@@ -109,19 +109,19 @@ def _drive(sim, route: Route, vision: Vision, every: int):
             break
         hit = sim.step(*route.command_at((k + 0.5) * dt))
         if hit:
-            raise ValueError(f"route={route.name!r} is invalid: it collides with "
-                             f"{', '.join(hit)} at "
-                             f"t={(k + 1) * dt:.1f} s; must be collision-free")
+            raise invalid("route", route.name, f"it collides with {', '.join(hit)} at "
+                          f"t={(k + 1) * dt:.1f} s; must be collision-free")
     return {k: np.array(v, np.uint8) for k, v in views.items()}, np.array(poses), np.array(path)
 
 
 def train(sim, route: Route, vision: Vision, snapshot_interval: float = 0.5,
           cache_dir: str | os.PathLike | None = None) -> Training:
     """Drive ``route`` in ``sim`` and return its :class:`Training` (from the cache when present)."""
-    every = snapshot_interval / sim.control_dt
-    if not snapshot_interval > 0 or abs(every - round(every)) > 1e-6:
-        raise ValueError(f"snapshot_interval={snapshot_interval} is invalid: must be a positive "
-                         f"multiple of control_dt={sim.control_dt}")
+    every = fence("trial.snapshot_interval", snapshot_interval, "snapshot_interval") \
+        / sim.control_dt
+    if abs(every - round(every)) > 1e-6:
+        raise fail("snapshot_interval", snapshot_interval, "a positive multiple of "
+                   f"control_dt={sim.control_dt}", as_typed=True)
     path = None
     if cache_dir is not None:
         path = Path(cache_dir) / f"training_{cache_key(sim, route, vision, snapshot_interval)}.npz"

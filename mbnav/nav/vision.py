@@ -24,6 +24,8 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from mbnav.config import fail, fence, invalid
+
 INTERPOLATIONS = {"area": cv2.INTER_AREA, "linear": cv2.INTER_LINEAR,
                   "nearest": cv2.INTER_NEAREST, "cubic": cv2.INTER_CUBIC,
                   "lanczos4": cv2.INTER_LANCZOS4}
@@ -33,22 +35,17 @@ class Vision:
     def __init__(self, size: int = 33, blur: int = 7, field_width: int = 22, left: int = 0,
                  middle: int = 5, right: int = 11, interpolation: str = "area"):
         if interpolation not in INTERPOLATIONS:
-            raise ValueError(f"interpolation={interpolation!r} is invalid: must be one of "
-                             f"{sorted(INTERPOLATIONS)}")
-        if int(size) != size or size < 1:
-            raise ValueError(f"size={size} is invalid: must be a positive integer")
-        if int(blur) != blur or blur < 1:
-            raise ValueError(f"blur={blur} is invalid: must be a positive integer")
-        if int(field_width) != field_width or not 1 <= field_width <= size:
-            raise ValueError(f"field_width={field_width} is invalid: must be an integer in "
-                             f"[1, {size}]")
-        for name, c in (("left", left), ("middle", middle), ("right", right)):
-            if int(c) != c or c < 0 or c + field_width > size:
-                raise ValueError(f"{name}={c} is invalid: field columns "
-                                 f"[{name}, {name}+field_width="
-                                 f"{field_width}) must fit in [0, {size}]")
-        self.size, self.blur, self.field_width = int(size), int(blur), int(field_width)
-        self.columns = {"left": int(left), "middle": int(middle), "right": int(right)}
+            raise fail("interpolation", interpolation, f"one of {sorted(INTERPOLATIONS)}")
+        size, blur = fence("vision.size", size, "size"), fence("vision.blur", blur, "blur")
+        if fence("vision.field_width", field_width, "field_width") > size:
+            raise fail("field_width", field_width, f"an integer in [1, {size}]", as_typed=True)
+        columns = {"left": left, "middle": middle, "right": right}
+        for name, c in columns.items():
+            if fence(f"vision.{name}", c, name) + field_width > size:
+                raise invalid(name, c, f"field columns [{name}, {name}+field_width="
+                              f"{field_width}) must fit in [0, {size}]", as_typed=True)
+        self.size, self.blur, self.field_width = size, blur, int(field_width)
+        self.columns = {name: int(c) for name, c in columns.items()}
         self.interpolation = interpolation
         self._flag = INTERPOLATIONS[interpolation]
 
@@ -67,15 +64,15 @@ class Vision:
     def check_render_size(self, render_size: int) -> None:
         """ValueError unless renders of ``render_size`` pixels can be resized to the view."""
         if not render_size >= self.size:
-            raise ValueError(f"camera.render_size={render_size} is invalid: must be >= "
-                             f"vision.size={self.size}")
+            raise fail("camera.render_size", render_size, f">= vision.size={self.size}",
+                       as_typed=True)
 
     def process(self, rgb: np.ndarray) -> np.ndarray:
         """(H, W, 3) uint8 RGB -> (size, size) uint8 blurred grey view."""
         rgb = np.asarray(rgb)
         if rgb.ndim != 3 or rgb.shape[2] != 3 or min(rgb.shape[:2]) < self.size:
-            raise ValueError(f"rgb.shape={rgb.shape} is invalid: must be (H, W, 3) with H, W >= "
-                             f"{self.size}")
+            raise fail("rgb.shape", rgb.shape, f"(H, W, 3) with H, W >= {self.size}",
+                       as_typed=True)
         small = cv2.resize(rgb, (self.size, self.size), interpolation=self._flag)
         grey = cv2.cvtColor(small, cv2.COLOR_RGB2GRAY)
         return cv2.blur(grey, (self.blur, self.blur))
