@@ -168,7 +168,7 @@ def _parse(argv):
     ap.add_argument("--smoke", action="store_true",
                     help="tiny sizes: 3 views, 3 turns, 3 moves, 2 photos")
     a = ap.parse_args(argv)
-    from mbnav.nav.routes import RANDOM, route_kind, route_names
+    from mbnav.experiment.build import check_route_name
     from mbnav.sim import make_world
 
     a.worlds = [w.strip() for w in a.worlds.split(",") if w.strip()]
@@ -185,8 +185,9 @@ def _parse(argv):
         a.seeds = [fence("world.seed", int(s), "--seeds") for s in seeds]
         for w in a.worlds:
             make_world(w, 0)
-        if route_kind(a.route) in (None, RANDOM):   # random needs a route.seed: not taken here
-            raise fail("--route", a.route, f"one of {[n for n in route_names() if n != RANDOM]}")
+        if a.route == "random":          # a random route needs route.seed: not taken here
+            raise fail("--route", a.route, "a named route")
+        check_route_name(a.route, "--route")
     except ValueError as err:
         ap.error(str(err).splitlines()[0])
     if not a.worlds or not a.seeds:

@@ -10,11 +10,14 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from mbnav.config import fail
+
 
 def step_time_table(df: pd.DataFrame) -> pd.DataFrame:
     """Median and 90th-percentile closed-loop time per control step, per model and N_KC."""
     if "time_per_step_s" not in df.columns:
-        raise ValueError("df is invalid: must have a time_per_step_s column (from mbnav.run)")
+        raise fail("df", "a table without time_per_step_s", "a table with a time_per_step_s "
+                   "column (from mbnav.run)", as_typed=True)
     by = ["model", "encoder.n_kc"] if "encoder.n_kc" in df.columns else ["model"]
     g = df.groupby(by, dropna=False)["time_per_step_s"]
     out = pd.DataFrame({"trials": g.size(), "median step (ms)": 1e3 * g.median(),
