@@ -110,7 +110,7 @@ def _map_aspect(df: pd.DataFrame, frame: str) -> float:
     from .worldmap import frame_rect, world_bounds
 
     try:
-        x0, x1, y0, y1 = _rect(*world_bounds(load_world(df[RUN_COLUMN].iloc[0])), frame)
+        x0, x1, y0, y1 = frame_rect(*world_bounds(load_world(df[RUN_COLUMN].iloc[0])), frame)
     except (ValueError, KeyError):
         return 0.8
     return (y1 - y0 + 0.4) / (x1 - x0 + 0.4)
@@ -146,9 +146,7 @@ def plot_trajectories(df: pd.DataFrame, by: str | None = None, n_per_group: int 
     ``frame``: "world" (x, y) or "paper" (y, −x), as the paper's figures.
     """
     success_radius = success_radius_of(df) if success_radius is None else success_radius
-    if isinstance(n_per_group, bool) or not isinstance(n_per_group, (int, np.integer)) \
-            or n_per_group < 1:
-        raise ValueError(f"n_per_group={n_per_group!r} is invalid: must be an integer >= 1")
+    n_per_group = check_int("n_per_group", n_per_group, 1)
     groups = _groups(df, by)
     ncols = max(1, min(ncols, len(groups)))
     nrows = int(np.ceil(len(groups) / ncols))

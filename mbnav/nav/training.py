@@ -30,8 +30,8 @@ from pathlib import Path
 
 import numpy as np
 
-from mbnav.io import atomic_save_npz, load_npz
 from mbnav.config import fail, fence, invalid
+from mbnav.io import atomic_save_npz, load_npz
 from mbnav.nav.geometry import polyline_length
 from mbnav.nav.route import Route
 from mbnav.nav.vision import Vision
