@@ -7,3 +7,5 @@ defaults:
 
 name: tussock_east
 train_name: null   # null: learn this route's views; a route name: learn that route's instead
+seed: null         # route=random only: the seed its route is drawn from
+length: null       # route=random only: its length (m)

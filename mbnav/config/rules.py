@@ -103,6 +103,7 @@ FENCE: dict[str, Rule] = {
     "trials": Int(1, 100_000),
     "threads": Int(1, 1024),
     "world.seed": Int(0, SEED_MAX),
+    "route.seed": Int(0, SEED_MAX, none="a named route (route=random draws its route from it)"),
     "world.texture_contrast": Rule(0.0, 3.0, none="the world's default (flat worlds: null)"),
     "world.texel_size": Rule(0.005, 0.2, unit="m", none="the world's default"),
     "world.n_tussocks": Int(1, 2000, "clumps", none="the world's default (others: null)"),

@@ -90,6 +90,8 @@ class WorldConfig:
 class RouteConfig:
     name: str = MISSING
     train_name: str | None = MISSING  # route whose views are learned; None: ``name`` (run.py)
+    seed: int | None = MISSING    # route=random: the seed its route is drawn from; else null
+    length: Any = MISSING         # route=random: m, a number or [min, max]; null: the world's
 
 
 # --- plain sections (keys = constructor / function arguments) ---------------------------------

@@ -101,26 +101,27 @@ def training_views(cfg: DictConfig, sim, route, vision, v_train: float):
         learned = learned.scaled(v_train)
     return dataclasses.replace(training, views=train(sim, learned, vision, **kw).views)
 def build_route(cfg: DictConfig, name: str | None = None, key: str = "route.name"):
-    """Route ``name`` (default ``route.name``): a scripted route (mbnav.nav.ROUTES), or a planned
-    one (mbnav.nav.planner.WAYPOINT_ROUTES) planned on this config's world and seed. ``key``
+    """Route ``name`` (default ``route.name``) resolved by the registry
+    (:func:`mbnav.nav.routes.resolve_route`) from ``cfg.route`` on this config's world and seed:
+    scripted, planned, a world's trail or random (``route.seed``, ``route.length``). ``key``
     names the config key in the one-line errors (an unknown name, a plan that fails)."""
-    from mbnav.nav import ROUTES, get_route
-    from mbnav.nav.planner import WAYPOINT_ROUTES
+    from mbnav.nav.routes import RANDOM, resolve_route, route_kind
 
     name = cfg.route.name if name is None else name
     check_route_name(name, key)
-    if name in WAYPOINT_ROUTES and name not in ROUTES:
-        from mbnav.fitness.routes import resolve_route
-        from mbnav.sim import make_world
+    if route_kind(name) == "scripted":
+        return resolve_route(name, None)
+    from mbnav.sim import make_world
 
-        world = make_world(cfg.world.name, cfg.world.seed, **world_options(cfg))
-        try:
-            return resolve_route(name, world)
-        except ValueError as err:
-            raise fail(key, name, f"a route that can be planned on world.name={cfg.world.name} "
-                       f"world.seed={cfg.world.seed} (planning it failed: {one_line(err)})",
-                       as_typed=True) from None
-    return get_route(name)
+    world = make_world(cfg.world.name, cfg.world.seed, **world_options(cfg))
+    if name == RANDOM:      # its own one-line errors name route.seed and route.length
+        return resolve_route({**cfg.route, "name": name}, world)
+    try:
+        return resolve_route(name, world)
+    except ValueError as err:
+        raise fail(key, name, f"a route that can be planned on world.name={cfg.world.name} "
+                   f"world.seed={cfg.world.seed} (planning it failed: {one_line(err)})",
+                   as_typed=True) from None
 
 
 def scaled_route(cfg: DictConfig, control_dt: float):
@@ -143,10 +144,7 @@ def scaled_route(cfg: DictConfig, control_dt: float):
 
 
 def check_route_name(name: str, key: str) -> None:
-    from mbnav.nav import ROUTES
-    from mbnav.nav.planner import WAYPOINT_ROUTES
+    """Refuse a route name unknown to the registry (:func:`mbnav.nav.routes.check_route_name`)."""
+    from mbnav.nav.routes import check_route_name as check
 
-    if name not in ROUTES and name not in WAYPOINT_ROUTES:
-        raise fail(key, name, f"a scripted route ({', '.join(sorted(ROUTES))}) or a planned "
-                   f"one ({', '.join(sorted(set(WAYPOINT_ROUTES) - set(ROUTES)))})",
-                   as_typed=True)
+    check(name, key)

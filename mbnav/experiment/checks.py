@@ -35,6 +35,7 @@ def check_first(cfg: DictConfig, folder_key: str | None = None, model: bool = Tr
     control periods, two views), ``cache_dir``, and the folder ``cfg.hydra.<folder_key>``
     (``run.dir`` or ``sweep.dir``) when ``folder_key`` is given."""
     from mbnav.nav import ROUTES, Vision
+    from mbnav.nav.routes import RANDOM, check_random
 
     validate(cfg)
     world_matches_choice(cfg)
@@ -48,6 +49,8 @@ def check_first(cfg: DictConfig, folder_key: str | None = None, model: bool = Tr
         check_route_name(name, key)
     if cfg.route.name in ROUTES:          # a planned route is checked when it is planned
         scaled_route(cfg, cfg.physics.control_dt)
+    if RANDOM in (cfg.route.name, cfg.route.get("train_name")):   # seed, length: no planning
+        check_random(cfg.route, cfg.world.name)
     if cfg.cache_dir not in (None, ""):
         folder_ok("cache_dir", cfg.cache_dir)
     if folder_key is not None:

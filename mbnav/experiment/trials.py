@@ -64,8 +64,8 @@ def run(cfg: DictConfig, run_dir: str | Path | None = None) -> dict:
     import torch
 
     from mbnav.analysis import save_run_figures, wilson_interval
-    from mbnav.nav import ROUTES, Noise, Vision
-    from mbnav.nav.planner import WAYPOINT_ROUTES
+    from mbnav.nav import Noise, Vision
+    from mbnav.nav.routes import allowed_names, route_kind
 
     run_dir = writable(Path(run_dir) if run_dir is not None else output_dir())
     cache = cache_dir(cfg)
@@ -75,10 +75,8 @@ def run(cfg: DictConfig, run_dir: str | Path | None = None) -> dict:
     vision = keyed(cfg, ("vision",), Vision, **cfg.vision)
     n_pn = int(cfg.vision.size * cfg.vision.field_width)
     probe = build_model(cfg, n_pn, cfg.seed)             # bad model settings fail before training
-    if cfg.route.get("train_name") not in (None, *ROUTES, *WAYPOINT_ROUTES):
-        raise ValueError(f"route.train_name={cfg.route.train_name!r} is invalid: must be null, "
-                         f"a scripted route {sorted(ROUTES)} or a planned one "
-                         f"{sorted(set(WAYPOINT_ROUTES) - set(ROUTES))}")
+    if cfg.route.get("train_name") is not None and route_kind(cfg.route.train_name) is None:
+        raise fail("route.train_name", cfg.route.train_name, f"null, {allowed_names()}")
     route, v_train = scaled_route(cfg, cfg.physics.control_dt)
     v_test = float(cfg.trial.v_test) if cfg.trial.v_test is not None else 0.4 * v_train
     params_of = lambda i: trial_params(  # noqa: E731
@@ -136,7 +134,7 @@ def one_trial(cfg, i, n_pn, sim, training, vision, noise, v_test, params) -> dic
                        rng=np.random.default_rng([cfg.seed, i]))
     bits = model.size_bits()
     row = {res.TRIAL: i, **params, **result.summary(), **capacity_stats(model, seed=cfg.seed + i),
-           "n_views": len(training.views),
+           "n_views": len(training.views), "route_length": training.route.length(),
            "weights_bits": bits["weights"], "memory_bits": bits["memory"],
            "entropy_bound_bits": bits["entropy_bound"],
            "memory_compressed_bits": getattr(model.readout, "compressed_bits", lambda: None)(),

@@ -139,7 +139,7 @@ def world_stats(world_name: str = DEFAULT_WORLD, world_seed: int = 0, route_name
     ``ridf_90`` (grey levels), ``tidf_0.1`` and ``tidf_0.5``
     (:func:`~mbnav.analysis.imagestats.at_distance` of ``tidf_mean``, grey levels).
     """
-    from mbnav.fitness.routes import resolve_route
+    from mbnav.nav.routes import resolve_route
     from mbnav.nav.training import train
     from mbnav.nav.vision import Vision
     from mbnav.sim import Simulation

@@ -50,30 +50,6 @@ CANDIDATES = ((1.0, 1.1), (0.75, 1.1), (1.0, 1.4), (0.75, 1.4),
 PREFERRED_CLEARANCE = 0.18
 DETOUR_LIMIT = 1.2  # ... unless the wide-margin path is more than 20 % longer
 
-# Named waypoint routes for the apartment, planned per world by ``plan_route`` (numbers measured
-# at 0.397 m/s on world seed 0 before the dining table moved). Each ends > 3 m from its start and
-# from where a blind robot (ω = 0) stops, so that neither staying put nor driving blind passes
-# a 2 m radius.
-# * living_bedroom: from the living room's south-east (0.3, -1.3)
-#   north past the dining table, west under the counter, through the bedroom doorway (x = -2.08,
-#   y 0.45-1.45), then south into the bedroom; 5.8 m, 14.5 s, 30 views, turns of r >= 0.9 m.
-#   Blind: north into the kitchen gap, ~4 m from the end.
-# * bedroom_out: north out of the bedroom, east through its doorway, then south-east across the
-#   living room to (0.4, -1.3); 5.4 m, 13.6 s. Blind: stops at the bedroom's north wall, ~4 m
-#   from the end. (Its first 2 m follow the scripted paper route's, reversed direction aside.)
-WAYPOINT_ROUTES = {
-    "living_bedroom": [(0.3, -1.3), (0.3, 0.5), (-2.5, 0.95), (-2.9, -0.5)],
-    "bedroom_out": [(-3.0, -0.3), (-2.9, 0.95), (-1.3, 0.9), (0.4, -1.3)],
-    # world=tussocks (mbnav.sim.tussocks keeps these trails free of clutter on every seed):
-    # * tussock_east: east, north-north-east, east, north; 9.5 m of polyline, three turns.
-    # * tussock_north: east, north-north-east, east-north-east, north; 9.6 m, three turns.
-    # A blind robot drives east from either start and ends ~6 m from the end, if no tussock
-    # stops it first.
-    "tussock_east": [(-4.0, -4.0), (-2.0, -4.0), (-1.0, -1.5), (1.5, -1.0), (2.0, 1.2)],
-    "tussock_north": [(-6.0, 2.0), (-3.5, 2.0), (-2.5, 4.3), (0.0, 5.0), (0.3, 7.0)],
-}
-
-
 # --------------------------------------------------------------------------- world interface
 def _fmt(p) -> str:
     return f"({p[0]:.3g}, {p[1]:.3g})"

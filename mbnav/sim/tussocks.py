@@ -14,8 +14,8 @@ et al. 2016), built from the package's axis-aligned boxes and drawn as one textu
   and 0.7-1.5 m tall, which rise above the camera and break the horizon where they stand near the
   robot, as tussocks do for an ant's eye 1 cm above the ground; dark olive to brown (grey level
   0.08-0.35);
-* **trails**: the waypoint routes of :data:`TRAILS` (defined in
-  :data:`mbnav.nav.planner.WAYPOINT_ROUTES`). No tussock's footprint comes within
+* **trails**: the waypoints of :data:`TRAILS`, the world's own data (mbnav.nav.routes plans
+  them into routes of the same names). No tussock's footprint comes within
   :data:`TRAIL_GAP` of a trail's polyline, so the robot (radius 0.28 m) drives them through gaps
   in the clutter, 0.1 m or more from every box, on every seed. A clump's centre lies at least
   TRAIL_GAP plus the largest core's half-diagonal (1.06 m), 1.86 m in all, from every trail;
@@ -42,8 +42,18 @@ from mbnav.sim.worlds import register_world
 
 HALF = 10.0  # m: the field is [-HALF, HALF]²
 FLOOR_MARGIN = 0.5  # m the floor slab reaches beyond the bounds (mbnav.sim.build._shell)
-#: Trails kept free of clutter: route names in mbnav.nav.planner.WAYPOINT_ROUTES.
-TRAILS = ("tussock_east", "tussock_north")
+#: Trails kept free of clutter: name -> waypoints (x, y) in m, planned into routes of the same
+#: names by mbnav.nav.routes. A blind robot drives east from either start and ends ~6 m from the
+#: end, if no tussock stops it first.
+#: * tussock_east: east, north-north-east, east, north; 9.5 m of polyline, three turns.
+#: * tussock_north: east, north-north-east, east-north-east, north; 9.6 m, three turns.
+TRAILS: dict[str, tuple[tuple[float, float], ...]] = {
+    "tussock_east": ((-4.0, -4.0), (-2.0, -4.0), (-1.0, -1.5), (1.5, -1.0), (2.0, 1.2)),
+    "tussock_north": ((-6.0, 2.0), (-3.5, 2.0), (-2.5, 4.3), (0.0, 5.0), (0.3, 7.0)),
+}
+#: Length range (m) of a random route in this world (route=random, route.length null), and the
+#: longest range it can hold.
+ROUTE_LENGTH, ROUTE_LENGTH_LIMIT = (6.0, 20.0), (2.0, 40.0)
 #: Closest distance (m) from a trail's polyline to any clutter footprint. Pure pursuit cuts the
 #: inside of a trail's corners by up to ~0.3 m; the robot needs 0.28 m plus the planner's margin.
 TRAIL_GAP = 0.8
@@ -64,10 +74,8 @@ _CORE_REACH = max(TUSSOCK_WIDTH[1], BUSH_WIDTH[1]) / math.sqrt(2)
 
 
 def trail_points(name: str) -> np.ndarray:
-    """(K, 2) waypoints of the trail ``name`` (mbnav.nav.planner.WAYPOINT_ROUTES)."""
-    from mbnav.nav.planner import WAYPOINT_ROUTES
-
-    return np.asarray(WAYPOINT_ROUTES[name], float)
+    """(K, 2) waypoints of the trail ``name`` (:data:`TRAILS`)."""
+    return np.asarray(TRAILS[name], float)
 
 
 def _seg_distance(p: np.ndarray, poly: np.ndarray) -> np.ndarray:

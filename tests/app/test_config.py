@@ -16,8 +16,7 @@ from omegaconf import OmegaConf
 from mbnav import config as mbconfig
 from mbnav.experiment import CONF_DIR, build_model, trial_params
 from mbnav.models import LSH, MBON, FlyHash, MushroomBody, PerfectMemory, StoredMemory
-from mbnav.nav import ROUTES
-from mbnav.nav.planner import WAYPOINT_ROUTES
+from mbnav.nav.routes import route_names
 
 ENCODERS = {"flyhash": FlyHash, "lsh": LSH, "perfect": PerfectMemory}
 READOUTS = {"memory": StoredMemory, "mbon": MBON}
@@ -40,7 +39,7 @@ def test_group_options_are_the_documented_ones():
                                    "paper_fig3", "readouts", "smoke"]}
     assert "paper" in ROUTE_OPTIONS and len(ROUTE_OPTIONS) >= 2
     for name in ROUTE_OPTIONS:                  # every route option names a real route
-        assert make([f"route={name}"]).route.name in {*ROUTES, *WAYPOINT_ROUTES}
+        assert make([f"route={name}"]).route.name in route_names()
 
 
 @pytest.mark.parametrize("encoder,readout,route",

@@ -155,13 +155,11 @@ def test_plan_route_passes_a_one_metre_doorway():
 # ------------------------------------------------------------------ the apartment
 @pytest.mark.parametrize("seed", range(5))
 def test_named_routes_plan_on_every_apartment_seed(seed):
+    from mbnav.nav.routes import WAYPOINT_ROUTES  # the trails: tests/sim/test_tussocks.py
     from mbnav.sim.apartment import apartment
-    from mbnav.sim.tussocks import TRAILS
 
     world = apartment(seed)
-    for name, wp in P.WAYPOINT_ROUTES.items():
-        if name in TRAILS:  # the outdoor world's routes: tests/sim/test_tussocks.py
-            continue
+    for name, wp in WAYPOINT_ROUTES.items():
         route = P.plan_route(world, wp, speed=0.4, name=name)
         poses = U.replay(route.start, route.commands, step=0.01)
         assert P.clearance_along(world, poses).min() > RADIUS, name
@@ -174,9 +172,10 @@ def test_planned_route_is_collision_free_in_physics():
     Physics adds wheel slip on turns; 0.15 m is still small next to the 1-2 m success radius.
     """
     from mbnav.nav import V_TRAIN, Vision, train
+    from mbnav.nav.routes import WAYPOINT_ROUTES
     from mbnav.sim import Simulation
 
-    wp = P.WAYPOINT_ROUTES["living_bedroom"]
+    wp = WAYPOINT_ROUTES["living_bedroom"]
     with Simulation(0) as sim:
         route = P.plan_route(sim.world, wp, speed=V_TRAIN, name="living_bedroom")
         training = train(sim, route, Vision())

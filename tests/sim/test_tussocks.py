@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from mbnav.nav.planner import WAYPOINT_ROUTES, plan_route
+from mbnav.nav.planner import plan_route
 from mbnav.nav.pursuit import replay
 from mbnav.nav.route import V_TRAIN
 from mbnav.sim import Simulation, make_world
@@ -35,7 +35,7 @@ def sim():
 @pytest.fixture(scope="module")
 def routes():
     w = make_world("tussocks", 0)
-    return {name: plan_route(w, WAYPOINT_ROUTES[name], speed=V_TRAIN, name=name)
+    return {name: plan_route(w, TRAILS[name], speed=V_TRAIN, name=name)
             for name in TRAILS}
 
 
@@ -94,7 +94,7 @@ def test_trail_routes_are_planned_through_gaps_and_every_seed_keeps_them_clear(r
     for name, route in routes.items():
         assert 8.0 <= route.length() <= 15.0, name
         poses = replay(route.start, route.commands)
-        turns = np.diff(np.asarray(WAYPOINT_ROUTES[name]), axis=0)
+        turns = np.diff(np.asarray(TRAILS[name]), axis=0)
         assert 2 <= len(turns) - 1 <= 4
         for seed in range(5):  # the same commands stay collision-free on every world seed
             w = tussocks(seed)
@@ -112,7 +112,7 @@ def test_training_drive_is_collision_free_with_physics(sim, routes):
             for _ in range(int(round(dur / sim.control_dt))):
                 hits += sim.step(v, w)
         x, y, _ = sim.pose()
-        end = WAYPOINT_ROUTES[name][-1]
+        end = TRAILS[name][-1]
         assert not hits, (name, hits)
         assert math.hypot(x - end[0], y - end[1]) < 0.3, name
 
@@ -121,14 +121,14 @@ def test_blocked_routes_are_refused_naming_the_blocker():
     w = tussocks(0)
     o = next(b for b in w.obstacles if abs(b.center[0]) < 8 and abs(b.center[1]) < 8)
     with pytest.raises(ValueError, match=rf"waypoints\[1\].*inside.*{o.name}"):
-        plan_route(w, [WAYPOINT_ROUTES["tussock_east"][0], o.center[:2]], speed=V_TRAIN)
+        plan_route(w, [TRAILS["tussock_east"][0], o.center[:2]], speed=V_TRAIN)
     dense = tussocks(0, n_tussocks=800)  # the trails' gaps are no longer joined
     with pytest.raises(ValueError, match=r"unreachable.*blocked by (tussock|bush)_\d+"):
         plan_route(dense, [(-4.0, -4.0), (-6.0, 2.0)], speed=V_TRAIN, resolution=0.1)
 
 
 def test_skyline_and_sky_at_every_heading(sim):
-    for x, y in [WAYPOINT_ROUTES[t][k] for t in TRAILS for k in (0, 2, -1)]:
+    for x, y in [TRAILS[t][k] for t in TRAILS for k in (0, 2, -1)]:
         for k in range(8):
             img = sim.render_at(x, y, k * math.pi / 4).astype(float).mean(axis=2)
             sky, trees, ground = img[:4].mean(), img[14:23].mean(), img[30:].mean()
