@@ -171,6 +171,12 @@ def main(argv=None, prog: str = "python -m mbnav.fitness") -> pd.DataFrame:
         ap.error(f"--{e}")
 
 
+def console(argv: list[str] | None = None) -> int:
+    """``mbnav-fitness``: ``python -m mbnav.fitness``, exit status 0 (``main`` returns a table)."""
+    main(argv, prog="mbnav-fitness")
+    return 0
+
+
 def _run(a: argparse.Namespace) -> pd.DataFrame:
     return fitness(a.world_seeds, a.routes, a.trials, world=a.world, alpha=a.alpha,
                    v_test=a.v_test, success_radius=a.success_radius, n_kc=a.n_kc,
