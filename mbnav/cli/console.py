@@ -1,7 +1,7 @@
 """The command lines' shared parts, and the console scripts that need more than a module's ``main``.
 
 ``mbnav-run``, ``mbnav-report`` and ``mbnav-replay`` point straight at ``mbnav.run:cli``,
-``mbnav.report:main`` and ``mbnav.replay:main``; ``mbnav-fitness`` at :func:`fitness` here;
+``mbnav.report:main`` and ``mbnav.replay:main``; ``mbnav-fitness`` at ``mbnav.cli.fitness:console``;
 ``python -m mbnav.<name>`` runs the same code.
 
 :class:`Parser` is the argparse parser of ``mbnav-replay``, ``mbnav-fitness`` and
@@ -138,12 +138,3 @@ def output_folder(option: str, path: str | os.PathLike) -> Path:
         return p
     _writable_ancestor(option, p, "a folder")
     return p
-
-
-def fitness(argv: list[str] | None = None) -> int:
-    """``mbnav-fitness``: ``python -m mbnav.fitness``, exit status 0 (its ``main`` returns a table).
-    """
-    from mbnav.fitness.__main__ import main
-
-    main(argv, prog="mbnav-fitness")
-    return 0

@@ -82,7 +82,7 @@ def _one_line(cmd, cwd):
     (["--trials", "x"], "--trials"),
 ])
 def test_fitness_options_are_fenced(capsys, args, option):
-    from mbnav.fitness.__main__ import main
+    from mbnav.cli.fitness import main
 
     with pytest.raises(SystemExit) as exit_:
         main(args)

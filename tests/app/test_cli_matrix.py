@@ -23,7 +23,7 @@ import numpy as np
 import pytest
 
 from mbnav.cli import diagnose, replay
-from mbnav.fitness import __main__ as fitness_cli
+from mbnav.cli import fitness as fitness_cli
 
 BIN = Path(sys.executable).parent
 
@@ -334,8 +334,8 @@ FITNESS_BAD = {   # option: {value: expected text}; every one refused before any
                 "": "--world= is invalid: must be one of", "nan": "--world=nan is invalid"},
     "--controllers": {"pm_foo": "--controllers=pm_foo is invalid: must be one of 'pm_euclidean'",
                       "": "--controllers= is invalid: must be one of"},
-    "--routes": {"nowhere": "--routes=nowhere is invalid: must be one of ['dining_sofa'",
-                 "": "--routes= is invalid: must be one of",
+    "--routes": {"nowhere": "--routes=nowhere is invalid: must be a scripted route (dining_sofa",
+                 "": "--routes= is invalid: must be a scripted route (",
                  "nan,nan;1,1": "--routes=nan,nan;1,1 is invalid: waypoints[0]=(nan, nan): must "
                                 "be finite",
                  "inf,0;1,1": "--routes=inf,0;1,1 is invalid: waypoints[0]=(inf, 0): must be "

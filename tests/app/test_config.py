@@ -36,7 +36,7 @@ def test_group_options_are_the_documented_ones():
                                 "mbon_opponent", "mbon_scan", "memory"],
                     "world": ["apartment", "apartment_textured", "tussocks"],
                     "experiment": ["authors_pipeline", "controls", "ladder", "memory_vs_mbon",
-                                   "paper_fig3", "readouts", "smoke"]}
+                                   "paper_fig3", "readouts", "smoke", "world_fitness"]}
     assert "paper" in ROUTE_OPTIONS and len(ROUTE_OPTIONS) >= 2
     for name in ROUTE_OPTIONS:                  # every route option names a real route
         assert make([f"route={name}"]).route.name in route_names()
