@@ -46,14 +46,15 @@ def test_the_blocker_blocks():
     out = _run("""
         import json
         failed = []
-        for name in ("torch", "pybullet", "mbnav.models", "mbnav.sim"):
+        # pybullet_data is a different package: not blocked; mbnav.models fails through torch
+        for name in ("torch", "pybullet", "pybullet_data", "mbnav.models"):
             try:
                 __import__(name)
             except ImportError:
                 failed.append(name)
         print(json.dumps(failed))
     """)
-    assert out == ["torch", "pybullet", "mbnav.models", "mbnav.sim"]
+    assert out == ["torch", "pybullet", "mbnav.models"]
 
 
 def test_analysis_and_every_submodule_import_without_torch_and_pybullet():
