@@ -1,4 +1,4 @@
-# A planned route of world=tussocks (mbnav.nav.planner.WAYPOINT_ROUTES["tussock_north"]): its
+# A planned route of world=tussocks (its trail mbnav.sim.tussocks.TRAILS["tussock_north"]): the
 # waypoints are planned on the chosen world and seed by plan_route at the paper's v_train; about
 # 9.1 m with three turns, 26 s of training, through a trail the world keeps free of tussocks.
 defaults:
