@@ -26,10 +26,9 @@ from pathlib import Path
 
 import numpy as np
 
-from mbnav.nav import Vision, get_route
-from mbnav.nav.planner import WAYPOINT_ROUTES, plan_route
+from mbnav.nav import Vision
 from mbnav.nav.pursuit import replay
-from mbnav.nav.route import V_TRAIN
+from mbnav.nav.routes import resolve_route
 from mbnav.sim import Simulation, make_world
 from mbnav.sim.tussocks import TRAILS
 
@@ -37,9 +36,8 @@ CASES = (("apartment_textured", "paper"), ("tussocks", "tussock_east"))
 
 
 def _route(world: str, name: str):
-    if name in WAYPOINT_ROUTES:
-        return plan_route(make_world(world, 0), WAYPOINT_ROUTES[name], speed=V_TRAIN, name=name)
-    return get_route(name)
+    """The named route (scripted, or planned on the world's seed 0) from the route registry."""
+    return resolve_route(name, make_world(world, 0))
 
 
 def time_world(world: str, route, vision: Vision, limit: int | None = None) -> dict[str, float]:
@@ -81,7 +79,7 @@ def figures(folder: Path) -> None:
 
     folder.mkdir(parents=True, exist_ok=True)
     world = make_world("tussocks", 0)
-    routes = {t: plan_route(world, WAYPOINT_ROUTES[t], speed=V_TRAIN, name=t) for t in TRAILS}
+    routes = {t: resolve_route(t, world) for t in TRAILS}
     fig, ax = plt.subplots(figsize=(7, 7))
     draw_world(ax, world.to_dict())
     for b in world.decor:
