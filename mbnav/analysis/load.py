@@ -1,7 +1,8 @@
 """Reading the result files that ``mbnav.run`` writes (see docs/architecture.md, "Result files").
 
-A *run folder* holds ``trials.csv`` and/or ``trials/NNNNNN.json`` (+ ``.npz`` arrays),
-``training.npz``, ``world.json`` and ``summary.json``. A *multirun folder* holds run folders
+A *run folder* (:class:`mbnav.run_folder.RunFolder`, which names its files) holds
+``trials.csv`` and/or ``trials/NNNNNN.json`` (+ ``.npz`` arrays), ``training.npz``,
+``world.json`` and ``summary.json``. A *multirun folder* holds run folders
 at any depth (Hydra numbers them 0, 1, 2 …). A *packed folder* (``pack.json``, written by
 :func:`mbnav.analysis.pack.pack_results`) holds a sweep's trial table and a few trajectories:
 every reader here takes it where it takes the sweep. Its runs' ``run_dir`` are
@@ -21,8 +22,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from mbnav.config import fail
+from mbnav.config import fail, invalid
 from mbnav.io import load_npz, loads
+from mbnav.run_folder import TABLE_FILE, TRAINING_FILE, TRIALS_DIR, WORLD_FILE, RunFolder
 
 log = logging.getLogger(__name__)
 
@@ -77,8 +79,8 @@ def _packed_run(run_dir: str | Path) -> tuple[Path, int, dict] | None:
             rel = p.resolve().relative_to(root.resolve()).as_posix() if p != root else "."
             found = _index_of(root)["by_name"].get(rel or ".")
             if found is None:
-                raise ValueError(f"run_dir={str(run_dir)!r} is invalid: must be a run of the "
-                                 f"packed folder {str(root)!r}")
+                raise fail("run_dir", repr(str(run_dir)), "a run of the packed folder "
+                           f"{str(root)!r}", as_typed=True)
             return root, found[0], found[1]
     return None
 
@@ -107,8 +109,7 @@ def _load_packed(root: Path) -> pd.DataFrame:
 
 def is_run_dir(path: str | Path) -> bool:
     """True if ``path`` holds a run's trial results (``trials.csv`` or a ``trials/`` folder)."""
-    p = Path(path)
-    return (p / "trials.csv").is_file() or (p / "trials").is_dir()
+    return RunFolder(path).is_run()
 
 
 def _natural_key(p: Path) -> list:
@@ -119,15 +120,12 @@ def find_run_dirs(path: str | Path) -> list[Path]:
     """``[path]`` if it is a run folder, else every run folder below it, in natural order."""
     p = Path(path)
     if not p.is_dir():
-        raise ValueError(f"path={str(p)!r} is invalid: must be an existing results folder")
+        raise fail("path", repr(str(p)), "an existing results folder", as_typed=True)
     if is_packed(p):
         return _packed_runs(p)
     if is_run_dir(p):
         return [p]
-    runs = {q.parent for q in p.rglob("trials.csv")} | {
-        q.parent for q in p.rglob("trials") if q.is_dir()
-    }
-    return sorted(runs, key=_natural_key)
+    return sorted(RunFolder.find(p), key=_natural_key)
 
 
 def _bad_file(f: Path, what: str, err: Exception) -> ValueError:
@@ -137,7 +135,7 @@ def _bad_file(f: Path, what: str, err: Exception) -> ValueError:
 
 def _trials_from_json(run: Path) -> pd.DataFrame:
     rows = []
-    for f in sorted((run / "trials").glob("*.json")):
+    for f in RunFolder(run).row_files():
         try:
             row = loads(f.read_text())
         except (OSError, ValueError) as err:
@@ -153,7 +151,8 @@ def _trials_from_json(run: Path) -> pd.DataFrame:
 def load_run(run_dir: str | Path) -> pd.DataFrame:
     """Trials of one run: ``trials.csv`` if present, else ``trials/*.json`` (interrupted run)."""
     run = Path(run_dir)
-    csv = run / "trials.csv"
+    folder = RunFolder(run)
+    csv = folder.table
     if csv.is_file() and csv.stat().st_size > 0:
         try:
             df = pd.read_csv(csv)
@@ -161,10 +160,10 @@ def load_run(run_dir: str | Path) -> pd.DataFrame:
                 raise KeyError("no column 'success'")
         except (ValueError, KeyError, UnicodeDecodeError, pd.errors.ParserError) as err:
             raise _bad_file(csv, "a trials table written by mbnav.run", err) from None
-        on_disk = len(list((run / "trials").glob("[0-9]*.json")))
+        on_disk = folder.count_saved()
         if on_disk > len(df):
             log.warning("%s holds %d trials, %s only %d: the other %d are left out (rerun "
-                        "mbnav.run there with trials=%d to include them)", run / "trials",
+                        "mbnav.run there with trials=%d to include them)", folder.trials_dir,
                         on_disk, csv.name, len(df), on_disk - len(df), on_disk)
     else:
         df = _trials_from_json(run)
@@ -191,8 +190,8 @@ def load_results(path: str | Path) -> pd.DataFrame:
     else:
         frames = [f for f in (load_run(r) for r in find_run_dirs(path)) if len(f)]
         if not frames:
-            raise ValueError(f"path={str(path)!r} is invalid: must contain trials.csv or "
-                             "trials/*.json")
+            raise fail("path", repr(str(path)), f"contain {TABLE_FILE} or {TRIALS_DIR}/*.json",
+                       as_typed=True)
         df = pd.concat(frames, ignore_index=True, sort=False)
     if "success" in df.columns:
         df["success"] = df["success"].astype(bool)
@@ -207,7 +206,8 @@ def add_model_columns(df: pd.DataFrame) -> pd.DataFrame:
     """Add ``encoder``, ``readout`` (class names from ``*._target_``) and a ``model`` label.
 
     The label reads e.g. ``FlyHash κ=0.05`` or ``LSH``; readouts other than the stored memory
-    are appended (``FlyHash κ=0.1 + MBON``). Missing optional columns are tolerated.
+    are appended (``FlyHash κ=0.1 + MBON``), and so is ``steering=scan`` (``+ MBON + scan``).
+    Missing optional columns are tolerated.
     """
     df = df.copy()
     for part in ("encoder", "readout"):
@@ -224,6 +224,8 @@ def add_model_columns(df: pd.DataFrame) -> pd.DataFrame:
             name = f"{name} κ={float(kappa):g}"
         if row["readout"] and row["readout"] not in ("StoredMemory",):
             name = f"{name} + {row['readout']}"
+        if _short(row.get("steering._target_")) == "ScanSteering":     # steering=scan
+            name = f"{name} + scan"
         return name
 
     df["model"] = df.apply(label, axis=1) if len(df) else pd.Series(dtype=str)
@@ -239,15 +241,15 @@ def trial_arrays(run_dir: str | Path, trial: int) -> dict[str, np.ndarray]:
         if int(trial) not in entry.get("trajectories", []):
             kept = entry.get("trajectories", [])
             shown = f"{kept[0]}–{kept[-1]}" if kept else "none"
-            raise ValueError(f"trial={trial} is invalid: must be a trial whose arrays the packed "
-                             f"folder {str(root)!r} keeps for this run (trials {shown})")
+            raise fail("trial", trial, f"a trial whose arrays the packed folder {str(root)!r} "
+                       f"keeps for this run (trials {shown})", as_typed=True)
         f = root / PACK_TRAJECTORIES
         arrays = _pack_trajectories(str(f.resolve()), f.stat().st_mtime_ns)
         prefix = trajectory_key(i, trial, "")
         return {k[len(prefix):]: v for k, v in arrays.items() if k.startswith(prefix)}
-    f = Path(run_dir) / "trials" / f"{int(trial):06d}.npz"
+    f = RunFolder(run_dir).trial_paths(int(trial))[1]
     if not f.is_file():
-        raise ValueError(f"trial={trial} is invalid: no file {f}")
+        raise invalid("trial", trial, f"no file {f}", as_typed=True)
     return load_npz(f)
 
 
@@ -262,17 +264,18 @@ def _packed_file(run_dir: str | Path, kind: str) -> Path | None:
 
 def load_world(run_dir: str | Path) -> dict:
     """``world.json`` of a run (World.to_dict() plus route start and end)."""
-    f = _packed_file(run_dir, "world") or Path(run_dir) / "world.json"
+    f = _packed_file(run_dir, "world") or RunFolder(run_dir).world
     if not f.is_file():
-        raise ValueError(f"run_dir={str(run_dir)!r} is invalid: it has no world.json")
+        raise invalid("run_dir", repr(str(run_dir)), f"it has no {WORLD_FILE}", as_typed=True)
     return loads(f.read_text())
 
 
 def load_training(run_dir: str | Path) -> dict[str, np.ndarray]:
     """``training.npz`` of a run as a dict; adds ``t``/``x``/``y`` split from ``path`` if needed."""
-    f = _packed_file(run_dir, "training") or Path(run_dir) / "training.npz"
+    f = _packed_file(run_dir, "training") or RunFolder(run_dir).training
     if not f.is_file():
-        raise ValueError(f"run_dir={str(run_dir)!r} is invalid: it has no training.npz")
+        raise invalid("run_dir", repr(str(run_dir)), f"it has no {TRAINING_FILE}",
+                      as_typed=True)
     out = load_npz(f)
     if "x" not in out and "path" in out and out["path"].ndim == 2 and out["path"].shape[1] >= 3:
         out["t"], out["x"], out["y"] = out["path"][:, 0], out["path"][:, 1], out["path"][:, 2]
@@ -284,8 +287,7 @@ def load_summary(run_dir: str | Path) -> dict:
     packed = _packed_run(run_dir)
     if packed is not None:
         return dict(packed[2].get("summary") or {})
-    f = Path(run_dir) / "summary.json"
-    return loads(f.read_text()) if f.is_file() else {}
+    return RunFolder(run_dir).read_summary()
 
 
 def select_model(df: pd.DataFrame, model: str, with_perfect: bool = False) -> pd.DataFrame:
@@ -294,7 +296,7 @@ def select_model(df: pd.DataFrame, model: str, with_perfect: bool = False) -> pd
     The paper's Fig. 3 shows one hash model across N_KC with perfect memory as "No KC".
     """
     if model not in set(df["model"]):
-        raise ValueError(f"model={model!r} is invalid: must be one of {sorted(set(df['model']))}")
+        raise fail("model", repr(model), f"one of {sorted(set(df['model']))}", as_typed=True)
     keep = df["model"] == model
     if with_perfect and "encoder.n_kc" in df.columns:
         keep |= df["encoder.n_kc"].isna()
@@ -318,7 +320,7 @@ def results_path(default: str | Path, env: str = "MBNAV_RESULTS") -> Path:
     matches (``load_results`` then names it).
     """
     if not isinstance(env, str) or not env:
-        raise ValueError(f"env={env!r} is invalid: must be a non-empty environment variable name")
+        raise fail("env", repr(env), "a non-empty environment variable name", as_typed=True)
     p = Path(os.environ.get(env) or default)
     if p.is_absolute():
         return p
@@ -346,10 +348,10 @@ def route_views(path: str | Path) -> np.ndarray:
     has them.
     """
     for run in find_run_dirs(path):
-        f = _packed_file(run, "training") or run / "training.npz"
+        f = _packed_file(run, "training") or RunFolder(run).training
         if f.is_file():
             with np.load(f) as z:
                 if "views" in z.files:
                     return z["views"]
-    raise ValueError(f"path={str(path)!r} is invalid: no run below it has training views "
-                     "(training.npz key 'views')")
+    raise invalid("path", repr(str(path)), "no run below it has training views "
+                  f"({TRAINING_FILE} key 'views')", as_typed=True)

@@ -43,6 +43,7 @@ from mbnav.io import (
     load_npz,
     loads,
 )
+from mbnav.run_folder import TABLE_FILE, TRIALS_DIR, RunFolder
 
 from .load import (
     PACK_FILE,
@@ -177,9 +178,10 @@ def pack_results(sweep_dir: str | Path, out_dir: str | Path, n_trajectories: int
         if not len(df):
             continue
         name = _relative(run, sweep)
+        folder = RunFolder(run)
         finals = []
         for i, trial in enumerate(df[TRIAL_COLUMN].astype(int)):
-            f = run / "trials" / f"{trial:06d}.npz"
+            f = folder.trial_paths(trial)[1]
             a = load_npz(f) if f.is_file() else {}
             finals.append((float(a["x"][-1]), float(a["y"][-1])) if "x" in a else (np.nan,) * 2)
             if i < n_trajectories and a:
@@ -192,15 +194,15 @@ def pack_results(sweep_dir: str | Path, out_dir: str | Path, n_trajectories: int
         frames.append(df)
         entry = {"name": name, "summary": load_summary(run),
                  "trajectories": [int(t) for t in df[TRIAL_COLUMN].head(n_trajectories)
-                                  if (run / "trials" / f"{int(t):06d}.npz").is_file()]}
-        world = run / "world.json"
+                                  if folder.trial_paths(int(t))[1].is_file()]}
+        world = folder.world
         if world.is_file():
             data = world.read_bytes()
             entry["world"] = f"world-{_digest(data)}.json"
             if entry["world"] not in written:
                 atomic_write_bytes(out / entry["world"], data)
                 written.add(entry["world"])
-        training = run / "training.npz"
+        training = folder.training
         if training.is_file():
             arrays = load_npz(training)
             entry["training"] = f"training-{_arrays_digest(arrays)}.npz"
@@ -209,7 +211,8 @@ def pack_results(sweep_dir: str | Path, out_dir: str | Path, n_trajectories: int
                 written.add(entry["training"])
         index.append(entry)
     if not frames:
-        raise fail("sweep_dir", str(sweep), "a folder with trials.csv or trials/*.json below it")
+        raise fail("sweep_dir", str(sweep),
+                   f"a folder with {TABLE_FILE} or {TRIALS_DIR}/*.json below it")
     table = pd.concat(frames, ignore_index=True, sort=False)
     for col, values in zip(FINAL_COLUMNS, zip(*all_finals, strict=True), strict=True):
         if col not in table.columns:      # after the runs' own columns, in load_results' order
@@ -219,8 +222,7 @@ def pack_results(sweep_dir: str | Path, out_dir: str | Path, n_trajectories: int
         gz.write(table.to_csv(index=False).encode())
     atomic_write_bytes(out / PACK_TRIALS, buf.getvalue())
     atomic_save_npz(out / PACK_TRAJECTORIES, trajectories)
-    newest = max(f.stat().st_mtime for r in runs
-                 for f in [r / "trials.csv", *(r / "trials").glob("*.json")] if f.is_file())
+    newest = max(f.stat().st_mtime for r in runs for f in RunFolder(r).result_files())
     made = dt.datetime.fromtimestamp(newest, dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     provenance = {"command": command or sweep_command(sweep), "finished": made,
                   "commit": _commit(sweep), "machine": cpu_model(),

@@ -15,6 +15,7 @@ from matplotlib.figure import Figure
 
 from mbnav.config import check_int, invalid
 from mbnav.io import atomic_write_bytes
+from mbnav.run_folder import RunFolder
 
 from .load import (
     RUN_COLUMN,
@@ -253,13 +254,12 @@ def save_run_figures(run_dir: str | Path, frame: str = "world") -> list[Path]:
     df = load_results(run)
     radius = success_radius_of(df)
     out = []
-    for name, fig in (
-        ("trajectories.png", plot_trajectories(df, by=None, n_per_group=len(df),
-                                               success_radius=radius, frame=frame)),
-        ("final_positions.png", plot_final_positions(df, success_radius=radius, frame=frame)),
-    ):
-        save_figure(fig, run / name, dpi=120)
-        out.append(run / name)
+    for path, fig in zip(RunFolder(run).figures, (       # trajectories.png, final_positions.png
+            plot_trajectories(df, by=None, n_per_group=len(df), success_radius=radius,
+                              frame=frame),
+            plot_final_positions(df, success_radius=radius, frame=frame)), strict=True):
+        save_figure(fig, path, dpi=120)
+        out.append(path)
     return out
 
 

@@ -40,8 +40,9 @@ import cv2
 import numpy as np
 
 from mbnav.cli.console import Parser, output_file
-from mbnav.config import Int, Rule
+from mbnav.config import Int, Rule, fail
 from mbnav.io import load_npz, read_json, temporary_name
+from mbnav.run_folder import TRAINING_FILE, TRIALS_DIR, WORLD_FILE, RunFolder
 
 SCALE_VIEW, SCALE_FIELD = 8, 5          # pixels per view pixel: the view, the two fields
 MAP_PX = 520                            # map panel: MAP_PX × MAP_PX
@@ -59,7 +60,7 @@ GIF_SCALE, GIF_COLOURS = 0.5, 32          # GIFs: half size, one 32-colour palet
 
 def _corrupt(path: Path, allowed: str, err: BaseException | None = None) -> ValueError:
     why = "" if err is None else f" ({type(err).__name__}: {' '.join(str(err).split())})"
-    return ValueError(f"file={str(path)!r} is invalid: must be {allowed}{why}"[:300])
+    return ValueError(str(fail("file", repr(str(path)), f"{allowed}{why}", as_typed=True))[:300])
 
 
 def _json_file(path: Path, what: str) -> dict:
@@ -77,22 +78,21 @@ def load_trial(run_dir: str | Path, trial: int) -> tuple[dict, dict[str, np.ndar
     """(parameters, arrays) of trial ``trial``; ValueError naming RUN_DIR, --trial or the file
     when the folder, the trial or its files are absent, unreadable, corrupt or incomplete."""
     run = Path(run_dir)
+    folder = RunFolder(run)
+    shown = repr(str(run_dir))
     if not run.is_dir():
         what = "it is not a folder" if run.exists() else "no such folder"
-        raise ValueError(f"RUN_DIR={str(run_dir)!r} is invalid: must be a run folder written "
-                         f"by mbnav.run ({what})")
+        raise fail("RUN_DIR", shown, f"a run folder written by mbnav.run ({what})", as_typed=True)
     if not os.access(run, os.R_OK | os.X_OK):
-        raise ValueError(f"RUN_DIR={str(run_dir)!r} is invalid: must be a folder that can be read")
-    if not (run / "trials").is_dir() or not (run / "world.json").is_file():
-        raise ValueError(f"RUN_DIR={str(run_dir)!r} is invalid: must be a run folder written "
-                         "by mbnav.run (it has no trials/ or world.json; for a multirun, name "
-                         "one of its run folders)")
-    done = sorted(int(p.stem) for p in (run / "trials").glob("[0-9]*.json") if p.stem.isdigit())
-    js, npz = run / "trials" / f"{trial:06d}.json", run / "trials" / f"{trial:06d}.npz"
+        raise fail("RUN_DIR", shown, "a folder that can be read", as_typed=True)
+    if not folder.trials_dir.is_dir() or not folder.world.is_file():
+        raise fail("RUN_DIR", shown, f"a run folder written by mbnav.run (it has no {TRIALS_DIR}/ "
+                   f"or {WORLD_FILE}; for a multirun, name one of its run folders)", as_typed=True)
+    done = folder.trials_on_disk()
+    js, npz = folder.trial_paths(trial)
     if not (js.is_file() and npz.is_file()):
         have = f"trials {done[0]}..{done[-1]} ({len(done)} done)" if done else "no trials"
-        raise ValueError(f"--trial={trial} is invalid: must be a trial on disk ({run} holds "
-                         f"{have})")
+        raise fail("--trial", trial, f"a trial on disk ({run} holds {have})", as_typed=True)
     params = _json_file(js, "a trial's parameters")
     missing = [k for k in ("world.name", "world.seed") if k not in params]
     if missing:
@@ -271,13 +271,13 @@ def check_trial(run_dir: str | Path, trial: int) -> tuple[dict, dict[str, np.nda
     from mbnav.sim.worlds import WORLDS
 
     params, a = load_trial(run_dir, trial)
-    run = Path(run_dir)
-    world_json = run / "world.json"
+    folder = RunFolder(run_dir)
+    world_json = folder.world
     world = _json_file(world_json, "the run's world")
-    tr = run / "training.npz"
+    tr = folder.training
     if not tr.is_file():
-        raise ValueError(f"RUN_DIR={str(run_dir)!r} is invalid: must be a run folder written "
-                         "by mbnav.run (it has no training.npz)")
+        raise fail("RUN_DIR", repr(str(run_dir)), "a run folder written by mbnav.run (it has no "
+                   f"{TRAINING_FILE})", as_typed=True)
     try:
         train = load_npz(tr)
     except PermissionError as err:
@@ -286,12 +286,12 @@ def check_trial(run_dir: str | Path, trial: int) -> tuple[dict, dict[str, np.nda
             and train["path"].shape[1] >= 3:
         train["x"], train["y"] = train["path"][:, 1], train["path"][:, 2]
     if params["world.name"] not in WORLDS:
-        raise _corrupt(run / "trials" / f"{trial:06d}.json",
+        raise _corrupt(folder.trial_paths(trial)[0],
                        f"a trial's parameters, with world.name one of {sorted(WORLDS)}")
     try:
         Vision(**_section(params, "vision"))
     except (TypeError, ValueError) as err:
-        raise _corrupt(run / "trials" / f"{trial:06d}.json",
+        raise _corrupt(folder.trial_paths(trial)[0],
                        "a trial's parameters, with a valid vision.*", err) from None
     route = np.column_stack([train["x"], train["y"]]) if "x" in train else None
     try:
@@ -340,7 +340,7 @@ def _write_mp4(tmp: Path, images: Iterator[np.ndarray], fps: float) -> int:
             if writer is None:
                 h, w = im.shape[:2]
                 if h % 2 or w % 2:
-                    raise ValueError(f"frame size {w}x{h} is invalid: must be even for yuv420p")
+                    raise fail("frame size", f"{w}x{h}", "even for yuv420p", as_typed=True)
                 writer = imageio_ffmpeg.write_frames(
                     str(tmp), (w, h), fps=fps, codec="libx264", pix_fmt_in="rgb24",
                     pix_fmt_out="yuv420p", macro_block_size=1, quality=None,
@@ -402,7 +402,7 @@ def write(path: str | Path, images: Iterator[np.ndarray], fps: float, *,
     path = Path(path)
     kind = path.suffix.lower()
     if kind not in SUFFIXES:
-        raise ValueError(f"path={str(path)!r} is invalid: must end in {', '.join(SUFFIXES)}")
+        raise fail("path", repr(str(path)), f"end in {', '.join(SUFFIXES)}", as_typed=True)
     FPS.check("fps", fps)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = temporary_name(path)
@@ -411,7 +411,7 @@ def write(path: str | Path, images: Iterator[np.ndarray], fps: float, *,
             last = deque(images, maxlen=1)
             ok, data = cv2.imencode(".png", last[0]) if last else (False, None)
             if not ok:
-                raise ValueError("images=[] is invalid: must hold at least one frame")
+                raise fail("images", [], "hold at least one frame")
             tmp.write_bytes(data.tobytes())
             n = 1
         elif kind == ".gif":
@@ -419,7 +419,7 @@ def write(path: str | Path, images: Iterator[np.ndarray], fps: float, *,
         else:
             n = _write_mp4(tmp, images, fps)
         if n == 0:
-            raise ValueError("images=[] is invalid: must hold at least one frame")
+            raise fail("images", [], "hold at least one frame")
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)
@@ -431,9 +431,11 @@ def _parser() -> Parser:
                 ".gif) or its last frame (.png): the map, the robot's view and fields, and their "
                 "novelty against time.")
     ap.add_argument("run_dir", metavar="RUN_DIR",
-                    help="a run folder written by mbnav.run (with trials/ and world.json)")
+                    help=f"a run folder written by mbnav.run (with {TRIALS_DIR}/ and "
+                    f"{WORLD_FILE})")
     ap.add_argument("--trial", type=int, required=True,
-                    help=f"trial number (trials/NNNNNN), an integer in [0, {TRIAL.high:g}]")
+                    help=f"trial number ({TRIALS_DIR}/NNNNNN), an integer in [0, "
+                    f"{TRIAL.high:g}]")
     ap.add_argument("--out", default=None,
                     help="output file: .mp4 (H.264), .gif (half size, 32 colours) or .png "
                     "(the last frame only); default RUN_DIR/replay/NNNNNN.mp4")
@@ -453,7 +455,7 @@ def main(argv: list[str] | None = None) -> int:
         EVERY.check("--every", a.every)
         FPS.check("--fps", a.fps)
         checked = check_trial(a.run_dir, a.trial)
-        out = Path(a.run_dir) / "replay" / f"{a.trial:06d}.mp4" if a.out is None else a.out
+        out = RunFolder(a.run_dir).replay_file(a.trial) if a.out is None else a.out
         out = output_file("--out", out, SUFFIXES)
         n = write(out, _frames(*checked, a.trial, a.every), a.fps)
     except ValueError as err:

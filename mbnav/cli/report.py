@@ -51,6 +51,7 @@ from mbnav.cli.console import Parser
 from mbnav.config import fail
 from mbnav.io import atomic_write_bytes
 from mbnav.measure import capacity_table, model_size_table, operation_table
+from mbnav.run_folder import TABLE_FILE, TRIALS_DIR
 
 PROG = "mbnav-report"
 FRAMES = ("world", "paper")
@@ -338,7 +339,7 @@ def check_results(folder: str | Path):
     except (ValueError, OSError, zipfile.BadZipFile, KeyError) as err:
         reason = str(err).splitlines()[0] if str(err) else type(err).__name__
         raise fail("RESULTS_DIR", folder, "a run or multirun folder written by mbnav.run, "
-                   f"with trials.csv or trials/*.json ({reason})", as_typed=True) from None
+                   f"with {TABLE_FILE} or {TRIALS_DIR}/*.json ({reason})", as_typed=True) from None
 
 
 def check_n_per_group(text: str) -> int:
@@ -365,7 +366,7 @@ def parser() -> Parser:
                "the results can fill, each written atomically.")
     p.add_argument("results_dir", metavar="RESULTS_DIR",
                    help="a run folder or a multirun folder written by mbnav.run (it must exist "
-                   "and hold trials.csv or trials/*.json)")
+                   f"and hold {TABLE_FILE} or {TRIALS_DIR}/*.json)")
     p.add_argument("--out", default=None, metavar="DIR",
                    help="output folder, created if missing; it must be a folder that can be "
                    "written (default RESULTS_DIR/report)")

@@ -33,6 +33,7 @@ from mbnav.cli.workers import exit_with_parent, mark_launcher, stop_descendants
 from mbnav.config.errors import is_bad_input, one_line
 from mbnav.experiment import CONF_DIR, check_first, run
 from mbnav.experiment import build as _build
+from mbnav.run_folder import RunFolder
 
 log = logging.getLogger(__name__)
 
@@ -65,8 +66,7 @@ def saved_trials() -> tuple[int, int]:
     """(trials saved in the planned folder, trials planned); (0, 0) before a plan."""
     if not _PLAN:
         return 0, 0
-    pattern = "*/trials/[0-9]*.json" if _PLAN["sweep"] else "trials/[0-9]*.json"
-    return sum(1 for _ in _PLAN["folder"].glob(pattern)), _PLAN["trials"]
+    return RunFolder(_PLAN["folder"]).count_saved(below=_PLAN["sweep"]), _PLAN["trials"]
 
 
 def interrupted_line() -> str:

@@ -7,11 +7,11 @@ from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
-from mbnav import results as res
 from mbnav.config import fail
 from mbnav.config.validation import validate
 from mbnav.experiment.build import build_model, check_route_name, keyed, scaled_route
 from mbnav.experiment.compose import CONF_DIR
+from mbnav.run_folder import RunFolder
 
 
 def folder_ok(key: str, folder: str | Path) -> None:
@@ -57,7 +57,7 @@ def check_first(cfg: DictConfig, folder_key: str | None = None, model: bool = Tr
         folder = OmegaConf.select(cfg, f"hydra.{folder_key}")
         folder_ok(f"hydra.{folder_key}", folder)
         if folder_key == "run.dir" and Path(folder).is_dir():
-            res.check_layout(folder)        # trials/ a folder, trials.csv a file, ...
+            RunFolder(folder).check_layout()   # trials/ a folder, trials.csv a file, ...
 
 
 def world_matches_choice(cfg: DictConfig) -> None:

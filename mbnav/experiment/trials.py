@@ -2,7 +2,7 @@
 
 Trial ``i`` builds its own mushroom body: encoder seed ``seed + i`` (its own random W) and noise
 from ``np.random.default_rng([seed, i])``, so any trial can be recomputed alone and a rerun
-into the same folder skips the trials already written (mbnav.results).
+into the same folder skips the trials already written (mbnav.run_folder).
 """
 
 from __future__ import annotations
@@ -21,19 +21,22 @@ from mbnav.config import fail
 from mbnav.config.validation import validate
 from mbnav.experiment.build import build_model, build_sim, keyed, scaled_route, training_views
 from mbnav.experiment.compose import cache_dir, config_defaults, trial_params
+from mbnav.run_folder import RunFolder
 
 log = logging.getLogger(__name__)
 
 
-def write_world_and_training(run_dir: Path, sim, route, training) -> None:
+def write_world_and_training(run_dir: str | Path | RunFolder, sim, route, training) -> None:
+    """``world.json`` (the world plus the route's name, start, end, length) and
+    ``training.npz`` (the route's path and views) of the run folder."""
+    folder = run_dir if isinstance(run_dir, RunFolder) else RunFolder(run_dir)
     world = sim.world.to_dict()
     world["route"] = {"name": route.name, "start": [float(v) for v in route.start],
                       "end": [float(v) for v in training.end], "length": float(training.length)}
-    res.atomic_write_json(run_dir / res.WORLD_FILE, world)
-    path = np.asarray(training.path)
-    res.atomic_save_npz(run_dir / res.TRAINING_FILE, {
-        "path": path, "t": path[:, 0], "x": path[:, 1], "y": path[:, 2], "theta": path[:, 3],
-        "snapshot_poses": np.asarray(training.snapshot_poses), "views": np.asarray(training.views)})
+    folder.write_world(world)
+    folder.write_training(training.path, training.snapshot_poses, training.views)
+
+
 def output_dir() -> Path:
     if not HydraConfig.initialized():
         raise fail("run_dir", None, "a folder when run() is called outside a Hydra job")
@@ -54,11 +57,12 @@ def run(cfg: DictConfig, run_dir: str | Path | None = None) -> dict:
     """Run (or resume) ``cfg.trials`` trials into ``run_dir`` (default: Hydra's output folder).
 
     Returns ``{"run_dir", "rows", "summary", "computed"}`` (``computed``: the trials this call
-    ran; the others were on disk); writes the files of docs/architecture.md. The folder is
-    locked meanwhile (:class:`mbnav.results.RunLock`): a second process waits, then resumes.
-    The folder belongs to one config (``config.json``, :func:`mbnav.results.claim`): a run of
-    another is refused in one line before anything is computed, unless ``fresh=true`` moves
-    the earlier files aside; keys added to the config since count at :func:`config_defaults`.
+    ran; the others were on disk); writes the files of docs/architecture.md through
+    :class:`mbnav.run_folder.RunFolder`. The folder is locked meanwhile (``RunFolder.lock()``):
+    a second process waits, then resumes. The folder belongs to one config (``config.json``,
+    ``RunFolder.claim``): a run of another is refused in one line before anything is computed,
+    unless ``fresh=true`` moves the earlier files aside; keys added to the config since count
+    at :func:`config_defaults`.
     """
     validate(cfg)
     import torch
@@ -82,24 +86,25 @@ def run(cfg: DictConfig, run_dir: str | Path | None = None) -> dict:
     params_of = lambda i: trial_params(  # noqa: E731
         cfg, i, n_pn, probe.encoder.n_out, v_train, v_test)
     noise = Noise(**cfg.noise)
-    with res.RunLock(run_dir):       # a second process on this folder waits here
+    folder = RunFolder(run_dir)
+    with folder.lock():              # a second process on this folder waits here
         defaults = config_defaults(cfg)
         default = lambda key: defaults.get(key, res.ABSENT)  # noqa: E731
         try:
-            recorded = res.claim(run_dir, params_of(0), default, fresh=bool(cfg.get("fresh")))
-            store = res.TrialStore(run_dir)
+            recorded = folder.claim(params_of(0), default, fresh=bool(cfg.get("fresh")))
+            store = folder.trials()
             rows, note = store.done_and_beyond(params_of, cfg.trials, default)
         except ValueError:
-            res.restore_hydra_record(run_dir)   # Hydra rewrote .hydra/ for this refused command
+            folder.restore_hydra_record()   # Hydra rewrote .hydra/ for this refused command
             raise
         if recorded != res.trial_defining(params_of(0)):  # first run, or keys added since
-            res.write_config(run_dir, params_of(0))
-        res.keep_hydra_record(run_dir)
+            folder.write_config(params_of(0))
+        folder.keep_hydra_record()
         todo = [i for i in range(cfg.trials) if i not in rows]
         sim = build_sim(cfg)
         try:
             training = training_views(cfg, sim, route, vision, v_train)
-            write_world_and_training(run_dir, sim, route, training)
+            write_world_and_training(folder, sim, route, training)
             if rows:
                 log.info("resuming %s: %d of %d trials already done", run_dir, len(rows),
                          cfg.trials)
@@ -111,12 +116,12 @@ def run(cfg: DictConfig, run_dir: str | Path | None = None) -> dict:
         finally:
             sim.close()
         ordered = [rows[i] for i in sorted(rows)]
-        res.write_table(run_dir, ordered)
+        folder.write_table(ordered)
         summary = res.summarize(ordered, wilson_interval)
         summary["params"] = {k: v for k, v in params_of(0).items() if k != "encoder.seed"}
         if note:
             summary["note"] = note
-        res.atomic_write_json(run_dir / res.SUMMARY_FILE, summary)
+        folder.write_summary(summary)
         if cfg.figures:
             save_run_figures(run_dir, frame=cfg.frame)
     return {"run_dir": run_dir, "rows": ordered, "summary": summary, "computed": todo}

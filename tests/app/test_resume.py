@@ -16,7 +16,9 @@ import pytest
 from hydra import compose, initialize_config_dir
 
 from mbnav import results as res
+from mbnav import run_folder as rf
 from mbnav.experiment import CONF_DIR, run
+from mbnav.io import atomic_write_json, load_npz, loads
 
 SMALL = ["route=living", "encoder.n_kc=300", "figures=false"]
 
@@ -28,8 +30,8 @@ def make(overrides):
 
 def test_atomic_write_replaces_whole_file_and_leaves_no_temporary(tmp_path):
     f = tmp_path / "a.json"
-    res.atomic_write_json(f, {"x": 1})
-    res.atomic_write_json(f, {"x": 2, "y": [1, 2]})
+    atomic_write_json(f, {"x": 1})
+    atomic_write_json(f, {"x": 2, "y": [1, 2]})
     assert json.loads(f.read_text()) == {"x": 2, "y": [1, 2]}
     assert [p.name for p in tmp_path.iterdir()] == ["a.json"]
 
@@ -38,7 +40,7 @@ ROW = {"seed": 1, "success": True, "final_distance": 0.5}
 
 
 def test_store_accepts_only_complete_trials(tmp_path, caplog):
-    store = res.TrialStore(tmp_path)
+    store = rf.RunFolder(tmp_path).trials()
     store.write(0, ROW, {"x": np.arange(3.0)})
     assert store.load(0) == {"trial": 0, **ROW}
     js, npz = store.paths(1)
@@ -55,7 +57,7 @@ def test_store_accepts_only_complete_trials(tmp_path, caplog):
 
 
 def test_corrupt_member_data_and_missing_keys_are_corrupt_files(tmp_path, caplog):
-    store = res.TrialStore(tmp_path)
+    store = rf.RunFolder(tmp_path).trials()
     store.write(0, ROW, {"x": np.arange(1000.0)})
     npz = store.paths(0)[1]
     data = bytearray(npz.read_bytes())
@@ -77,14 +79,14 @@ def test_corrupt_member_data_and_missing_keys_are_corrupt_files(tmp_path, caplog
 
 def test_strict_json_and_finite_rows(tmp_path):
     with pytest.raises(ValueError, match="JSON"):
-        res.atomic_write_json(tmp_path / "a.json", {"x": float("inf")})
+        atomic_write_json(tmp_path / "a.json", {"x": float("inf")})
     assert not list(tmp_path.iterdir())
-    store = res.TrialStore(tmp_path)
+    store = rf.RunFolder(tmp_path).trials()
     with pytest.raises(RuntimeError, match="final_distance=nan is not finite"):
         store.write(0, {**ROW, "final_distance": float("nan")}, {"x": np.arange(3.0)})
     (tmp_path / "b.json").write_text('{"x": NaN}')
     with pytest.raises(ValueError, match="strict JSON"):
-        res.loads((tmp_path / "b.json").read_text())
+        loads((tmp_path / "b.json").read_text())
 
 
 def test_only_stale_temporaries_are_removed(tmp_path):
@@ -99,7 +101,7 @@ def test_only_stale_temporaries_are_removed(tmp_path):
         old = trials / ".000005.npz.123.tmp"               # the old naming: no owner
         for f in (live, stale, old):
             f.write_bytes(b"partial")
-        res.TrialStore(tmp_path)
+        rf.RunFolder(tmp_path).trials()
         assert live.exists() and not stale.exists() and not old.exists()
     finally:
         child.kill()
@@ -167,7 +169,7 @@ def test_resume_recomputes_a_corrupt_trial_and_a_corrupt_cache(tmp_path, caplog)
     run_dir = tmp_path / "run"
     first = run(make([*SMALL, f"cache_dir={cache}", "trials=2"]), run_dir)
     assert first["computed"] == [0, 1]
-    js, npz = res.TrialStore(run_dir).paths(1)
+    js, npz = rf.RunFolder(run_dir).trial_paths(1)
     row, data = json.loads(js.read_text()), bytearray(npz.read_bytes())
     mid = len(data) // 2
     data[mid:mid + 8] = bytes(b ^ 0xFF for b in data[mid:mid + 8])     # member data, not the dir
@@ -181,7 +183,7 @@ def test_resume_recomputes_a_corrupt_trial_and_a_corrupt_cache(tmp_path, caplog)
     timing = "time_per_step_s"
     assert {k: v for k, v in json.loads(js.read_text()).items() if k != timing} == \
         {k: v for k, v in row.items() if k != timing}                     # the same trial again
-    res.load_npz(npz) and res.load_npz(cached)                            # both whole again
+    load_npz(npz) and load_npz(cached)                            # both whole again
 
 
 def test_smaller_trials_on_a_finished_folder_keeps_every_trial(tmp_path, caplog):

@@ -20,8 +20,9 @@ import pytest
 from filelock import Timeout
 from hydra import compose, initialize_config_dir
 
-from mbnav import results as res
+from mbnav import run_folder as rf
 from mbnav.experiment import CONF_DIR, config_defaults, run
+from mbnav.io import atomic_write_json
 
 BASE = ["route=living", "encoder.n_kc=300", "figures=false", "trial.duration=0.5"]
 REFUSED = (r"^hydra\.run\.dir=\S+ is invalid: it holds trials run with {}, not {}; rerun with "
@@ -41,14 +42,14 @@ def cache(tmp_path_factory):
 def snapshot(run_dir: Path) -> dict[str, bytes]:
     """Every file below ``run_dir`` (``.lock`` aside) and its bytes."""
     return {str(p.relative_to(run_dir)): p.read_bytes() for p in sorted(run_dir.rglob("*"))
-            if p.is_file() and p.name != res.LOCK_FILE}
+            if p.is_file() and p.name != rf.LOCK_FILE}
 
 
 def drop_key(path: Path, key: str, inside: str | None = None) -> None:
     """Rewrite a JSON file without ``key`` (as an earlier version wrote it)."""
     data = json.loads(path.read_text())
     (data[inside] if inside else data).pop(key)
-    res.atomic_write_json(path, data)
+    atomic_write_json(path, data)
 
 
 def flip_a_data_byte(npz: Path) -> None:
@@ -70,7 +71,7 @@ def test_a_copied_folder_rerun_with_another_config_is_refused_and_left_as_it_was
     copy = tmp_path / "copy"
     shutil.copytree(first, copy)
     before = snapshot(copy)
-    assert json.loads((copy / res.CONFIG_FILE).read_text())["params"]["readout._target_"] == \
+    assert json.loads((copy / rf.CONFIG_FILE).read_text())["params"]["readout._target_"] == \
         "mbnav.models.StoredMemory"
     with pytest.raises(ValueError, match=REFUSED.format("encoder.n_kc=300", "500")):
         run(make("trials=2", "encoder.n_kc=500", "readout=mbon", cache=cache), copy)
@@ -78,7 +79,7 @@ def test_a_copied_folder_rerun_with_another_config_is_refused_and_left_as_it_was
             r"readout._target_=mbnav.models.StoredMemory", "mbnav.models.MBON")):
         run(make("trials=2", "readout=mbon", cache=cache), copy)
     assert snapshot(copy) == before                         # trials.csv, trials/, all untouched
-    assert len(pd.read_csv(copy / res.TABLE_FILE)) == 3
+    assert len(pd.read_csv(copy / rf.TABLE_FILE)) == 3
 
 
 def test_trials_of_one_exact_signs_are_not_taken_for_the_other(tmp_path, cache):
@@ -91,7 +92,7 @@ def test_trials_of_one_exact_signs_are_not_taken_for_the_other(tmp_path, cache):
     assert snapshot(run_dir) == before
     other = run(make("encoder=lsh", "trials=1", cache=cache), tmp_path / "default")
     assert other["summary"]["params"]["encoder.exact_signs"] is False   # the default is kept too
-    assert json.loads((tmp_path / "default" / res.SUMMARY_FILE).read_text())["params"][
+    assert json.loads((tmp_path / "default" / rf.SUMMARY_FILE).read_text())["params"][
         "encoder.exact_signs"] is False
 
 
@@ -100,10 +101,10 @@ def test_a_folder_of_an_earlier_version_resumes_at_todays_defaults_only(tmp_path
     key. At today's default it resumes (and gets its config.json); otherwise it is refused."""
     run_dir = tmp_path / "old"
     run(make("encoder=lsh", "trials=2", cache=cache), run_dir)
-    store = res.TrialStore(run_dir)
+    store = rf.RunFolder(run_dir).trials()
 
     def age():
-        (run_dir / res.CONFIG_FILE).unlink(missing_ok=True)
+        (run_dir / rf.CONFIG_FILE).unlink(missing_ok=True)
         for i in (0, 1):
             if "encoder.exact_signs" in json.loads(store.paths(i)[0].read_text()):
                 drop_key(store.paths(i)[0], "encoder.exact_signs")
@@ -111,8 +112,8 @@ def test_a_folder_of_an_earlier_version_resumes_at_todays_defaults_only(tmp_path
     age()
     again = run(make("encoder=lsh", "trials=2", cache=cache), run_dir)
     assert again["computed"] == []
-    assert res.read_config(run_dir)["encoder.exact_signs"] is False
-    assert list(pd.read_csv(run_dir / res.TABLE_FILE)["encoder.exact_signs"]) == [False, False]
+    assert rf.RunFolder(run_dir).read_config()["encoder.exact_signs"] is False
+    assert list(pd.read_csv(run_dir / rf.TABLE_FILE)["encoder.exact_signs"]) == [False, False]
 
     age()
     before = snapshot(run_dir)
@@ -121,13 +122,13 @@ def test_a_folder_of_an_earlier_version_resumes_at_todays_defaults_only(tmp_path
     with pytest.raises(ValueError, match=REFUSED.format("encoder.n_kc=300", "500")):
         run(make("encoder=lsh", "encoder.n_kc=500", "trials=2", cache=cache), run_dir)
     assert snapshot(run_dir) == before
-    assert not (run_dir / res.CONFIG_FILE).exists()
+    assert not (run_dir / rf.CONFIG_FILE).exists()
 
     # a config.json of this version, written before a key was added: the same rule
     run(make("encoder=lsh", "trials=2", cache=cache), run_dir)
-    drop_key(run_dir / res.CONFIG_FILE, "encoder.exact_signs", inside="params")
+    drop_key(run_dir / rf.CONFIG_FILE, "encoder.exact_signs", inside="params")
     assert run(make("encoder=lsh", "trials=3", cache=cache), run_dir)["computed"] == [2]
-    drop_key(run_dir / res.CONFIG_FILE, "encoder.exact_signs", inside="params")
+    drop_key(run_dir / rf.CONFIG_FILE, "encoder.exact_signs", inside="params")
     with pytest.raises(ValueError, match=REFUSED.format("encoder.exact_signs=false", "true")):
         run(make("encoder=lsh", "encoder.exact_signs=true", "trials=3", cache=cache), run_dir)
 
@@ -145,20 +146,20 @@ def test_fresh_moves_the_earlier_trials_aside_and_deletes_nothing(tmp_path, cach
     before = snapshot(run_dir)
     out = run(make("trials=2", "encoder.n_kc=400", "fresh=true", cache=cache), run_dir)
     assert out["computed"] == [0, 1]
-    (moved,) = (run_dir / res.PREVIOUS_DIR).iterdir()
+    (moved,) = (run_dir / rf.PREVIOUS_DIR).iterdir()
     assert snapshot(moved) == before                            # every earlier file, as it was
-    assert res.read_config(run_dir)["encoder.n_kc"] == 400
-    assert list(pd.read_csv(run_dir / res.TABLE_FILE)["encoder.n_kc"]) == [400, 400]
+    assert rf.RunFolder(run_dir).read_config()["encoder.n_kc"] == 400
+    assert list(pd.read_csv(run_dir / rf.TABLE_FILE)["encoder.n_kc"]) == [400, 400]
     # fresh is neutral: the same config again with fresh=false resumes
     assert run(make("trials=2", "encoder.n_kc=400", cache=cache), run_dir)["computed"] == []
     run(make("trials=1", "encoder.n_kc=400", "fresh=true", cache=cache), run_dir)
-    assert len(list((run_dir / res.PREVIOUS_DIR).iterdir())) == 2   # a second, separate folder
+    assert len(list((run_dir / rf.PREVIOUS_DIR).iterdir())) == 2   # a second, separate folder
 
 
 def test_a_corrupt_trial_file_is_still_recomputed_with_its_name(tmp_path, cache, caplog):
     run_dir = tmp_path / "run"
     first = run(make("trials=4", cache=cache), run_dir)
-    store = res.TrialStore(run_dir)
+    store = rf.RunFolder(run_dir).trials()
     (j0, _), (j1, _), (_, n2), (j3, _) = (store.paths(i) for i in range(4))
     j0.write_text(j0.read_text()[:40])                                   # truncated JSON
     j1.write_text(j1.read_text().replace('"final_distance": ', '"final_distance": NaN, "x": '))
@@ -204,13 +205,13 @@ def test_odd_files_are_refused_in_one_line_before_any_trial(tmp_path, cache, sai
     text = str(err.value)
     assert "\n" not in text and text.startswith(f"hydra.run.dir={run_dir} is invalid: its ")
     assert said.split(" (")[0] in text and ("(no 'params'" in text) == ("params" in said), text
-    assert not (run_dir / res.WORLD_FILE).exists()                  # nothing was driven
+    assert not (run_dir / rf.WORLD_FILE).exists()                  # nothing was driven
     assert not list(run_dir.glob("trials/*.json"))
 
 
 _HOLD = """
 import sys, time
-from mbnav.results import RunLock
+from mbnav.run_folder import RunLock
 with RunLock(sys.argv[1]):
     print("held", flush=True)
     time.sleep(60)
@@ -222,7 +223,7 @@ def test_the_lock_goes_with_a_killed_holder(tmp_path, caplog):
                             stdout=subprocess.PIPE, text=True)
     try:
         assert proc.stdout.readline().strip() == "held"
-        lock = res.RunLock(tmp_path)
+        lock = rf.RunLock(tmp_path)
         with pytest.raises(Timeout):                          # held: a second one waits
             lock._lock.acquire(timeout=0.2)
         proc.send_signal(signal.SIGKILL)
@@ -251,7 +252,7 @@ def test_the_cli_prints_the_refusal_as_one_line_and_keeps_hydras_record(tmp_path
 
     assert cli().returncode == 0
     record = {f.name: f.read_bytes() for f in (run_dir / ".hydra").glob("*.yaml")}
-    table = (run_dir / res.TABLE_FILE).read_bytes()
+    table = (run_dir / rf.TABLE_FILE).read_bytes()
     p = cli("readout=mbon")
     assert p.returncode == 2, p.stderr[-2000:]
     (line,) = [x for x in p.stderr.splitlines() if x.strip()]
@@ -259,25 +260,26 @@ def test_the_cli_prints_the_refusal_as_one_line_and_keeps_hydras_record(tmp_path
                            "trials run with readout._target_=mbnav.models.StoredMemory, not "
                            "mbnav.models.MBON; rerun with fresh=true"), line
     assert {f.name: f.read_bytes() for f in (run_dir / ".hydra").glob("*.yaml")} == record
-    assert (run_dir / res.TABLE_FILE).read_bytes() == table
+    assert (run_dir / rf.TABLE_FILE).read_bytes() == table
     assert cli("readout=mbon", "fresh=true").returncode == 0
-    (moved,) = (run_dir / res.PREVIOUS_DIR).iterdir()
-    assert (moved / res.TABLE_FILE).read_bytes() == table
+    (moved,) = (run_dir / rf.PREVIOUS_DIR).iterdir()
+    assert (moved / rf.TABLE_FILE).read_bytes() == table
     assert {f.name: f.read_bytes() for f in (moved / ".hydra").glob("*.yaml")} == record
     assert "readout=mbon" in (run_dir / ".hydra" / "accepted" / "overrides.yaml").read_text()
 
 
 def test_claim_refuses_a_recorded_config_only_while_it_has_trials(tmp_path):
     old = {"seed": 0, "encoder.n_kc": 300, "encoder.seed": 0, "trials": 5}
-    res.write_config(tmp_path, old)
-    assert res.read_config(tmp_path) == {"seed": 0, "encoder.n_kc": 300}   # trial-defining only
+    folder = rf.RunFolder(tmp_path)
+    folder.write_config(old)
+    assert folder.read_config() == {"seed": 0, "encoder.n_kc": 300}   # trial-defining only
     new = {**old, "encoder.n_kc": 400, "trials": 9}
-    assert res.claim(tmp_path, new) == {"seed": 0, "encoder.n_kc": 300}     # no trials: taken
-    assert res.claim(tmp_path, {**old, "trials": 9, "threads": 4, "fresh": True}) is not None
-    res.TrialStore(tmp_path).write(0, {"seed": 0, "success": True, "final_distance": 1.0},
-                                   {"x": np.arange(2.0)})
+    assert folder.claim(new) == {"seed": 0, "encoder.n_kc": 300}     # no trials: taken
+    assert folder.claim({**old, "trials": 9, "threads": 4, "fresh": True}) is not None
+    folder.trials().write(0, {"seed": 0, "success": True, "final_distance": 1.0},
+                          {"x": np.arange(2.0)})
     with pytest.raises(ValueError, match=REFUSED.format("encoder.n_kc=300", "400")):
-        res.claim(tmp_path, new)
+        folder.claim(new)
     with pytest.raises(ValueError, match=REFUSED.format(r"world.name=\(unset\)", "tussocks")):
-        res.claim(tmp_path, {**old, "world.name": "tussocks"})             # no default known
-    res.claim(tmp_path, {**old, "world.name": "tussocks"}, default={"world.name": "tussocks"}.get)
+        folder.claim({**old, "world.name": "tussocks"})             # no default known
+    folder.claim({**old, "world.name": "tussocks"}, default={"world.name": "tussocks"}.get)
