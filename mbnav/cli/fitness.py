@@ -15,7 +15,7 @@ import pandas as pd
 
 from mbnav import DEFAULT_WORLD
 from mbnav.cli.console import Parser, output_folder
-from mbnav.config import FENCE, SEED_MAX, Int, Rule, check_kappa, fail, fence
+from mbnav.config import FENCE, SEED_MAX, Int, Rule, check_kappa, fail, fence, invalid
 from mbnav.fitness import __doc__ as _DOC
 from mbnav.fitness.cells import CONTROLLERS, EXPERIMENT
 from mbnav.fitness.check import check_routes, fitness
@@ -85,7 +85,7 @@ def _check_route(route: str, world: str, world_seeds) -> None:
         if m is None:
             raise
         reason = m[3] if m[1] == "route" else f"{m[1]}={m[2]}: {m[3]}"
-        raise ValueError(f"--routes={route} is invalid: {reason}") from None
+        raise invalid("--routes", route, reason, as_typed=True) from None
 
 
 def _range(key: str) -> str:
