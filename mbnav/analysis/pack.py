@@ -43,7 +43,7 @@ from mbnav.io import (
     load_npz,
     loads,
 )
-from mbnav.run_folder import TABLE_FILE, TRIALS_DIR, RunFolder
+from mbnav.run_folder import SUMMARY_FILE, TABLE_FILE, TRIALS_DIR, RunFolder
 
 from .load import (
     PACK_FILE,
@@ -262,12 +262,12 @@ The trial table of a sweep of `mbnav.run`, packed with
 | packed | {prov["packed"]} |
 
 * `{PACK_TRIALS}`: {len(table)} trials of {len(index)} runs ({per_run} per run), every column of
-  their `trials.csv`; `run_dir` is the run's folder relative to the sweep; `final_x`, `final_y`
+  their `{TABLE_FILE}`; `run_dir` is the run's folder relative to the sweep; `final_x`, `final_y`
   are the last sample of each trial's arrays.
 * `{PACK_TRAJECTORIES}`: the arrays of the first {n_trajectories} trials of each run (the ones
   Fig. 3A draws), as {dtype}.
 * `world-*.json`, `training-*.npz`: the runs' world and training drive (route views), each
-  distinct file once; `{PACK_FILE}` says which run uses which, with each run's `summary.json`.
+  distinct file once; `{PACK_FILE}` says which run uses which, with each run's `{SUMMARY_FILE}`.
 """
     if note:
         text += "\n" + note.strip() + "\n"
