@@ -9,9 +9,11 @@ defaults:
   - schema
   - _self_
   - encoder: flyhash
+  - steering: lateral          # before readout: readout=mbon_scan overrides it with scan
   - readout: memory
   - route: paper               # before world: a world may name its own default route
   - world: apartment_textured
+  - suite: null               # the instances of experiment=suite (conf/suite/)
   - experiment: null
   - override hydra/launcher: joblib
   - override hydra/sweeper: grids
@@ -45,9 +47,6 @@ vision:          # mbnav.nav.Vision arguments: 33x33 grey, 7x7 blur, three 22-co
   middle: 5
   right: 11
   interpolation: area    # cv2.resize to 33x33: area (block mean) or linear (the authors' bilinear)
-steering:
-  alpha: 3.97    # rad/s; omega = alpha (d_R - d_L) / (d_L + d_R); alpha=0 is the blind control.
-                 # 3.97 rad/s is the paper's alpha = 1 (one angular action unit, mbnav/nav/route.py)
 trial:
   v_train: null          # m/s while learning; null = the route's own speed (paper: 0.348 m/s,
                          # 4.35 m in 12.5 s, 25 views; see mbnav/nav/route.py); geometry is kept
