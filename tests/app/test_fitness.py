@@ -253,3 +253,33 @@ def test_fitness_folder_of_other_parameters_is_refused(tmp_path, capsys):
     assert len(err) == 1 and err[0].startswith(f"python -m mbnav.fitness: error: --out={tmp_path}"
                                                " is invalid: must be a new folder")
     assert sorted(p.name for p in tmp_path.rglob("*")) == before
+
+
+@pytest.mark.slow
+def test_killed_check_resumes_from_its_finished_cells(tmp_path, capsys):
+    """SIGKILL the command once its first cell is on disk: the rerun reads that cell and
+    computes only the second."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    argv = ["--world-seeds", "0", "1", "--routes", SHORT[0], "--trials", "1", "--controllers",
+            "pm_euclidean", "blind", "--familiarity-poses", "0", "--workers", "1",
+            "--out", str(tmp_path)]
+    p = subprocess.Popen([sys.executable, "-m", "mbnav.fitness", *argv],
+                         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    s0, s1 = (tmp_path / "cells" / f"s{s}_planned2.pkl" for s in (0, 1))
+    end = time.monotonic() + 300
+    while not s0.exists() and p.poll() is None and time.monotonic() < end:
+        time.sleep(0.05)
+    os.kill(p.pid, signal.SIGKILL)
+    p.wait()
+    assert s0.is_file() and not s1.exists(), p.stderr.read()
+    stamp = s0.stat().st_mtime_ns
+    cells = main(argv)
+    assert "1 cells computed" in capsys.readouterr().out
+    assert s0.stat().st_mtime_ns == stamp and s1.is_file()
+    assert list(cells.world_seed) == [0, 0, 1, 1]
+    assert not list(tmp_path.rglob("*.tmp"))
