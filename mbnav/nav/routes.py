@@ -251,14 +251,15 @@ def _polyline(pts) -> float:
 
 
 def _trimmed(route: Route, length: float, control_dt: float) -> Route:
-    """``route``'s commands cut after ``length`` m, in whole control periods."""
+    """``route``'s commands cut after ``length`` m, in whole control periods (so up to one
+    period's distance short of it)."""
     cmds, done = [], 0.0
     for v, w, d in route.commands:
         if done + v * d < length - 1e-9:
             cmds.append((v, w, d))
             done += v * d
             continue
-        periods = max(1, round((length - done) / (v * control_dt)))
+        periods = max(1, math.floor((length - done) / (v * control_dt) + 1e-9))
         cmds.append((v, w, periods * control_dt))
         break
     return Route(route.name, route.start, cmds)
@@ -331,12 +332,14 @@ def random_route(world, seed, length=None, *, speed: float = V_TRAIN, key: str =
 
     The length L is drawn uniformly from ``length`` (m: a number, a [min, max] range, or None
     for the world's default, :func:`length_range`) and rounded to 1 cm. Waypoints (rounded to
-    1 cm) start at a free point and turn alternately left and right; ``plan_route`` plans them
-    at ``speed`` and the commands are cut after L m. The route is kept if it stays
-    ``clearance`` m clear of every obstacle with the robot's footprint (``robot_radius``),
-    does not cross itself, turns both ways (>= 15° each) and is within the range; otherwise
-    the next attempt draws again from ``numpy.random.default_rng([seed, attempt])``. Only a
-    range the world cannot hold is refused (one line naming ``<key>.length``)."""
+    1 cm, :func:`_waypoints`) start at a free point and turn 20-120° either way;
+    ``plan_route`` plans them at ``speed`` and the commands are cut after L m in whole control
+    periods (a number gives up to ``speed * control_dt`` m less). The route is kept if it
+    stays ``clearance`` m clear of every obstacle with the robot's footprint
+    (``robot_radius``), does not cross itself, turns both ways (>= 15° each) and is within the
+    range; otherwise the next attempt draws again from
+    ``numpy.random.default_rng([seed, attempt])``. Only a range the world cannot hold is
+    refused (one line naming ``<key>.length``)."""
     lo, hi = check_random({"seed": seed, "length": length}, world, key)
     memo = _Memo(world)
     for attempt in range(RANDOM_ATTEMPTS):
@@ -351,7 +354,8 @@ def random_route(world, seed, length=None, *, speed: float = V_TRAIN, key: str =
         except (ValueError, RuntimeError):
             continue
         route = _trimmed(planned, target, control_dt)
-        if not lo - 1e-6 <= route.length() <= hi + 1e-6:
+        slack = speed * control_dt if lo == hi else 0.0    # a length: up to one period short
+        if not lo - slack - 1e-6 <= route.length() <= hi + 1e-6:
             continue
         poses = replay(route.start, route.commands, step=0.01)
         if clearance_along(world, poses).min() < robot_radius + clearance:
