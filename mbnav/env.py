@@ -17,7 +17,8 @@ holds its views, path and end), and it is what reward and distances are measured
   PNs), from the render with the image noise added (:class:`mbnav.nav.Vision`).
 * **action** ``Box`` float64 (v m/s, ω rad/s, counter-clockwise positive) within ±(0.696 m/s,
   3.97 rad/s), the Freight's one action unit each (:data:`mbnav.nav.route.PAPER_V_UNIT`,
-  ``PAPER_W_UNIT``), widened to ``trial.v_test`` and ``steering.alpha`` if those are larger.
+  ``PAPER_W_UNIT``), widened to ``trial.v_test`` and ``steering.alpha`` (lateral steering) if
+  those are larger.
   Actions outside the box are clipped to it; the motor noise is added to ω after that.
 * **reward**: the progress of the step, the increase of the arc length (m) of the route point
   nearest the robot; an episode's return is how far along the route it got, minus where it began.
@@ -132,7 +133,7 @@ class RouteFollowingEnv(gym.Env):
         grey |= {k: spaces.Box(0, 255, (n_pn,), np.uint8) for k in ("left", "middle", "right")}
         self.observation_space = spaces.Dict(grey)
         high = np.array([max(PAPER_V_UNIT, self.v_test),
-                         max(PAPER_W_UNIT, float(cfg.steering.alpha))])
+                         max(PAPER_W_UNIT, float(cfg.steering.get("alpha", 0.0)))])
         self.action_space = spaces.Box(-high, high, dtype=np.float64)
         self._steps, self._progress, self._hits = 0, 0.0, 0
 
@@ -224,20 +225,23 @@ class RouteFollowingEnv(gym.Env):
 class MushroomBodyAgent:
     """mbnav's controller as a policy on the env's observations: ``model`` (a MushroomBody)
     learns the route's views from ``env.unwrapped.training`` (as run_trial does), then each call
-    returns (v_test, ω) with ω = steer(d_L, d_R, α) from the novelties of the left and right
-    fields (α: ``steering.alpha`` of the env's config). A readout with a ``scan`` policy
-    (:class:`mbnav.models.ScanningMBON`) scans through the env's simulator, as run_trial does;
-    call :meth:`reset` at each episode's start (:func:`run_episode` does)."""
+    returns (v_test, ω) with ω from the steering policy (:mod:`mbnav.nav.steering`) given the
+    novelties of the left and right fields: ``steering``, or the lateral law at gain ``alpha``,
+    or by default the env's config's ``steering=`` (:func:`mbnav.experiment.build_steering`). A
+    policy that scans (``steering=scan``) renders through the env's simulator, as run_trial
+    does; call :meth:`reset` at each episode's start (:func:`run_episode` does)."""
 
-    def __init__(self, model, env, alpha: float | None = None):
-        from mbnav.nav.scanning import Scan
+    def __init__(self, model, env, alpha: float | None = None, steering=None):
         from mbnav.nav.training import teach
+        from mbnav.nav.trial import steering_policy
 
         self.model, self.env = model, env.unwrapped
-        self.alpha = float(self.env.cfg.steering.alpha) if alpha is None else alpha
+        if steering is None and alpha is None:
+            from mbnav.experiment import build_steering
+
+            steering = build_steering(self.env.cfg)
+        self.steering = steering_policy(steering, alpha)
         teach(model, self.env.training, self.env.sim, self.env.vision)
-        scan = getattr(getattr(model, "readout", None), "scan", None)
-        self.scan = Scan(*scan) if scan is not None else None
         self.reset()
 
     @classmethod
@@ -249,23 +253,17 @@ class MushroomBodyAgent:
         return cls(build_model(env.unwrapped.cfg, env.unwrapped.vision.n_pn, seed), env)
 
     def reset(self) -> None:
-        self._k, self._scan_w = 0, 0.0
+        self._k = 0
+        self.steering.reset()
         self.d_left = self.d_right = float("nan")
 
     def __call__(self, obs: dict) -> np.ndarray:
-        from mbnav.nav import steer
         from mbnav.nav.trial import novelties
 
         d = novelties(self.model, np.stack([obs["left"], obs["right"]]))
         self.d_left, self.d_right = float(d[0]), float(d[1])
-        if self.scan is None:
-            w = steer(self.d_left, self.d_right, self.alpha)
-        else:
-            if self._k % self.scan.every == 0:
-                sim = self.env.sim
-                best = self.scan.best_offset(sim, self.model, self.env.vision)
-                self._scan_w = self.scan.omega(best, sim.control_dt)
-            w = self._scan_w
+        w = self.steering.omega(self._k, self.d_left, self.d_right, self.env.sim, self.model,
+                                self.env.vision)
         self._k += 1
         return np.array([self.env.v_test, w])
 

@@ -1,8 +1,13 @@
-# One MBON, steering by scanning: every `every` periods render `samples` headings over +-arc_deg/2
-# and turn toward the most familiar by the next scan (samples extra renders per scan).
-_target_: mbnav.models.ScanningMBON
+# The scanning MBON: a plain MBON (as readout=mbon) with steering=scan, i.e. every 5 periods
+# render 7 headings over +-30 deg and turn toward the most familiar (conf/steering/scan.yaml).
+# readout=mbon_scan is the same run as readout=mbon steering=scan; steering.every=... etc. set
+# the scan.
+defaults:
+  - /schema_readout_mbon@_here_
+  - override /steering@_global_.steering: scan   # the top-level steering group
+  - _self_
+
+_target_: mbnav.models.MBON
 n_kc: ???
 learning_rate: 1.0
-every: 5
-arc_deg: 60.0
-samples: 7
+weight_bits: null   # binary weights at learning_rate 1

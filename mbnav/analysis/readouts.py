@@ -9,8 +9,15 @@ Each configuration (readout variant × κ × N_KC) is one row of :func:`readout_
     (1 − κ(1 − κ)^m)^N_KC (:mod:`mbnav.models.readout_capacity`), extra renders per period.
 
 The variant label names the readout and what differs from its default: ``memory Δ=0.1 s``
-(views every 0.1 s), ``MBON η=0.5 2-bit Δ=0.1 s``, ``bilateral``, ``opponent ±45°``,
-``scan 7×60°/5``.
+(views every 0.1 s), ``MBON η=0.5 2-bit Δ=0.1 s``, ``bilateral``, ``opponent ±45°``, and the
+steering when it is not the lateral law: ``scan 7×60°/5`` (an MBON with ``steering=scan``,
+spelled ``readout=mbon_scan``; another readout that scans reads e.g. ``memory scan 7×60°/5``).
+
+Tables written before steering was a config group of its own name the scanning MBON
+``readout._target_=mbnav.models.ScanningMBON`` with ``readout.every``, ``readout.arc_deg``,
+``readout.samples``; :func:`with_steering_columns` (applied by :func:`readout_table` and
+:func:`variant_label`) reads them as today's ``readout._target_=mbnav.models.MBON`` with
+``steering._target_=mbnav.nav.ScanSteering`` and ``steering.every``, ... (:data:`LEGACY_SCAN`).
 """
 
 from __future__ import annotations
@@ -23,8 +30,55 @@ from .stats import success_table
 
 NKC, KAPPA = "encoder.n_kc", "encoder.kappa"
 _NAMES = {"StoredMemory": "memory", "MBON": "MBON", "BilateralMBON": "bilateral",
-          "OpponentMBON": "opponent", "ScanningMBON": "scan"}
+          "OpponentMBON": "opponent"}
 CAPACITY = ("silenced_fraction", "false_familiar", "false_familiar_theory")
+
+#: The scanning MBON of old tables (``readout._target_``) and today's parts for it.
+LEGACY_SCAN_TARGET, MBON_TARGET = "mbnav.models.ScanningMBON", "mbnav.models.MBON"
+SCAN_TARGET = "mbnav.nav.ScanSteering"
+#: Old column -> today's column of a scanning MBON's settings.
+LEGACY_SCAN = {"readout.every": "steering.every", "readout.arc_deg": "steering.arc_deg",
+               "readout.samples": "steering.samples"}
+
+
+def _is_legacy_scan(frame: pd.DataFrame) -> pd.Series:
+    target = frame.get("readout._target_", pd.Series(None, index=frame.index)).astype(object)
+    short = frame.get("readout", pd.Series(None, index=frame.index)).astype(object)
+    return (target == LEGACY_SCAN_TARGET) | (short == "ScanningMBON")
+
+
+def with_steering_columns(df: pd.DataFrame) -> pd.DataFrame:
+    """``df`` with the rows of an old scanning MBON (module docstring) in today's columns: the
+    readout an MBON (``readout._target_``, ``readout``, the ``model`` label), the scan in
+    ``steering._target_`` and ``steering.every`` / ``arc_deg`` / ``samples``, no
+    ``steering.alpha`` (a scan has no gain; old tables recorded the unused one). Other rows,
+    and a table without such rows, are returned unchanged (a copy)."""
+    d = df.copy()
+    old = _is_legacy_scan(d)
+    if not old.any():
+        return d
+    for was, now in LEGACY_SCAN.items():
+        if was in d:
+            if now not in d:
+                d[now] = pd.Series(np.nan, index=d.index, dtype=object)
+            d[now] = d[now].astype(object)
+            d.loc[old, now] = d.loc[old, was]
+            d.loc[old, was] = np.nan
+            if d[was].isna().all():
+                d = d.drop(columns=was)
+    if "steering._target_" not in d:
+        d["steering._target_"] = pd.Series(np.nan, index=d.index, dtype=object)
+    d.loc[old, "steering._target_"] = SCAN_TARGET
+    if "steering.alpha" in d:
+        d.loc[old, "steering.alpha"] = np.nan
+    if "readout._target_" in d:
+        d.loc[old, "readout._target_"] = MBON_TARGET
+    if "readout" in d:
+        d.loc[old, "readout"] = "MBON"
+    if "model" in d:
+        d.loc[old, "model"] = d.loc[old, "model"].astype(str).str.replace(
+            "ScanningMBON", "MBON + scan", regex=False)
+    return d
 
 
 def _get(row: pd.Series, key: str):
@@ -33,7 +87,9 @@ def _get(row: pd.Series, key: str):
 
 
 def variant_label(row: pd.Series) -> str:
-    """Short name of a trial's readout variant (see the module docstring)."""
+    """Short name of a trial's readout variant and its steering (see the module docstring)."""
+    if _is_legacy_scan(row.to_frame().T).iloc[0]:
+        row = with_steering_columns(row.to_frame().T).iloc[0]
     ro = row.get("readout") or str(row.get("readout._target_", "")).rsplit(".", 1)[-1]
     name = _NAMES.get(ro, ro)
     lr = _get(row, "readout.learning_rate")
@@ -43,9 +99,10 @@ def variant_label(row: pd.Series) -> str:
         name += f" {int(row['readout.weight_bits'])}-bit"
     if ro == "OpponentMBON" and _get(row, "readout.turn_deg") is not None:
         name += f" ±{float(row['readout.turn_deg']):g}°"
-    if ro == "ScanningMBON":
-        name += (f" {int(row['readout.samples'])}×{float(row['readout.arc_deg']):g}°"
-                 f"/{int(row['readout.every'])}")
+    if _get(row, "steering._target_") == SCAN_TARGET:
+        scan = (f"{int(row['steering.samples'])}×{float(row['steering.arc_deg']):g}°"
+                f"/{int(row['steering.every'])}")
+        name = f"scan {scan}" if name == "MBON" else f"{name} scan {scan}"
     dt = _get(row, "trial.snapshot_interval")
     if dt is not None and float(dt) != 0.5:
         name += f" Δ={float(dt):g} s"
@@ -54,7 +111,7 @@ def variant_label(row: pd.Series) -> str:
 
 def readout_table(df: pd.DataFrame) -> pd.DataFrame:
     """One row per (variant, κ, N_KC): success, median final distance, bits, capacity."""
-    d = df.copy()
+    d = with_steering_columns(df)
     d["variant"] = d.apply(variant_label, axis=1)
     by = ["variant", KAPPA, NKC]
     table = success_table(d, by=by)

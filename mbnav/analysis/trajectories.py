@@ -76,7 +76,10 @@ def model_label(row: pd.Series | dict) -> str:
         name += f" κ = {float(k):g}"
     ro = row.get("readout")
     if ro is not None and not pd.isna(ro) and enc != "PerfectMemory":
-        name += ", " + READOUT_NAMES.get(str(ro), str(ro))
+        label = READOUT_NAMES.get(str(ro), str(ro))
+        if str(row.get("steering._target_", "")).endswith(".ScanSteering"):     # steering=scan
+            label = f"scanning {label}"
+        name += ", " + label
     return name
 
 

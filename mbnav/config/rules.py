@@ -116,9 +116,6 @@ FENCE: dict[str, Rule] = {
     "encoder.fan_in": Rule(1.0, 100_000.0),
     "readout.learning_rate": Pos(1.0),
     "readout.weight_bits": Int(1, 16, "bits", none="binary weights at learning_rate 1"),
-    "readout.every": Int(1, 1000, "control periods between scans"),     # readout=mbon_scan
-    "readout.arc_deg": Rule(0.0, 180.0, low_open=True, high_open=True, unit="degrees"),
-    "readout.samples": Int(1, 64, "headings rendered per scan"),        # each one a render
     "readout.turn_deg": Rule(0.0, 180.0, low_open=True, high_open=True,
                              unit="degrees"),                           # readout=mbon_opponent
     "readout.repulsive_learning_rate": Pos(1.0, none="readout.learning_rate"),
@@ -139,6 +136,9 @@ FENCE: dict[str, Rule] = {
     "vision.middle": Int(0, 511, "column"),
     "vision.right": Int(0, 511, "column"),
     "steering.alpha": NonNeg(100.0, "rad/s; 0 is the blind control"),
+    "steering.every": Int(1, 1000, "control periods between scans"),    # steering=scan
+    "steering.arc_deg": Rule(0.0, 180.0, low_open=True, high_open=True, unit="degrees"),
+    "steering.samples": Int(1, 64, "headings rendered per scan"),       # each one a render
     "trial.v_train": Pos(2.0, "m/s", none="the route's own speed"),
     "trial.v_test": Pos(2.0, "m/s", none="0.4 * trial.v_train"),
     "trial.duration": Pos(3600.0, "s", none="the route's length at v_test"),

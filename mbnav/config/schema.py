@@ -127,8 +127,17 @@ class VisionConfig:
 
 
 @dataclass
-class SteeringConfig:
+class LateralSteeringConfig:
+    _target_: str = "mbnav.nav.LateralSteering"
     alpha: float = MISSING
+
+
+@dataclass
+class ScanSteeringConfig:
+    _target_: str = "mbnav.nav.ScanSteering"
+    every: int = MISSING
+    arc_deg: float = MISSING
+    samples: int = MISSING
 
 
 @dataclass
@@ -150,7 +159,8 @@ class NoiseConfig:
 
 @dataclass
 class Config:
-    """The whole experiment; ``encoder`` and ``readout`` are typed by their options' schemas."""
+    """The whole experiment; ``encoder``, ``readout`` and ``steering`` are typed by their
+    options' schemas."""
 
     encoder: Any = MISSING
     readout: Any = MISSING
@@ -160,7 +170,7 @@ class Config:
     camera: CameraConfig = field(default_factory=CameraConfig)
     physics: PhysicsConfig = field(default_factory=PhysicsConfig)
     vision: VisionConfig = field(default_factory=VisionConfig)
-    steering: SteeringConfig = field(default_factory=SteeringConfig)
+    steering: Any = MISSING           # typed by its option's schema (steering=lateral | scan)
     trial: TrialConfig = field(default_factory=TrialConfig)
     noise: NoiseConfig = field(default_factory=NoiseConfig)
     seed: int = MISSING
@@ -180,6 +190,8 @@ OPTIONS = (
     ("readout", "memory", StoredMemoryConfig),
     ("readout", "mbon", MBONConfig),
     ("readout", "infomax", InfoMaxConfig),
+    ("steering", "lateral", LateralSteeringConfig),
+    ("steering", "scan", ScanSteeringConfig),
     ("world", "world", WorldConfig),
     ("route", "route", RouteConfig),
 )

@@ -13,7 +13,14 @@ environment and the notebooks all import this.
 can be refused before anything is made.
 """
 
-from mbnav.experiment.build import build_model, build_route, build_sim, scaled_route, training_views
+from mbnav.experiment.build import (
+                                    build_model,
+                                    build_route,
+                                    build_sim,
+                                    build_steering,
+                                    scaled_route,
+                                    training_views,
+)
 from mbnav.experiment.checks import check_first
 from mbnav.experiment.compose import (
                                     CONF_DIR,
@@ -25,6 +32,6 @@ from mbnav.experiment.compose import (
 )
 from mbnav.experiment.trials import run
 
-__all__ = ["CONF_DIR", "build_model", "build_route", "build_sim", "cache_dir", "check_first",
-           "compose", "config_defaults", "run", "scaled_route", "trial_params", "training_views",
-           "world_options"]
+__all__ = ["CONF_DIR", "build_model", "build_route", "build_sim", "build_steering", "cache_dir",
+           "check_first", "compose", "config_defaults", "run", "scaled_route", "trial_params",
+           "training_views", "world_options"]

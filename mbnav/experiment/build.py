@@ -1,5 +1,6 @@
-"""The factories of the app: :func:`build_model` (the one model factory), :func:`build_sim`,
-:func:`build_route` / :func:`scaled_route` and :func:`training_views` (the views a model learns)."""
+"""The factories of the app: :func:`build_model` (the one model factory), :func:`build_steering`
+(the trial's steering policy), :func:`build_sim`, :func:`build_route` / :func:`scaled_route`
+and :func:`training_views` (the views a model learns)."""
 
 from __future__ import annotations
 
@@ -64,6 +65,12 @@ def build_model(cfg: DictConfig, n_pn: int, seed: int):
     readout = _sized(cfg.readout, "readout", {"n_kc": encoder.n_out, "seed": seed})  # InfoMax's W
     check_built(readout, Readout, "readout._target_", cfg.readout.get("_target_"))
     return MushroomBody(encoder, readout)
+
+
+def build_steering(cfg: DictConfig):
+    """The steering policy of ``steering=`` (``conf/steering/<name>.yaml``: ``_target_`` and its
+    constructor's arguments), fresh for one trial; errors name ``steering.<key>``."""
+    return _sized(cfg.steering, "steering", {})
 
 
 def keyed(cfg: DictConfig, sections: tuple[str, ...], make, *args, **kwargs):

@@ -60,9 +60,10 @@ def trial_params(cfg: DictConfig, trial: int, n_pn: int, n_out: int, v_train: fl
 
 
 #: The config groups whose option files hold defaults (conf/<group>/<option>.yaml).
-_GROUPS = ("encoder", "readout", "world", "route")
+_GROUPS = ("encoder", "readout", "steering", "world", "route")
 #: The key that names a group's option in its values (a route's and a world's ``name``).
-_OPTION_KEY = {"encoder": "_target_", "readout": "_target_", "world": "name", "route": "name"}
+_OPTION_KEY = {"encoder": "_target_", "readout": "_target_", "steering": "_target_",
+               "world": "name", "route": "name"}
 
 
 def _yaml_values(path: Path) -> dict:

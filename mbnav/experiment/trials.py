@@ -19,7 +19,14 @@ from tqdm import tqdm
 from mbnav import results as res
 from mbnav.config import fail
 from mbnav.config.validation import validate
-from mbnav.experiment.build import build_model, build_sim, keyed, scaled_route, training_views
+from mbnav.experiment.build import (
+    build_model,
+    build_sim,
+    build_steering,
+    keyed,
+    scaled_route,
+    training_views,
+)
 from mbnav.experiment.compose import cache_dir, config_defaults, trial_params
 from mbnav.run_folder import RunFolder
 
@@ -79,6 +86,7 @@ def run(cfg: DictConfig, run_dir: str | Path | None = None) -> dict:
     vision = keyed(cfg, ("vision",), Vision, **cfg.vision)
     n_pn = int(cfg.vision.size * cfg.vision.field_width)
     probe = build_model(cfg, n_pn, cfg.seed)             # bad model settings fail before training
+    build_steering(cfg)                                  # and bad steering settings
     if cfg.route.get("train_name") is not None and route_kind(cfg.route.train_name) is None:
         raise fail("route.train_name", cfg.route.train_name, f"null, {allowed_names()}")
     route, v_train = scaled_route(cfg, cfg.physics.control_dt)
@@ -134,7 +142,7 @@ def one_trial(cfg, i, n_pn, sim, training, vision, noise, v_test, params) -> dic
 
     model = build_model(cfg, n_pn, cfg.seed + i)        # run_trial resets it and learns the views
     result = run_trial(sim, model, training, vision=vision, v_test=v_test,
-                       alpha=cfg.steering.alpha, duration=cfg.trial.duration,
+                       steering=build_steering(cfg), duration=cfg.trial.duration,
                        success_radius=cfg.trial.success_radius, noise=noise,
                        rng=np.random.default_rng([cfg.seed, i]))
     bits = model.size_bits()

@@ -1,7 +1,7 @@
 """Mushroom-body models (torch only; no Hydra, no PyBullet).
 
 Encoders ``FlyHash``, ``LSH``, ``PerfectMemory``; readouts ``StoredMemory``, ``MBON`` and its
-variants ``BilateralMBON``, ``OpponentMBON``, ``ScanningMBON``, and the familiarity network
+variants ``BilateralMBON``, ``OpponentMBON``, and the familiarity network
 ``InfoMax`` (Baddeley et al. 2012); the model ``MushroomBody(encoder, readout)``, which takes
 any :class:`Encoder` and :class:`Readout` (mbnav.models.protocols). See docs/architecture.md
 (## mbnav.models); an encoder or readout of one's own in ``python -m mbnav.run``:
@@ -17,7 +17,6 @@ from mbnav.models.memory import StoredMemory
 from mbnav.models.mushroom_body import MushroomBody
 from mbnav.models.opponent import OpponentMBON
 from mbnav.models.protocols import Encoder, Readout
-from mbnav.models.scanning import ScanningMBON
 
 __all__ = ["FlyHash", "LSH", "PerfectMemory", "StoredMemory", "MBON", "MushroomBody", "kwta",
-           "BilateralMBON", "OpponentMBON", "ScanningMBON", "InfoMax", "Encoder", "Readout"]
+           "BilateralMBON", "OpponentMBON", "InfoMax", "Encoder", "Readout"]

@@ -6,9 +6,11 @@ same snapshots; in a test each eye's novelty comes from its own MBON:
     w^L_j ← w^L_j·(1 − η)  for KCs active in a learned left field,   w^R likewise for the right
     d_L = Σ_j w^L_j·y^L_j,      d_R = Σ_j w^R_j·y^R_j
 
-``inputs`` names the view sets :func:`mbnav.nav.training.teach` hands to :meth:`learn`, as
-(field, heading offset in degrees). Queries come in (left, right) pairs: rows 0, 2, 4, ... of a
-batch are left fields (scored by the left MBON), rows 1, 3, 5, ... right fields.
+``inputs`` (the Readout protocol's optional member, :mod:`mbnav.models.protocols`) names the view
+sets :func:`mbnav.nav.training.teach` hands to :meth:`learn`, as (field, heading offset in
+degrees): which fields each MBON learns is part of what this readout is, so it stays here.
+Queries come in (left, right) pairs: rows 0, 2, 4, ... of a batch are left fields (scored by the
+left MBON), rows 1, 3, 5, ... right fields.
 
 Example:
     >>> import torch
@@ -33,7 +35,7 @@ from mbnav.models.mbon import MBON
 class BilateralMBON(nn.Module):
     """Two :class:`MBON` s (``left``, ``right``); memory 2·N_KC bits at η = 1 (2·32·N_KC else)."""
 
-    inputs = (("left", 0.0), ("right", 0.0))
+    inputs = (("left", 0.0), ("right", 0.0))   # learn(left fields, right fields)
 
     def __init__(self, n_kc: int, learning_rate: float = 1.0):
         super().__init__()

@@ -23,6 +23,13 @@ Readout (codes → novelty), e.g. ``StoredMemory``, ``MBON``:
 * ``entropy_bound_bits(encoder)``: the Shannon bound of its memory for that encoder's codes
   (i.i.d. Bernoulli(κ) bits: n_items·N_KC·H(κ) for stored hashes).
 
+One optional Readout member: ``inputs``, the view sets it learns from, as a tuple of
+``(field, heading offset in degrees)`` with field ``left``, ``middle`` or ``right``; training
+(:func:`mbnav.nav.training.teach`) then calls ``learn(codes_1, codes_2, ...)``, one code set per
+entry (e.g. ``BilateralMBON``: left and right fields; ``OpponentMBON``: the middle fields and
+those turned ±δ). Without it a readout learns the middle fields, ``learn(codes)``.
+:func:`readout_inputs` reads and checks it.
+
 Example: a readout that remembers only the mean code (one of many possible MBON variants)::
 
     >>> import torch
@@ -121,6 +128,34 @@ def check_encoder(encoder: object) -> None:
 def check_readout(readout: object) -> None:
     """Raise ValueError naming the first member of :class:`Readout` that ``readout`` lacks."""
     _check(readout, Readout, "readout")
+
+
+FIELDS = ("left", "middle", "right")
+
+
+def readout_inputs(readout: object) -> tuple[tuple[str, float], ...] | None:
+    """A readout's optional ``inputs`` (see the module docstring), checked: None when it has
+    none (it learns the middle fields); ValueError ``readout.inputs=...`` unless it is a
+    non-empty sequence of (field in left/middle/right, finite offset in degrees)."""
+    inputs = getattr(readout, "inputs", None)
+    if inputs is None:
+        return None
+    allowed = ("a non-empty tuple of (field, offset_deg): field one of left, middle, right, "
+               "offset_deg a finite number of degrees")
+    if isinstance(inputs, (str, bytes)) or not isinstance(inputs, Iterable):
+        raise fail("readout.inputs", inputs, allowed)
+    out = []
+    for item in inputs:
+        if isinstance(item, (str, bytes)) or not isinstance(item, Iterable) or len(item) != 2:
+            raise fail("readout.inputs", inputs, allowed)
+        name, offset = item
+        if name not in FIELDS or isinstance(offset, bool) or not isinstance(offset, numbers.Real) \
+                or not np.isfinite(offset):
+            raise fail("readout.inputs", inputs, allowed)
+        out.append((str(name), float(offset)))
+    if not out:
+        raise fail("readout.inputs", inputs, allowed)
+    return tuple(out)
 
 
 def require_learned(n_learned: int) -> None:

@@ -15,7 +15,8 @@ vision settings and Δ; the file is written atomically (:mod:`mbnav.io`), and on
 read back whole (truncated, corrupt) is said on the log and rebuilt.
 
 :func:`teach` resets a model and teaches it the view sets its readout names in ``inputs``
-(default: the middle fields), e.g. lateral fields or middle fields rendered turned by ±δ at the
+(an optional member of the Readout protocol, :mod:`mbnav.models.protocols`; default: the middle
+fields), e.g. lateral fields or middle fields rendered turned by ±δ at the
 snapshot poses (:meth:`Training.view_set`; turned renders are made once per Training).
 """
 
@@ -144,10 +145,13 @@ def train(sim, route: Route, vision: Vision, snapshot_interval: float = 0.5,
 
 def teach(model, training: Training, sim=None, vision=None) -> None:
     """``model.reset()``, then teach it: the middle fields by default, or for a readout with
-    ``inputs = ((field, offset_deg), ...)`` one encoded view set per entry,
+    ``inputs = ((field, offset_deg), ...)`` (the optional member of the Readout protocol,
+    :func:`mbnav.models.protocols.readout_inputs`) one encoded view set per entry,
     ``readout.learn(encode(set_1), encode(set_2), ...)``."""
+    from mbnav.models.protocols import readout_inputs
+
     model.reset()
-    inputs = getattr(getattr(model, "readout", None), "inputs", None)
+    inputs = readout_inputs(getattr(model, "readout", None))
     if inputs is None:
         model.learn(training.views)
         return

@@ -4,16 +4,18 @@ Each control period k (t_k = k·control_dt):
 
     rgb   = render at the current pose (+ image noise, σ_image grey levels, clipped to [0, 255])
     d_L, d_R = model.novelty([left field, right field])
-    ω_k   = steer(d_L, d_R, α) (+ motor noise σ_motor rad/s);  v_k = v_test
+    ω_k   = steering.omega(k, d_L, d_R, ...) (+ motor noise σ_motor rad/s);  v_k = v_test
     sim.step(v_k, ω_k)
 
+The steering policy (:mod:`mbnav.nav.steering`) is the lateral law ω = steer(d_L, d_R, α) of
+:class:`~mbnav.nav.steering.LateralSteering` (``alpha=α`` is short for it; ``alpha = 0`` gives
+the blind controller, ω = 0), or any other :class:`~mbnav.nav.steering.Steering`, e.g.
+:class:`~mbnav.nav.scanning.ScanSteering`, which renders extra headings (``extra_renders``).
 The model is reset and taught the training views first (:func:`mbnav.nav.training.teach`: the
-middle fields, or the view sets its readout names), so a trial is self-contained. A readout with
-a ``scan`` policy (:class:`mbnav.models.ScanningMBON`) steers by :mod:`mbnav.nav.scanning`
-instead of the lateral law, at ``extra_renders`` extra renders.
+middle fields, or the view sets its readout names), so a trial is self-contained.
 The test lasts ``duration`` (default: training path length / v_test).
 Noise is drawn from ``rng`` (a ``numpy.random.Generator``); with all noise zero a trial is
-deterministic. ``alpha = 0`` gives the blind controller (ω = 0).
+deterministic.
 
 Arrays: t, x, y, theta hold T + 1 poses (the start and the pose after each period); v, omega,
 d_left, d_right hold the T commands and the novelties they were computed from.
@@ -28,8 +30,7 @@ import numpy as np
 
 from mbnav.config import fail, fence
 from mbnav.nav.metrics import path_metrics
-from mbnav.nav.scanning import Scan
-from mbnav.nav.steering import steer
+from mbnav.nav.steering import LateralSteering, Steering
 from mbnav.nav.training import Training, teach
 from mbnav.nav.vision import Vision
 
@@ -113,12 +114,28 @@ def motor_noise(noise: Noise, rng) -> float:
     return rng.normal(0.0, noise.motor) if noise.motor > 0 else 0.0
 
 
-def run_trial(sim, model, training: Training, *, vision: Vision, v_test: float, alpha: float,
+def steering_policy(steering: Steering | None, alpha: float | None) -> Steering:
+    """The policy a trial steers by: ``steering``, or ``LateralSteering(alpha)``; one of them."""
+    if (steering is None) == (alpha is None):
+        raise fail("steering", steering, "a steering policy (mbnav.nav.steering.Steering), or "
+                   f"None with alpha (the lateral law's gain) set; not both (alpha={alpha})")
+    if steering is None:
+        return LateralSteering(alpha)
+    if not isinstance(steering, Steering):
+        raise fail("steering", type(steering).__name__, "a steering policy with reset(), "
+                   "omega(k, d_left, d_right, sim, model, vision) and extra_renders "
+                   "(mbnav.nav.steering.Steering)")
+    return steering
+
+
+def run_trial(sim, model, training: Training, *, vision: Vision, v_test: float,
+              alpha: float | None = None, steering: Steering | None = None,
               duration: float | None = None, success_radius: float = 2.0, noise: Noise = Noise(),
               rng: np.random.Generator | None = None, learn: bool = True) -> TrialResult:
-    """Run one closed-loop test of ``model`` on ``training``'s route; see the module docstring."""
+    """Run one closed-loop test of ``model`` on ``training``'s route, steered by ``steering``
+    (or the lateral law at gain ``alpha``); see the module docstring."""
     v_test = fence("trial.v_test", v_test, "v_test")
-    alpha = fence("steering.alpha", alpha, "alpha")
+    steering = steering_policy(steering, alpha)
     success_radius = fence("trial.success_radius", success_radius, "success_radius")
     duration = training.length / v_test if duration is None else duration
     n = int(round(fence("trial.duration", duration, "duration") / sim.control_dt))
@@ -127,9 +144,7 @@ def run_trial(sim, model, training: Training, *, vision: Vision, v_test: float, 
     rng = np.random.default_rng(0) if rng is None else rng
     if learn:
         teach(model, training, sim, vision)
-    scan = getattr(getattr(model, "readout", None), "scan", None)
-    scan = Scan(*scan) if scan is not None else None
-    extra, scan_w = 0, 0.0
+    steering.reset()
     place_start(sim, training, noise, rng)
     poses = np.empty((n + 1, 3))
     cmds = np.empty((n, 4))  # v, ω, d_L, d_R
@@ -139,13 +154,7 @@ def run_trial(sim, model, training: Training, *, vision: Vision, v_test: float, 
     for k in range(n):
         f = vision.fields(noisy_render(sim, noise, rng))
         dl, dr = _novelty(model, f["left"], f["right"])
-        if scan is None:
-            w = steer(dl, dr, alpha)
-        else:
-            if k % scan.every == 0:
-                scan_w = scan.omega(scan.best_offset(sim, model, vision), sim.control_dt)
-                extra += scan.samples
-            w = scan_w
+        w = steering.omega(k, dl, dr, sim, model, vision)
         w += motor_noise(noise, rng)
         hits += [((k + 1) * sim.control_dt, h) for h in sim.step(v_test, w)]
         cmds[k] = (v_test, w, dl, dr)
@@ -153,6 +162,6 @@ def run_trial(sim, model, training: Training, *, vision: Vision, v_test: float, 
     elapsed = time.perf_counter() - t0
     res = TrialResult(np.arange(n + 1) * sim.control_dt, poses[:, 0], poses[:, 1], poses[:, 2],
                       cmds[:, 0], cmds[:, 1], cmds[:, 2], cmds[:, 3], hits,
-                      time_per_step_s=elapsed / max(n, 1), extra_renders=extra)
+                      time_per_step_s=elapsed / max(n, 1), extra_renders=steering.extra_renders)
     res.metrics = path_metrics(poses[:, :2], training.path[:, 1:3], training.end, success_radius)
     return res

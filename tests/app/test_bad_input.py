@@ -43,7 +43,7 @@ def numeric_keys() -> list[tuple[tuple[str, ...], str, bool]]:
             types = typing.get_type_hints(hint)
             out += [((), f"{section}.{k}", types[k] is int) for k in _numeric_fields(hint)]
     for group, name, cls in config.OPTIONS:
-        if group in ("encoder", "readout"):
+        if group in ("encoder", "readout", "steering"):
             types = typing.get_type_hints(cls)
             out += [((f"{group}={name}",), f"{group}.{k}", types[k] is int)
                     for k in _numeric_fields(cls)]
@@ -188,8 +188,8 @@ SHAPE_CASES = [
     (["cache_dir=null"], None),                   # no cache
     (["cache_dir=DIR"], None), (["hydra.run.dir=DIR"], None),   # existing empty folders
     # numbers that would run for ever or leave one view
-    (["readout=mbon_scan", "readout.samples=100000"], "readout.samples"),
-    (["readout=mbon_scan", "readout.every=0"], "readout.every"),
+    (["readout=mbon_scan", "steering.samples=100000"], "steering.samples"),
+    (["readout=mbon_scan", "steering.every=0"], "steering.every"),
     (["readout=mbon_opponent", "readout.turn_deg=200"], "readout.turn_deg"),
     (["trial.snapshot_interval=20"], "trial.snapshot_interval"),
     (["encoder=perfect", "readout=mbon"], "encoder"),

@@ -30,10 +30,11 @@ def make(overrides=(), hydra=False):
 
 def test_group_options_are_the_documented_ones():
     opts = {g: sorted(p.stem for p in (Path(CONF_DIR) / g).glob("*.yaml"))
-            for g in ("encoder", "readout", "world", "experiment")}
+            for g in ("encoder", "readout", "steering", "world", "experiment")}
     assert opts == {"encoder": ["flyhash", "lsh", "perfect"],
                     "readout": ["infomax", "mbon", "mbon_bilateral", "mbon_graded",
                                 "mbon_opponent", "mbon_scan", "memory"],
+                    "steering": ["lateral", "scan"],
                     "world": ["apartment", "apartment_textured", "tussocks"],
                     "experiment": ["authors_pipeline", "controls", "ladder", "memory_vs_mbon",
                                    "paper_fig3", "readouts", "smoke", "world_fitness"]}

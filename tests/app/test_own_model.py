@@ -206,9 +206,8 @@ def test_a_class_that_does_not_fit_is_named_when_built(broken, overrides, match)
      r"^encoder\._target_=Encoder is invalid: must be a dotted path module\.Name"),
     (["~readout", "+readout={_target_: broken_models.NoNovelty, foo: 1}"],
      r"^readout\.foo=1 is invalid: readout has no key 'foo' \(keys: k\)$"),
-    (["readout=mbon_scan", "+readout.foo=1"],          # a shipped readout without a dataclass
-     r"^readout\.foo=1 is invalid: readout has no key 'foo' \(keys: n_kc, learning_rate, every, "
-     r"arc_deg, samples\)$"),
+    (["readout=mbon_bilateral", "+readout.foo=1"],     # a shipped readout without a dataclass
+     r"^readout\.foo=1 is invalid: readout has no key 'foo' \(keys: n_kc, learning_rate\)$"),
     (["encoder._target_=mymodel.RandomProjection", "+encoder.seed=3"],
      r"^encoder\.seed=3 is invalid: must be left unset \(\?\?\?\): it is filled in at run time"),
 ])

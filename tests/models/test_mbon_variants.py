@@ -1,5 +1,5 @@
-"""MBON readout variants: bilateral, opponent and scanning MBONs, denser views, their capacity
-statistics, and the start-up checks of their settings."""
+"""MBON readout variants: bilateral, opponent and scanning MBONs (an MBON with steering=scan),
+denser views, their capacity statistics, and the start-up checks of their settings."""
 
 import numpy as np
 import pytest
@@ -7,7 +7,7 @@ import torch
 from hydra import compose, initialize_config_dir
 
 from mbnav import theory
-from mbnav.experiment import CONF_DIR, build_model, run
+from mbnav.experiment import CONF_DIR, build_model, build_steering, run
 from mbnav.models import (
     MBON,
     BilateralMBON,
@@ -15,11 +15,11 @@ from mbnav.models import (
     MushroomBody,
     OpponentMBON,
     PerfectMemory,
-    ScanningMBON,
 )
+from mbnav.models.protocols import readout_inputs
 from mbnav.models.readout_capacity import capacity_stats
 from mbnav.nav import Noise, Vision, get_route, run_trial, train
-from mbnav.nav.scanning import Scan
+from mbnav.nav.scanning import ScanSteering
 from mbnav.nav.training import teach
 from mbnav.sim import Simulation
 
@@ -73,10 +73,6 @@ def test_opponent_is_the_shifted_difference():
     (lambda: BilateralMBON(10, learning_rate=0.0), r"^learning_rate=0\.0 is invalid"),
     (lambda: OpponentMBON(10, learning_rate=1.5), r"^learning_rate=1\.5 is invalid"),
     (lambda: OpponentMBON(10, turn_deg=0.0), r"^turn_deg=0\.0 is invalid"),
-    (lambda: ScanningMBON(10, arc_deg=0.0), r"^arc_deg=0\.0 is invalid"),
-    (lambda: ScanningMBON(10, arc_deg=180.0), r"^arc_deg=180\.0 is invalid"),
-    (lambda: ScanningMBON(10, samples=0), r"^samples=0 is invalid"),
-    (lambda: ScanningMBON(10, every=0), r"^every=0 is invalid"),
 ])
 def test_variant_bad_settings(make, match):
     with pytest.raises(ValueError, match=match):
@@ -96,9 +92,11 @@ def make_cfg(overrides):
 
 
 @pytest.mark.parametrize("overrides, match", [
-    (["readout=mbon_scan", "readout.arc_deg=180"],
-     r"^readout\.arc_deg=180 is invalid: must be a finite number in \(0(\.0)?, 180(\.0)?\)"),
-    (["readout=mbon_scan", "readout.samples=0"], r"^readout\.samples=0 is invalid"),
+    (["readout=mbon_scan", "steering.arc_deg=180"],
+     r"^steering\.arc_deg=180(\.0)? is invalid: must be a finite number in \(0(\.0)?, 180(\.0)?\)"),
+    (["readout=mbon_scan", "steering.samples=0"], r"^steering\.samples=0 is invalid"),
+    (["steering=scan", "steering.every=0"], r"^steering\.every=0 is invalid"),
+    (["steering.alpha=-1"], r"^steering\.alpha=-1\.0 is invalid"),
     (["readout=mbon_opponent", "readout.turn_deg=-5"], r"^readout\.turn_deg=-5 is invalid"),
     (["readout=mbon_bilateral", "readout.learning_rate=2"],
      r"^readout\.learning_rate=2 is invalid"),
@@ -107,6 +105,50 @@ def test_config_errors_name_the_key(overrides, match):
     cfg = make_cfg(["encoder.n_kc=100", *overrides])
     with pytest.raises(ValueError, match=match):
         build_model(cfg, 726, 0)
+        build_steering(cfg)
+
+
+def test_mbon_scan_is_a_plain_mbon_that_scans():
+    """readout=mbon_scan spells readout=mbon steering=scan; the scan keys are steering's."""
+    from omegaconf import OmegaConf
+
+    scan = make_cfg(["readout=mbon_scan"])
+    plain = make_cfg(["readout=mbon", "steering=scan"])
+    assert OmegaConf.to_container(scan) == OmegaConf.to_container(plain)
+    assert OmegaConf.to_container(scan.steering) == {
+        "_target_": "mbnav.nav.ScanSteering", "every": 5, "arc_deg": 60.0, "samples": 7}
+    assert type(build_model(scan, 726, 0).readout) is MBON
+    policy = build_steering(make_cfg(["readout=mbon_scan", "steering.every=3"]))
+    assert (type(policy), policy.every, policy.arc_deg, policy.samples) == (ScanSteering, 3,
+                                                                             60.0, 7)
+    lateral = make_cfg([])
+    assert OmegaConf.to_container(lateral.steering) == {"_target_": "mbnav.nav.LateralSteering",
+                                                        "alpha": 3.97}
+    assert build_steering(make_cfg(["steering.alpha=0"])).alpha == 0.0       # the blind control
+    with pytest.raises(ValueError, match=r"^steering\.alpha=1 is invalid: steering has no key "
+                                         r"'alpha' \(keys: every, arc_deg, samples\)"):
+        from mbnav.config.validation import validate
+        validate(make_cfg(["readout=mbon_scan", "+steering.alpha=1"]))
+
+
+@pytest.mark.parametrize("inputs", ["middle", (), (("middle",),), (("top", 0.0),),
+                                    (("left", float("inf")),), (("left", True),)])
+def test_readout_inputs_are_checked(inputs):
+    class Odd(MBON):
+        pass
+
+    odd = Odd(10)
+    odd.inputs = inputs
+    with pytest.raises(ValueError, match=r"^readout\.inputs=.* is invalid: must be a non-empty "
+                                         r"tuple of \(field, offset_deg\)"):
+        readout_inputs(odd)
+
+
+def test_readout_inputs_of_the_variants():
+    assert readout_inputs(MBON(10)) is None                          # the middle fields
+    assert readout_inputs(BilateralMBON(10)) == (("left", 0.0), ("right", 0.0))
+    assert readout_inputs(OpponentMBON(10, turn_deg=30)) == (
+        ("middle", 0.0), ("middle", 30.0), ("middle", -30.0))
 
 
 @pytest.mark.parametrize("readout", ["mbon", "mbon_bilateral", "mbon_opponent", "mbon_scan"])
@@ -175,18 +217,23 @@ def test_scan_turns_toward_the_route_heading(setup):
     mb.learn(training.views)
     x, y, th = training.snapshot_poses[4]
     sim.reset(x, y, th + np.radians(20.0))
-    best = Scan(every=5, arc_deg=80.0, samples=9).best_offset(sim, mb, vision)
+    best = ScanSteering(every=5, arc_deg=80.0, samples=9).best_offset(sim, mb, vision)
     assert best == pytest.approx(np.radians(-20.0))
 
 
 def test_scanning_trial_counts_its_extra_renders(setup):
     sim, vision, training = setup
-    mb = MushroomBody(FlyHash(726, 1000, kappa=0.1, seed=0), ScanningMBON(1000, every=4,
-                                                                          samples=3))
-    res = run_trial(sim, mb, training, vision=vision, v_test=0.16, alpha=1.0, duration=1.0,
+    mb = MushroomBody(FlyHash(726, 1000, kappa=0.1, seed=0), MBON(1000))
+    scan = ScanSteering(every=4, samples=3)
+    res = run_trial(sim, mb, training, vision=vision, v_test=0.16, steering=scan, duration=1.0,
                     noise=Noise())
     assert len(res.v) == 10 and res.extra_renders == 3 * 3   # scans at k = 0, 4, 8
     assert res.summary()["extra_renders"] == 9
+    assert np.all(res.omega[:4] == res.omega[0]) and np.all(res.omega[4:8] == res.omega[4])
+    again = run_trial(sim, mb, training, vision=vision, v_test=0.16, steering=scan,
+                      duration=1.0, noise=Noise())             # reset: the count starts anew
+    assert again.extra_renders == 9
+    np.testing.assert_array_equal(again.omega, res.omega)
 
 
 def test_graded_mbon_saturates_at_its_levels():
@@ -213,12 +260,22 @@ def test_variant_labels_and_table(tmp_path):
     rows = [{**base, "readout": "MBON", "readout.learning_rate": 1.0},
             {**base, "readout": "MBON", "readout.learning_rate": 0.5, "readout.weight_bits": 2,
              "trial.snapshot_interval": 0.1, "memory_bits": 2000, "success": False},
-            {**base, "readout": "ScanningMBON", "readout.samples": 7, "readout.arc_deg": 60.0,
-             "readout.every": 5, "extra_renders": 14}]
+            {**base, "readout": "MBON", "steering._target_": "mbnav.nav.ScanSteering",
+             "steering.samples": 7, "steering.arc_deg": 60.0, "steering.every": 5,
+             "extra_renders": 14},
+            {**base, "readout": "StoredMemory", "steering._target_": "mbnav.nav.ScanSteering",
+             "steering.samples": 3, "steering.arc_deg": 40.0, "steering.every": 2,
+             "extra_renders": 15},
+            # a table written before steering was a config group: the scanning MBON's columns
+            {**base, "readout._target_": "mbnav.models.ScanningMBON", "readout.samples": 7,
+             "readout.arc_deg": 60.0, "readout.every": 5, "steering.alpha": 3.97,
+             "extra_renders": 14, "success": False}]
     df = pd.DataFrame(rows)
     assert [variant_label(r) for _, r in df.iterrows()] == [
-        "MBON", "MBON η=0.5 2-bit Δ=0.1 s", "scan 7×60°/5"]
+        "MBON", "MBON η=0.5 2-bit Δ=0.1 s", "scan 7×60°/5", "memory scan 3×40°/2",
+        "scan 7×60°/5"]
     t = readout_table(df).set_index("variant")
     assert t.loc["scan 7×60°/5", "extra_renders_per_period"] == pytest.approx(1.4)
+    assert t.loc["scan 7×60°/5", "n"] == 2 and t.loc["scan 7×60°/5", "successes"] == 1
     assert t.loc["MBON η=0.5 2-bit Δ=0.1 s", "successes"] == 0
     assert t.loc["MBON", "memory_bits"] == 1000

@@ -14,7 +14,7 @@ import torch
 from gymnasium.utils.env_checker import check_env
 
 from mbnav.env import DEFAULT_ROUTES, ENV_ID, MushroomBodyAgent, RouteFollowingEnv, run_episode
-from mbnav.experiment import build_model, build_sim
+from mbnav.experiment import build_model, build_sim, build_steering
 from mbnav.nav import Noise, run_trial
 from mbnav.nav.route import PAPER_V_UNIT, PAPER_W_UNIT
 
@@ -187,7 +187,7 @@ def test_scanning_agent_is_run_trial(cache):
     try:
         model = build_model(e.cfg, 726, seed=1)
         ref = run_trial(sim, model, e.training, vision=e.vision, v_test=e.v_test,
-                        alpha=e.cfg.steering.alpha, duration=3.0, noise=e.noise,
+                        steering=build_steering(e.cfg), duration=3.0, noise=e.noise,
                         rng=np.random.default_rng(7))
         ep = run_episode(e, MushroomBodyAgent.from_config(e, seed=1), seed=7)
     finally:

@@ -10,7 +10,18 @@ import pytest
 import torch
 
 from mbnav.models import FlyHash, MushroomBody, PerfectMemory, StoredMemory
-from mbnav.nav import V_TEST, Noise, Route, Vision, get_route, run_trial, train
+from mbnav.nav import (
+    V_TEST,
+    LateralSteering,
+    Noise,
+    Route,
+    ScanSteering,
+    Steering,
+    Vision,
+    get_route,
+    run_trial,
+    train,
+)
 from mbnav.nav.familiarity import plot_rotational_familiarity, rotational_familiarity
 from mbnav.nav.route import PAPER_ALPHA
 from mbnav.sim import Simulation
@@ -138,3 +149,69 @@ def test_flyhash_trial_and_rotational_familiarity(setup, tmp_path):
     assert np.mean(r["signal"][:, -1]) > 0 > np.mean(r["signal"][:, 0])
     plot_rotational_familiarity(r, tmp_path / "rf.png")
     assert (tmp_path / "rf.png").stat().st_size > 1000
+
+
+def test_a_policy_object_is_the_alpha_shorthand(setup):
+    """``steering=LateralSteering(a)`` and ``alpha=a`` are the same trial, array for array."""
+    sim, vision, tr = setup
+    noise = Noise(motor=0.05, image=2.0, start_pose=0.05, start_heading=0.03)
+    kw = dict(vision=vision, v_test=V_TEST, duration=2.0, noise=noise)
+    a = run_trial(sim, perfect(), tr, alpha=1.5, rng=np.random.default_rng(3), **kw)
+    b = run_trial(sim, perfect(), tr, steering=LateralSteering(alpha=1.5),
+                  rng=np.random.default_rng(3), **kw)
+    for k, v in a.arrays().items():
+        np.testing.assert_array_equal(v, b.arrays()[k], err_msg=k)
+    assert a.extra_renders == b.extra_renders == 0 and np.std(a.omega) > 0
+
+
+class Recorder:
+    """A steering policy of one's own: a constant turn, recording what the loop hands it."""
+
+    def __init__(self, w):
+        self.w, self.calls, self.extra_renders = w, [], 0
+
+    def reset(self):
+        self.calls = []
+
+    def omega(self, k, d_left, d_right, sim, model, vision):
+        self.calls.append((k, d_left, d_right))
+        return self.w
+
+
+def test_the_loop_asks_the_policy_each_period(setup):
+    sim, vision, tr = setup
+    rec = Recorder(0.3)
+    assert isinstance(rec, Steering)
+    res = run_trial(sim, perfect(), tr, vision=vision, v_test=V_TEST, steering=rec,
+                    duration=1.0)
+    assert [c[0] for c in rec.calls] == list(range(10))
+    np.testing.assert_array_equal(res.omega, np.full(10, 0.3))          # no motor noise
+    np.testing.assert_array_equal(res.d_left, [c[1] for c in rec.calls])
+    assert res.theta[-1] > res.theta[0] + 0.2                           # it turned left
+
+
+@pytest.mark.parametrize("kw, match", [
+    ({}, r"^steering=None is invalid: must be a steering policy"),
+    ({"alpha": 1.0, "steering": LateralSteering(1.0)}, r"^steering=LateralSteering\(alpha=1\.0\) "
+                                                       r"is invalid: .*not both \(alpha=1\.0\)"),
+    ({"steering": 3.97}, r"^steering='float' is invalid: must be a steering policy with reset"),
+    ({"alpha": -1.0}, r"^alpha=-1\.0 is invalid: must be a finite number in \[0"),
+])
+def test_bad_steering_is_refused(setup, kw, match):
+    sim, vision, tr = setup
+    with pytest.raises(ValueError, match=match):
+        run_trial(sim, perfect(), tr, vision=vision, v_test=V_TEST, duration=0.5, **kw)
+
+
+@pytest.mark.parametrize("make, match", [
+    (lambda: ScanSteering(arc_deg=0.0), r"^arc_deg=0\.0 is invalid"),
+    (lambda: ScanSteering(arc_deg=180.0), r"^arc_deg=180\.0 is invalid"),
+    (lambda: ScanSteering(samples=0), r"^samples=0 is invalid"),
+    (lambda: ScanSteering(samples=65), r"^samples=65 is invalid: must be an integer in \[1, 64\]"),
+    (lambda: ScanSteering(every=0), r"^every=0 is invalid"),
+    (lambda: ScanSteering(every=2.5), r"^every=2\.5 is invalid"),
+    (lambda: LateralSteering(alpha=float("nan")), r"^alpha=nan is invalid"),
+])
+def test_policy_bad_settings(make, match):
+    with pytest.raises(ValueError, match=match):
+        make()
