@@ -88,7 +88,7 @@ def _get(row: pd.Series, key: str):
 
 def variant_label(row: pd.Series) -> str:
     """Short name of a trial's readout variant and its steering (see the module docstring)."""
-    if _is_legacy_scan(row.to_frame().T).iloc[0]:
+    if row.get("readout._target_") == LEGACY_SCAN_TARGET or row.get("readout") == "ScanningMBON":
         row = with_steering_columns(row.to_frame().T).iloc[0]
     ro = row.get("readout") or str(row.get("readout._target_", "")).rsplit(".", 1)[-1]
     name = _NAMES.get(ro, ro)
