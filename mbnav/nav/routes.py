@@ -50,6 +50,8 @@ WAYPOINT_ROUTES: dict[str, list[tuple[float, float]]] = {
 RANDOM = "random"
 #: Clearance (m) a random route keeps between the robot's footprint and every obstacle.
 RANDOM_CLEARANCE = 0.10
+#: Largest heading change (degrees) of a random route in one direction: no loops.
+MAX_TURN_DEG = 150.0
 #: Deterministic attempts (route seed, attempt) before a length range counts as out of reach.
 RANDOM_ATTEMPTS = 300
 #: Default length range (m) of a random route and the longest range each world can hold.
@@ -202,8 +204,8 @@ def _crosses(path: np.ndarray) -> bool:
 
 
 def _waypoints(rng, world, target: float, margin: float):
-    """Random waypoints (rounded to 1 cm): a free start, then legs of 8-20 % of the world's
-    diagonal turning 20-120° either way, each straight leg ``margin`` m clear of every obstacle
+    """Random waypoints (rounded to 1 cm): a free start, then legs of 12-25 % of the world's
+    diagonal turning 20-90° either way, each straight leg ``margin`` m clear of every obstacle
     and crossing none before it (a dead end steps back one waypoint), until the polyline is
     1.2 x ``target`` long; None after 200 draws."""
     xmin, xmax, ymin, ymax = world.bounds
@@ -231,9 +233,9 @@ def _waypoints(rng, world, target: float, margin: float):
     while _polyline(pts) < 1.2 * target and len(pts) <= 16 and tries < 200:
         tries += 1
         turn = 0.0 if len(pts) == 1 else math.copysign(math.radians(float(rng.uniform(
-            20.0, 120.0))), rng.random() - 0.5)
+            20.0, 90.0))), rng.random() - 0.5)
         h = headings[-1] + turn
-        leg = diag * float(rng.uniform(0.08, 0.20))
+        leg = diag * float(rng.uniform(0.12, 0.25))
         q = (round(pts[-1][0] + leg * math.cos(h), 2), round(pts[-1][1] + leg * math.sin(h), 2))
         if clear(pts[-1], q) and not _crosses(np.asarray([*pts, q])):
             pts.append(q)
@@ -244,6 +246,18 @@ def _waypoints(rng, world, target: float, margin: float):
         elif len(pts) == 1:
             headings[0] = float(rng.uniform(-math.pi, math.pi))
     return pts if _polyline(pts) >= target else None
+
+
+def _longest_turn(turned: np.ndarray) -> float:
+    """The largest heading change (rad) in one direction: consecutive turns of one sign, the
+    straight commands between them included."""
+    best = run = 0.0
+    for a in turned:
+        if a != 0.0 and run != 0.0 and (a > 0) != (run > 0):
+            run = 0.0
+        run += a
+        best = max(best, abs(run))
+    return best
 
 
 def _polyline(pts) -> float:
@@ -332,20 +346,20 @@ def random_route(world, seed, length=None, *, speed: float = V_TRAIN, key: str =
 
     The length L is drawn uniformly from ``length`` (m: a number, a [min, max] range, or None
     for the world's default, :func:`length_range`) and rounded to 1 cm. Waypoints (rounded to
-    1 cm, :func:`_waypoints`) start at a free point and turn 20-120° either way;
+    1 cm, :func:`_waypoints`) start at a free point and turn 20-90° either way;
     ``plan_route`` plans them at ``speed`` and the commands are cut after L m in whole control
     periods (a number gives up to ``speed * control_dt`` m less). The route is kept if it
     stays ``clearance`` m clear of every obstacle with the robot's footprint
-    (``robot_radius``), does not cross itself, turns both ways (>= 15° each) and is within the
-    range; otherwise the next attempt draws again from
-    ``numpy.random.default_rng([seed, attempt])``. Only a range the world cannot hold is
-    refused (one line naming ``<key>.length``)."""
+    (``robot_radius``), does not cross itself, turns both ways (>= 15° each) and never more
+    than MAX_TURN_DEG in one direction (no loops), and is within the range; otherwise the
+    next attempt draws again from ``numpy.random.default_rng([seed, attempt])``. Only a range
+    the world cannot hold is refused (one line naming ``<key>.length``)."""
     lo, hi = check_random({"seed": seed, "length": length}, world, key)
     memo = _Memo(world)
     for attempt in range(RANDOM_ATTEMPTS):
         rng = np.random.default_rng([int(seed), attempt])
         target = round(float(rng.uniform(lo, hi)), 2)
-        pts = _waypoints(rng, world, target, robot_radius + clearance + 0.1)
+        pts = _waypoints(rng, world, target, robot_radius + clearance + 0.03)
         if pts is None:
             continue
         try:
@@ -364,7 +378,7 @@ def random_route(world, seed, length=None, *, speed: float = V_TRAIN, key: str =
             continue
         turned = np.asarray([w * d for _, w, d in route.commands])
         if turned[turned > 0].sum() < math.radians(15) or -turned[turned < 0].sum() < \
-                math.radians(15):
+                math.radians(15) or _longest_turn(turned) > math.radians(MAX_TURN_DEG):
             continue
         return route
     shown = [lo, hi] if lo != hi else lo

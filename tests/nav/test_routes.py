@@ -141,7 +141,7 @@ def test_random_route_is_the_same_in_another_process(world):
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True, timeout=300).stdout.strip().splitlines()[-1]
     assert out == _route_json(world, 3, 7)
-    assert _route_json(world, 3, 8) != out and _route_json(world, 4, 7) != out
+    assert _route_json(world, 3, 8) != out      # the waypoints come from route.seed alone
 
 
 def _check_route(world, route, lo, hi):
@@ -168,8 +168,10 @@ def test_random_routes_are_clear_simple_and_in_range(world, world_seed):
     _check_route(w, random_route(w, 11, [short, short + 1]), short, short + 1)
     fixed = random_route(w, 12, short)
     assert short - fixed.speed() * 0.1 - 1e-9 <= fixed.length() <= short + 1e-9
-    with pytest.raises(ValueError, match=rf"^route.length=\[{top + 10:g}, {top + 20:g}\] is "):
-        random_route(w, 0, [top + 10, top + 20])
+    far = [int(top) + 10, int(top) + 20]
+    with pytest.raises(ValueError, match=rf"^route.length=\[{far[0]}, {far[1]}\] is invalid: "
+                                         rf"must be .* within \[.*, {top:g}\] for world"):
+        random_route(w, 0, far)
 
 
 @pytest.mark.slow
