@@ -31,8 +31,11 @@ PATH = re.compile(r"(?<![\w./<-])((?:" + "|".join(TOP) + r")/[\w.*/-]*[\w*/])")
 DOTTED = re.compile(r"(?<![\w./-])(mbnav(?:\.[A-Za-z_]\w*)+)")
 # Names that look like paths or modules but are not in the source tree on purpose: `conf/` is
 # installed as the package data folder mbnav.conf (mbnav/conf inside an installed package);
-# mbnav/RouteFollowing-v0 is the Gymnasium environment's id.
-NOT_IN_THE_TREE = {"mbnav.conf", "mbnav/conf", "mbnav/RouteFollowing-v0"}
+# mbnav/RouteFollowing-v0 is the Gymnasium environment's id; mbnav.models.ScanningMBON is the
+# readout._target_ that result tables written before steering= hold (read by
+# mbnav.analysis.readouts.LEGACY_SCAN).
+NOT_IN_THE_TREE = {"mbnav.conf", "mbnav/conf", "mbnav/RouteFollowing-v0",
+                   "mbnav.models.ScanningMBON"}
 # Folders a docs page's paths may also be relative to: docs/ itself (links), and the own-model
 # example's folder, whose conf/ the example's own files are named in.
 DOCS_BASES = ("docs", "docs/examples")
