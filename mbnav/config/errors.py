@@ -19,8 +19,15 @@ from collections.abc import Sequence
 from hydra.errors import MissingConfigException
 from omegaconf.errors import ConfigAttributeError, ConfigKeyError, ValidationError
 
+from mbnav.config.rules import invalid
+
 _TYPES = {"Integer": "an integer", "Float": "a number", "Boolean": "true or false",
           "String": "a string"}
+
+
+def _line(key: str, value, reason: str) -> str:
+    """The message of :func:`mbnav.config.invalid` (the value as typed)."""
+    return str(invalid(key, value, reason, as_typed=True))
 
 
 def _first_line(text: object) -> str:
@@ -45,7 +52,7 @@ def _missing_config(err: MissingConfigException) -> str:
     if not group:
         return _first_line(err)
     allowed = f"one of {', '.join(options)}" if options else f"a config file in conf/{group}/"
-    return f"{group}={name} is invalid: must be {allowed}"
+    return _line(group, name, f"must be {allowed}")
 
 
 def _omegaconf(cause: Exception, argv: Sequence[str]) -> str:
@@ -56,17 +63,17 @@ def _omegaconf(cause: Exception, argv: Sequence[str]) -> str:
     text = _first_line(getattr(cause, "msg", cause))
     if isinstance(cause, (ConfigAttributeError, ConfigKeyError)):
         parent = key.rpartition(".")[0] or "the config"
-        return f"{key}={value} is invalid: {parent} has no key {key.rpartition('.')[2]!r}"
+        return _line(key, value, f"{parent} has no key {key.rpartition('.')[2]!r}")
     m = re.search(r"could not be converted to (\w+)", text)
     if m:
-        return f"{key}={value} is invalid: must be {_TYPES.get(m.group(1), m.group(1))}"
-    return f"{key}={value} is invalid: {text}"
+        return _line(key, value, f"must be {_TYPES.get(m.group(1), m.group(1))}")
+    return _line(key, value, text)
 
 
 def _os_error(err: OSError, argv: Sequence[str]) -> str:
     key = "hydra.sweep.dir" if any(a in ("-m", "--multirun") for a in argv) else "hydra.run.dir"
     folder = _given(key, argv) or err.filename
-    return f"{key}={folder} is invalid: must be a folder that can be written ({err.strerror})"
+    return _line(key, folder, f"must be a folder that can be written ({err.strerror})")
 
 
 _INVALID = re.compile(r"^\S+=.* is invalid: ")
@@ -111,8 +118,8 @@ def _deletion(err: BaseException) -> str | None:
         m = pattern.match(text)
         if m:
             key = m.group(1)
-            return (f"{key}=<deleted> is invalid: must be kept, the run needs it (~{key} "
-                    f"deletes it; set a value instead, e.g. {key}=null where null is allowed)")
+            return _line(key, "<deleted>", f"must be kept, the run needs it (~{key} deletes "
+                         f"it; set a value instead, e.g. {key}=null where null is allowed)")
     return None
 
 
@@ -127,8 +134,8 @@ def one_line(err: BaseException, argv: Sequence[str] = ()) -> str:
     if m:
         key = m.group(1)
         value = _given(key, argv)
-        return (f"{key}={value} is invalid: must be set without '+', as {key}={value} "
-                f"({key} is already in the config; +key=value adds a new key)")
+        return _line(key, value, f"must be set without '+', as {key}={value} ({key} is "
+                     "already in the config; +key=value adds a new key)")
     cause = err.__cause__
     if isinstance(cause, (ValidationError, ConfigAttributeError, ConfigKeyError)):
         return _omegaconf(cause, argv)

@@ -4,8 +4,9 @@ Every error reads ``<name>=<value> is invalid: must be <allowed>`` and is raised
 :func:`fail`. :data:`FENCE` holds the type and range of every numeric config key, keyed as the
 user types it (``trial.v_test``); adding a key's fence is one line there. The same table serves
 ``python -m mbnav.run`` (via :func:`mbnav.config.validate`), ``python -m mbnav.fitness`` and the
-Python API (``Noise``, ``steer``, ``Simulation.reset``), which pass their own spelling of the
-name (``--v-test``, ``alpha``).
+Python API (``Noise``, ``steer``, ``Simulation`` and its camera, ``Simulation.reset``, ``Vision``,
+``train``, the textured apartment's knobs), which pass their own spelling of the name
+(``--v-test``, ``alpha``, ``fov_deg``) and so never write a range of their own.
 
 Pure Python (no torch, no numpy), so every layer can use it.
 

@@ -49,9 +49,9 @@ def _sized(group: DictConfig, name: str, sizes: dict[str, Any]) -> Any:
             raise
         keys = ", ".join(f"{k}={v}" for k, v in OmegaConf.to_container(node).items()
                          if k != "_target_")
-        raise ValueError(f"{name}._target_={target} is invalid: must be constructible from "
-                         f"the {name} keys ({keys}): it raised {type(cause).__name__}: {msg} "
-                         "(HYDRA_FULL_ERROR=1 shows the traceback)") from err
+        raise fail(f"{name}._target_", target, f"constructible from the {name} keys ({keys}): "
+                   f"it raised {type(cause).__name__}: {msg} (HYDRA_FULL_ERROR=1 shows the "
+                   "traceback)", as_typed=True) from err
 def build_model(cfg: DictConfig, n_pn: int, seed: int):
     """MushroomBody(encoder, readout) with ``n_pn`` PNs and encoder seed ``seed``: the one model
     factory of the app, the controls, the fitness check and the benchmarks. Each part is checked

@@ -47,7 +47,7 @@ class FlyHash(nn.Module):
 
     binary = True
 
-    def __init__(self, n_pn: int, n_kc: int, kappa: float = 0.05, fan_in: float = 10.0,
+    def __init__(self, n_pn: int, n_kc: int, kappa: float = 0.1, fan_in: float = 10.0,
                  seed: int = 0):
         super().__init__()
         self.n_pn = check_int("n_pn", n_pn, 1)

@@ -28,7 +28,7 @@ import torch
 from torch import nn
 
 from mbnav import theory
-from mbnav.config import check_int, check_real, fail
+from mbnav.config import check_int, fail, fence
 from mbnav.models._validate import as_codes
 from mbnav.models.protocols import require_learned
 
@@ -45,10 +45,8 @@ class MBON(nn.Module):
     def __init__(self, n_kc: int, learning_rate: float = 1.0, weight_bits: int | None = None):
         super().__init__()
         self.n_kc = check_int("n_kc", n_kc, 1)
-        self.learning_rate = check_real("learning_rate", learning_rate, 0.0, 1.0,
-                                        high_open=False)
-        self.weight_bits = None if weight_bits is None else check_int("weight_bits", weight_bits,
-                                                                       1, 16)
+        self.learning_rate = fence("readout.learning_rate", learning_rate, "learning_rate")
+        self.weight_bits = fence("readout.weight_bits", weight_bits, "weight_bits")
         self.register_buffer("weights", torch.ones(self.n_kc))
         self.register_buffer("learned", torch.zeros((), dtype=torch.int64))  # saved with weights
 

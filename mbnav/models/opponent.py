@@ -27,7 +27,7 @@ import torch
 from torch import nn
 
 from mbnav import theory
-from mbnav.config import check_real
+from mbnav.config import fence
 from mbnav.models._validate import as_codes
 from mbnav.models.mbon import MBON
 
@@ -38,11 +38,11 @@ class OpponentMBON(nn.Module):
     def __init__(self, n_kc: int, learning_rate: float = 1.0, turn_deg: float = 45.0,
                  repulsive_learning_rate: float | None = None):
         super().__init__()
-        self.turn_deg = check_real("turn_deg", turn_deg, 0.0, 180.0)
+        self.turn_deg = fence("readout.turn_deg", turn_deg, "turn_deg")
         rep = learning_rate if repulsive_learning_rate is None else repulsive_learning_rate
         self.attractive = MBON(n_kc, learning_rate)
-        self.repulsive = MBON(n_kc, check_real("repulsive_learning_rate", rep, 0.0, 1.0,
-                                                high_open=False))
+        self.repulsive = MBON(n_kc, fence("readout.repulsive_learning_rate", rep,
+                                          "repulsive_learning_rate"))
         self.n_kc, self.learning_rate = self.attractive.n_kc, self.attractive.learning_rate
         self.inputs = (("middle", 0.0), ("middle", self.turn_deg), ("middle", -self.turn_deg))
 

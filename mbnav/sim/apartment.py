@@ -42,6 +42,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from mbnav.config import fence
 from mbnav.sim.world import Box, World
 from mbnav.sim.worlds import register_world
 
@@ -264,10 +265,8 @@ def apartment_textured(seed: int = 0, texture_contrast: float = TEXTURE_CONTRAST
     Walls are plaster, the floor wooden boards, shelves full of books, pictures photographs
     (:mod:`mbnav.sim.textures`). ``texture_contrast`` scales every pattern (0: flat colours,
     drawn through the texture atlas); ``texel_size`` is the atlas' resolution in metres."""
-    for name, val, lo, hi in (("texture_contrast", texture_contrast, 0.0, 3.0),
-                              ("texel_size", texel_size, 0.005, 0.2)):
-        if not lo <= val <= hi:  # also refuses NaN
-            raise ValueError(f"{name}={val} is invalid: must be in [{lo}, {hi}]")
+    fence("world.texture_contrast", texture_contrast, "texture_contrast")
+    fence("world.texel_size", texel_size, "texel_size")
     w = apartment(seed)
     w.name = "apartment_textured"
     w.obstacles = [replace(b, material=_material(b)) for b in w.obstacles]

@@ -14,6 +14,8 @@ import math
 import numpy as np
 import pybullet as p
 
+from mbnav.config import fence
+
 NEAR, FAR = 0.05, 30.0
 # Mostly ambient light with a weak directional part: flat colours stay close to their values
 # (windows bright, pictures near black or white) while faces of different orientation still differ.
@@ -23,12 +25,9 @@ LIGHT = {"lightAmbientCoeff": 0.85, "lightDiffuseCoeff": 0.2, "lightSpecularCoef
 
 class Camera:
     def __init__(self, client: int, size: int = 48, fov_deg: float = 90.0, height: float = 0.6):
-        if not 0.0 < fov_deg < 180.0:
-            raise ValueError(f"fov_deg={fov_deg} is invalid: must be in (0, 180)")
-        if int(size) != size or size < 33:
-            raise ValueError(f"render_size={size} is invalid: must be an integer >= 33")
-        if not 0.0 < height:
-            raise ValueError(f"camera_height={height} is invalid: must be > 0")
+        fence("camera.fov_deg", fov_deg, "fov_deg")          # the values are kept as given
+        fence("camera.render_size", size, "render_size")
+        fence("camera.camera_height", height, "camera_height")
         self.client, self.size, self.fov_deg, self.height = client, int(size), fov_deg, height
         self.projection = p.computeProjectionMatrixFOV(fov_deg, 1.0, NEAR, FAR,
                                                        physicsClientId=client)

@@ -25,7 +25,7 @@ import math
 import pybullet as p
 
 from mbnav import DEFAULT_WORLD
-from mbnav.config import check_finite
+from mbnav.config import check_finite, fail, fence, invalid
 from mbnav.sim.build import build, touched
 from mbnav.sim.camera import Camera
 from mbnav.sim.robot import Robot
@@ -43,25 +43,20 @@ SOLVER_ITERATIONS = 15
 CONE_FRICTION = False
 
 
-def _positive(name: str, value: float) -> None:
-    if not value > 0:
-        raise ValueError(f"{name}={value} is invalid: must be > 0")
-
-
 class Simulation:
     def __init__(self, world_seed: int = 0, *, world: str = DEFAULT_WORLD, render_size: int = 48,
                  fov_deg: float = 90.0, camera_height: float = 0.6, physics_dt: float = 1 / 120,
                  control_dt: float = 0.1, wheel_radius: float = 0.0613, axle_track: float = 0.372,
                  base_radius: float = 0.28, gui: bool = False, world_options: dict | None = None,
                  texture_dir=None):
-        for name, val in (("physics_dt", physics_dt), ("control_dt", control_dt),
-                          ("wheel_radius", wheel_radius), ("axle_track", axle_track),
-                          ("base_radius", base_radius)):
-            _positive(name, val)
+        for key, val in (("physics.physics_dt", physics_dt), ("physics.control_dt", control_dt),
+                         ("robot.wheel_radius", wheel_radius), ("robot.axle_track", axle_track),
+                         ("robot.base_radius", base_radius)):
+            fence(key, val, key.split(".")[1])       # the values are kept as given (cache keys)
         n_sub = control_dt / physics_dt
         if abs(n_sub - round(n_sub)) > 1e-6 or round(n_sub) < 1:
-            raise ValueError(f"control_dt={control_dt} is invalid: must be a positive integer "
-                             f"multiple of physics_dt={physics_dt}")
+            raise fail("control_dt", control_dt, "a positive integer multiple of "
+                       f"physics_dt={physics_dt}", as_typed=True)
         self.n_substeps = int(round(n_sub))
         self.world_seed, self.world_name = int(world_seed), world
         self.physics_dt, self.control_dt = physics_dt, control_dt
@@ -112,12 +107,12 @@ class Simulation:
         x, y, theta = (check_finite(n, v) for n, v in (("x", x), ("y", y), ("theta", theta)))
         rad = self.robot.base_radius
         if not self.world.inside(x, y, rad):
-            raise ValueError(f"start pose=({x:.3f}, {y:.3f}) is invalid: the robot (radius {rad}) "
-                             f"must lie inside the world bounds {self.world.bounds}")
+            raise invalid("start pose", f"({x:.3f}, {y:.3f})", f"the robot (radius {rad}) must "
+                          f"lie inside the world bounds {self.world.bounds}", as_typed=True)
         hit = self.world.blocking(x, y, rad)
         if hit:
-            raise ValueError(f"start pose=({x:.3f}, {y:.3f}) is invalid: the robot (radius {rad}) "
-                             f"overlaps {', '.join(hit)}; must be on free floor")
+            raise invalid("start pose", f"({x:.3f}, {y:.3f})", f"the robot (radius {rad}) "
+                          f"overlaps {', '.join(hit)}; must be on free floor", as_typed=True)
         self.robot.place(x, y, theta)
         self._contacts = set()
         self.time = 0.0

@@ -17,6 +17,8 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from mbnav.config import fail, invalid
+
 
 @dataclass(frozen=True)
 class Box:
@@ -34,8 +36,9 @@ class Box:
 
     def __post_init__(self):
         if not (self.xmax > self.xmin and self.ymax > self.ymin and self.zmax > self.zmin):
-            raise ValueError(f"box {self.name!r} is invalid: must have xmax>xmin, ymax>ymin, "
-                             "zmax>zmin")
+            raise invalid("box", self.name, "must have xmax>xmin, ymax>ymin, zmax>zmin (it has "
+                          f"x [{self.xmin}, {self.xmax}], y [{self.ymin}, {self.ymax}], "
+                          f"z [{self.zmin}, {self.zmax}])")
 
     @property
     def center(self) -> tuple[float, float, float]:
@@ -96,9 +99,9 @@ class World:
         are occupied.
         """
         if resolution <= 0:
-            raise ValueError(f"resolution={resolution} is invalid: must be > 0")
+            raise fail("resolution", resolution, "> 0", as_typed=True)
         if inflate < 0:
-            raise ValueError(f"inflate={inflate} is invalid: must be >= 0")
+            raise fail("inflate", inflate, ">= 0", as_typed=True)
         xmin, xmax, ymin, ymax = self.bounds
         nx = int(np.ceil((xmax - xmin) / resolution))
         ny = int(np.ceil((ymax - ymin) / resolution))

@@ -124,9 +124,11 @@ def test_a_corrupt_texture_cache_is_rebuilt_never_used(cache, caplog, victim):
 
 
 @pytest.mark.parametrize("options,match", [
-    ({"texture_contrast": -0.1}, r"^texture_contrast=-0.1 is invalid: must be in \[0.0, 3.0\]"),
+    ({"texture_contrast": -0.1}, r"^texture_contrast=-0.1 is invalid: must be a finite number "
+                                 r"in \[0, 3\]$"),
     ({"texture_contrast": float("nan")}, r"^texture_contrast=nan is invalid"),
-    ({"texel_size": 0.0}, r"^texel_size=0.0 is invalid: must be in \[0.005, 0.2\]"),
+    ({"texel_size": 0.0}, r"^texel_size=0.0 is invalid: must be a finite number in "
+                          r"\[0.005, 0.2\] \(m\)$"),
     ({"tussocks": 3}, r"^world.tussocks=3 is invalid for world='apartment_textured'"),
 ])
 def test_bad_texture_options_name_the_key(options, match):
