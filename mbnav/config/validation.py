@@ -69,8 +69,8 @@ def _group_options(group: str) -> list[str]:
     """The options of config group ``group`` (conf/<group>/*.yaml, in a checkout or the wheel)."""
     from pathlib import Path
 
-    here = Path(__file__).resolve().parent
-    for conf in (here / "conf", here.parent / "conf"):
+    here = Path(__file__).resolve().parent.parent          # mbnav/
+    for conf in (here / "conf", here.parent / "conf"):    # the wheel's mbnav/conf, a checkout's
         if (conf / "config.yaml").is_file():
             return sorted(p.stem for p in (conf / group).glob("*.yaml"))
     return []
