@@ -125,3 +125,77 @@ def test_cache_dir_under_a_file_is_one_line(tmp_path):
 def test_steer_takes_signed_novelties():
     assert steer(-1.0, 1.0, 2.0) == pytest.approx(2.0)      # left attractive: turn left
     assert steer(1.0, -3.0, 1.0) == pytest.approx(-1.0)
+
+
+def _simulation(**kwargs):
+    from mbnav.sim import Simulation
+
+    return Simulation(0, world="empty", **kwargs).close()
+
+
+def _vision(**kwargs):
+    from mbnav.nav import Vision
+
+    return Vision(**kwargs)
+
+
+def _textured(**kwargs):
+    from mbnav.sim import make_world
+
+    return make_world("apartment_textured", 0, **kwargs)
+
+
+def _mbon(**kwargs):
+    from mbnav.models import MBON
+
+    return MBON(100, **kwargs)
+
+
+def _opponent(**kwargs):
+    from mbnav.models import OpponentMBON
+
+    return OpponentMBON(100, **kwargs)
+
+
+def _train(snapshot_interval):
+    from mbnav.nav import train
+
+    return train(None, None, None, snapshot_interval)   # refused before the sim is touched
+
+
+#: Python API arguments that are config keys: their range is the key's FENCE rule.
+API_KEYS = [
+    *((_simulation, f"{s}.{k}", k) for s, ks in (
+        ("physics", ("physics_dt", "control_dt")),
+        ("robot", ("wheel_radius", "axle_track", "base_radius")),
+        ("camera", ("render_size", "fov_deg", "camera_height"))) for k in ks),
+    *((_vision, f"vision.{k}", k) for k in ("size", "blur", "field_width", "left", "middle",
+                                             "right")),
+    (_textured, "world.texture_contrast", "texture_contrast"),
+    (_textured, "world.texel_size", "texel_size"),
+    (_mbon, "readout.learning_rate", "learning_rate"), (_mbon, "readout.weight_bits",
+                                                        "weight_bits"),
+    (_opponent, "readout.turn_deg", "turn_deg"),
+    (_opponent, "readout.repulsive_learning_rate", "repulsive_learning_rate"),
+]
+
+
+@pytest.mark.parametrize("make,key,name", API_KEYS, ids=[k for _, k, _ in API_KEYS])
+def test_python_api_ranges_are_the_fence(make, key, name):
+    """Past either end of the key's rule, or not finite, the constructor refuses the value in
+    the FENCE's own words under its argument's name (no range of its own)."""
+    rule = FENCE[key]
+    bad = [rule.high + 1, rule.low - 1, float("nan")] if not rule.integer else \
+        [int(rule.high) + 1, int(rule.low) - 1, 2.5]
+    for value in bad:
+        with pytest.raises(ValueError) as err:
+            make(**{name: value})
+        assert str(err.value) == f"{name}={value!r} is invalid: must be {rule.allowed(name)}"
+
+
+def test_train_snapshot_interval_is_the_fence():
+    rule = FENCE["trial.snapshot_interval"]
+    with pytest.raises(ValueError) as err:
+        _train(rule.high + 1)
+    assert str(err.value) == f"snapshot_interval={rule.high + 1!r} is invalid: must be " \
+                             f"{rule.allowed('snapshot_interval')}"
