@@ -30,14 +30,16 @@ def make(overrides=(), hydra=False):
 
 def test_group_options_are_the_documented_ones():
     opts = {g: sorted(p.stem for p in (Path(CONF_DIR) / g).glob("*.yaml"))
-            for g in ("encoder", "readout", "steering", "world", "experiment")}
+            for g in ("encoder", "readout", "steering", "world", "suite", "experiment")}
     assert opts == {"encoder": ["flyhash", "lsh", "perfect"],
                     "readout": ["infomax", "mbon", "mbon_bilateral", "mbon_graded",
                                 "mbon_opponent", "mbon_scan", "memory"],
                     "steering": ["lateral", "scan"],
                     "world": ["apartment", "apartment_textured", "tussocks"],
+                    "suite": ["quick", "test", "tuning"],
                     "experiment": ["authors_pipeline", "controls", "ladder", "memory_vs_mbon",
-                                   "paper_fig3", "readouts", "smoke", "world_fitness"]}
+                                   "paper_fig3", "readouts", "smoke", "suite", "suite_quick",
+                                   "suite_validity", "world_fitness"]}
     assert "paper" in ROUTE_OPTIONS and len(ROUTE_OPTIONS) >= 2
     for name in ROUTE_OPTIONS:                  # every route option names a real route
         assert make([f"route={name}"]).route.name in route_names()
