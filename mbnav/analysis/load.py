@@ -179,7 +179,8 @@ def load_results(path: str | Path) -> pd.DataFrame:
     Adds ``run_dir`` (absolute path of the trial's run folder) and, when the files lack it,
     ``trial`` (index within the run). Raises ValueError if no trials are found. ``path`` may be
     a packed folder (:mod:`mbnav.analysis.pack`), or one of its runs' ``run_dir``: the same rows
-    and columns, plus ``final_x`` and ``final_y``.
+    and columns, plus ``final_x`` and ``final_y``. Rows of a scanning MBON written before
+    steering was a config group read as today's (:func:`.readouts.with_steering_columns`).
     """
     packed_run = None if Path(path).is_dir() else _packed_run(path)
     if packed_run is not None:      # one run of a packed folder: its rows
@@ -195,7 +196,9 @@ def load_results(path: str | Path) -> pd.DataFrame:
         df = pd.concat(frames, ignore_index=True, sort=False)
     if "success" in df.columns:
         df["success"] = df["success"].astype(bool)
-    return add_model_columns(df)
+    from .readouts import with_steering_columns  # old folders' scanning MBON: today's columns
+
+    return add_model_columns(with_steering_columns(df))
 
 
 def _short(target: object) -> str | None:
