@@ -204,10 +204,11 @@ def _crosses(path: np.ndarray) -> bool:
 
 
 def _waypoints(rng, world, target: float, margin: float):
-    """Random waypoints (rounded to 1 cm): a free start, then legs of 12-25 % of the world's
-    diagonal turning 20-90° either way, each straight leg ``margin`` m clear of every obstacle
-    and crossing none before it (a dead end steps back one waypoint), until the polyline is
-    1.2 x ``target`` long; None after 200 draws."""
+    """Random waypoints (rounded to 1 cm): a free start, then legs of 0.2-0.37 x ``target``
+    (at least 0.6 m, at most 30 % of the world's diagonal) turning 20-90° either way, each
+    straight leg ``margin`` m clear of every obstacle and crossing none before it (a dead end
+    steps back one waypoint), until the polyline is 1.2 x ``target`` long; None after 200
+    draws."""
     xmin, xmax, ymin, ymax = world.bounds
     diag = math.hypot(xmax - xmin, ymax - ymin)
     boxes = np.asarray([(b.xmin, b.xmax, b.ymin, b.ymax) for b in world.obstacles],
@@ -235,7 +236,7 @@ def _waypoints(rng, world, target: float, margin: float):
         turn = 0.0 if len(pts) == 1 else math.copysign(math.radians(float(rng.uniform(
             20.0, 90.0))), rng.random() - 0.5)
         h = headings[-1] + turn
-        leg = diag * float(rng.uniform(0.12, 0.25))
+        leg = min(max(target / 3.5 * float(rng.uniform(0.7, 1.3)), 0.6), 0.3 * diag)
         q = (round(pts[-1][0] + leg * math.cos(h), 2), round(pts[-1][1] + leg * math.sin(h), 2))
         if clear(pts[-1], q) and not _crosses(np.asarray([*pts, q])):
             pts.append(q)
