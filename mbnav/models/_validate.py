@@ -9,9 +9,9 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from mbnav.config import check_kappa, fail
+from mbnav.config import fail
 
-__all__ = ["as_codes", "as_pixels", "check_kappa"]   # check_kappa lives in mbnav.config.rules
+__all__ = ["as_codes", "as_pixels", "to_numpy"]
 
 
 def to_numpy(x, name: str) -> np.ndarray:

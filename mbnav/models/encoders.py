@@ -18,8 +18,8 @@ import numpy as np
 import torch
 from torch import nn
 
-from mbnav.config import check_int, check_real, fail
-from mbnav.models._validate import as_pixels, check_kappa
+from mbnav.config import check_int, check_kappa, check_real, fail
+from mbnav.models._validate import as_pixels
 from mbnav.models.kwta import kwta, tie_priority
 from mbnav.models.projections import DenseGaussianProjection, SparseBinaryProjection
 
