@@ -162,8 +162,9 @@ class GridsSweeper(BasicSweeper):
 
         from mbnav.cli import run as app
         from mbnav.config.errors import one_line
+        from mbnav.experiment import build
 
-        if app._FULL_ERROR:
+        if build.RAW_ERRORS:
             return super().sweep(arguments)
         assert self.config is not None and self.launcher is not None
         parser = OverridesParser.create(config_loader=self.hydra_context.config_loader)

@@ -82,7 +82,7 @@ class CheckFirst(Callback):
     process (SystemExit 2); with HYDRA_FULL_ERROR=1 the check is left to :func:`run`."""
 
     def on_run_start(self, config: DictConfig, **kwargs: Any) -> None:
-        if _FULL_ERROR:
+        if _build.RAW_ERRORS:
             return
         try:
             check_first(config, "run.dir")
@@ -161,7 +161,7 @@ def main(cfg: DictConfig) -> dict:
             os._exit(130)
         raise
     except ValueError as err:
-        if _FULL_ERROR or not is_bad_input(err) or multirun:
+        if _build.RAW_ERRORS or not is_bad_input(err) or multirun:
             raise                                   # a bug, or multirun: the sweep reports it
         _drop_if_fresh(Path(hc.runtime.output_dir))
         print(f"mbnav.run: error: {one_line(err)}", file=sys.stderr)   # one line, no traceback
@@ -172,7 +172,6 @@ def main(cfg: DictConfig) -> dict:
     return out["summary"]
 
 
-_FULL_ERROR = False   # set by cli() when the user asked for tracebacks (HYDRA_FULL_ERROR=1)
 
 
 class Interrupted(KeyboardInterrupt):
@@ -200,9 +199,7 @@ def cli(argv: list[str] | None = None) -> int:
     """``python -m mbnav.run`` with bad input reported as one line (HYDRA_FULL_ERROR=1: raw),
     Ctrl-C (or SIGTERM) as one line and exit status 130 (143), a failed sweep job as one line
     in the sweep's table and exit status 1."""
-    global _FULL_ERROR
-    _FULL_ERROR = os.environ.get("HYDRA_FULL_ERROR") == "1"
-    _build.RAW_ERRORS = _FULL_ERROR
+    _build.RAW_ERRORS = os.environ.get("HYDRA_FULL_ERROR") == "1"   # the user wants tracebacks
     os.environ["HYDRA_FULL_ERROR"] = "1"       # Hydra re-raises; we print the short form
     mark_launcher()
     if argv is not None:
@@ -222,7 +219,7 @@ def cli(argv: list[str] | None = None) -> int:
     try:
         main()
     except KeyboardInterrupt as err:
-        if _FULL_ERROR:
+        if _build.RAW_ERRORS:
             raise
         if argv is None:     # the command itself: what is on disk now is all that is saved
             stop_descendants()
@@ -237,7 +234,7 @@ def cli(argv: list[str] | None = None) -> int:
             os._exit(code)       # seconds; its workers are gone, every file is whole
         return code
     except Exception as err:
-        if _FULL_ERROR or not is_bad_input(err):
+        if _build.RAW_ERRORS or not is_bad_input(err):
             raise
         print(f"mbnav.run: error: {one_line(err, sys.argv[1:])}", file=sys.stderr)
         return 2
