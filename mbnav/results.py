@@ -69,6 +69,32 @@ def trial_defining(params: Mapping[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in params.items() if k not in NEUTRAL_KEYS and k != "encoder.seed"}
 
 
+#: A scanning MBON as recorded before steering became its own config group: the readout
+#: ``mbnav.models.ScanningMBON`` with ``readout.every`` / ``arc_deg`` / ``samples`` (and the
+#: unused lateral gain ``steering.alpha``); today an MBON with ``steering=scan``.
+LEGACY_SCAN_TARGET, MBON_TARGET = "mbnav.models.ScanningMBON", "mbnav.models.MBON"
+SCAN_TARGET = "mbnav.nav.ScanSteering"
+LEGACY_SCAN = {"readout.every": "steering.every", "readout.arc_deg": "steering.arc_deg",
+               "readout.samples": "steering.samples"}
+
+
+def upgraded(params: Mapping[str, Any]) -> dict[str, Any]:
+    """Recorded ``params`` (a trial's row or a folder's config.json) in today's keys: an old
+    scanning MBON becomes ``readout._target_=mbnav.models.MBON`` with ``steering.*``; any other
+    record is returned as it is (a copy). Its trials are the same trials (the steering refactor
+    changed no trial), so such a folder resumes."""
+    out = dict(params)
+    if out.get("readout._target_") != LEGACY_SCAN_TARGET:
+        return out
+    out["readout._target_"] = MBON_TARGET
+    out.pop("steering.alpha", None)
+    out["steering._target_"] = SCAN_TARGET
+    for was, now in LEGACY_SCAN.items():
+        if was in out:
+            out[now] = out.pop(was)
+    return out
+
+
 def with_defaults(recorded: Mapping[str, Any], want: Iterable[str],
                   default: Callable[[str], Any] | None) -> dict[str, Any]:
     """``recorded`` plus, for each key of ``want`` it lacks, ``default(key)`` (a key added to

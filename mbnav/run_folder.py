@@ -64,6 +64,7 @@ from mbnav.results import (
     same_params,
     shown,
     trial_defining,
+    upgraded,
     with_defaults,
 )
 
@@ -336,7 +337,7 @@ class RunFolder:
         if recorded is None:
             return None
         want = trial_defining(params)
-        had = with_defaults(recorded, want, default)
+        had = with_defaults(upgraded(recorded), want, default)
         key = same_params(had, want)
         if key is not None:
             if any(self.trials_dir.glob(ROW_PATTERN)):
@@ -402,6 +403,7 @@ class TrialStore:
             row = self.load(i)
             if row is None:
                 continue
+            row = upgraded(row)            # an old scanning MBON's row in today's keys
             had = with_defaults({k: row[k] for k in want if k in row}, want, default)
             key = same_params(had, want)
             if key is not None:

@@ -26,19 +26,14 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
+from mbnav.results import LEGACY_SCAN, LEGACY_SCAN_TARGET, MBON_TARGET, SCAN_TARGET
+
 from .stats import success_table
 
 NKC, KAPPA = "encoder.n_kc", "encoder.kappa"
 _NAMES = {"StoredMemory": "memory", "MBON": "MBON", "BilateralMBON": "bilateral",
           "OpponentMBON": "opponent"}
 CAPACITY = ("silenced_fraction", "false_familiar", "false_familiar_theory")
-
-#: The scanning MBON of old tables (``readout._target_``) and today's parts for it.
-LEGACY_SCAN_TARGET, MBON_TARGET = "mbnav.models.ScanningMBON", "mbnav.models.MBON"
-SCAN_TARGET = "mbnav.nav.ScanSteering"
-#: Old column -> today's column of a scanning MBON's settings.
-LEGACY_SCAN = {"readout.every": "steering.every", "readout.arc_deg": "steering.arc_deg",
-               "readout.samples": "steering.samples"}
 
 
 def _is_legacy_scan(frame: pd.DataFrame) -> pd.Series:
