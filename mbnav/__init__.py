@@ -20,7 +20,8 @@ cycle exists)::
   :mod:`mbnav.sim`: the PyBullet world, robot and camera (no torch, no nav).
 - :mod:`mbnav.analysis`: tables and figures from result files (no torch, no PyBullet).
 - At the bottom: :mod:`mbnav.config` (rules, schema, error wording), :mod:`mbnav.io` (atomic
-  files), :mod:`mbnav.results` (rows of trials), :mod:`mbnav.theory`, :mod:`mbnav.parallel`.
+  files), :mod:`mbnav.run_folder` (every file of a run folder), :mod:`mbnav.results` (a trial's
+  parameters, the summary), :mod:`mbnav.theory`, :mod:`mbnav.parallel` (the process pool).
 """
 
 __version__ = "0.1.0"
