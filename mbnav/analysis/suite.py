@@ -229,3 +229,65 @@ def difficulty(df: pd.DataFrame, reference: str = REFERENCE, target: float = 0.9
         reach = g[g["rate"] >= target - 1e-12].groupby("instance")["encoder.n_kc"].min()
         out[f"{model} N_KC at {target:.0%}"] = reach.reindex(out.index).fillna(np.inf)
     return out.reset_index()
+
+
+def is_suite(df: pd.DataFrame) -> bool:
+    """True when ``df`` spans two or more instances (world seeds or routes)."""
+    return "success" in df.columns and with_instance(df)["instance"].nunique() >= 2
+
+
+def restrict_to_valid(df: pd.DataFrame, valid: pd.DataFrame) -> pd.DataFrame:
+    """The rows of ``df`` on the instances :func:`validity` marks valid."""
+    d = with_instance(df)
+    keep = set(valid.loc[valid["valid"], "instance"])
+    return d[d["instance"].isin(keep)]
+
+
+def paired_with_reference(df: pd.DataFrame, reference: str = REFERENCE, n_boot: int = 2000,
+                          seed: int = 0) -> pd.DataFrame:
+    """Every other cell against ``reference`` on the instances both ran (:func:`paired`)."""
+    d = with_instance(df)
+    keys = _present(d, CELL_KEYS)
+    rows = []
+    cells = d[d["model"] != reference][keys].drop_duplicates()
+    for _, cell in cells.iterrows():
+        sel = {k: cell[k] for k in keys if not pd.isna(cell[k])}
+        out = paired(d, sel, {"model": reference}, n_boot=n_boot, seed=seed)
+        rows.append({**{k: cell[k] for k in keys}, **out})
+    return pd.DataFrame(rows)
+
+
+def plot_pooled(df: pd.DataFrame, n_boot: int = 2000, seed: int = 0):
+    """Fig. 4A over a suite: pooled success against N_KC with its bootstrap interval, one panel
+    per world, one line per model (and readout); perfect memory as a band."""
+    from matplotlib.figure import Figure
+
+    d = with_instance(df)
+    worlds = sorted(d["world.name"].unique()) if "world.name" in d else ["all"]
+    fig = Figure(figsize=(5.2 * len(worlds), 4.2), layout="constrained")
+    axes = fig.subplots(1, len(worlds), squeeze=False)[0]
+    for ax, world in zip(axes, worlds, strict=True):
+        w = d[d["world.name"] == world] if "world.name" in d else d
+        table = pooled(w, n_boot=n_boot, seed=seed)
+        n_inst = w["instance"].nunique()
+        hashed = table.dropna(subset=["encoder.n_kc"]) if "encoder.n_kc" in table else table[:0]
+        group = [k for k in ("model", "readout") if k in hashed.columns]
+        for name, g in hashed.groupby(group, dropna=False):
+            g = g.sort_values("encoder.n_kc")
+            label = " + ".join(str(v) for v in (name if isinstance(name, tuple) else (name,))
+                               if not pd.isna(v) and v != "StoredMemory")
+            line, = ax.plot(g["encoder.n_kc"], 100 * g["rate"], marker="o", label=label)
+            ax.fill_between(g["encoder.n_kc"], 100 * g["low"], 100 * g["high"], alpha=0.15,
+                            color=line.get_color())
+        ref = table[table["model"] == REFERENCE] if "model" in table else table[:0]
+        if len(ref):
+            r = ref.iloc[0]
+            ax.axhspan(100 * r["low"], 100 * r["high"], color="grey", alpha=0.2)
+            ax.axhline(100 * r["rate"], color="grey", ls="--", label="perfect memory")
+        ax.set_xscale("log")
+        ax.set_ylim(0, 102)
+        ax.set_xlabel("N_KC (hash length)")
+        ax.set_ylabel("success, pooled over instances (%)")
+        ax.set_title(f"{world}: {n_inst} instance(s)")
+        ax.legend(fontsize=7, loc="lower right")
+    return fig

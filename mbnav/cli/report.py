@@ -207,8 +207,50 @@ def ladder_section(df, knob: str = ladder.KNOB) -> tuple[dict[str, tuple], list[
     return figs, lines
 
 
+def suite_section(df) -> tuple[dict[str, tuple], list[str]]:
+    """A suite's figure and tables (mbnav.analysis.suite) as markdown lines, if ``df`` spans
+    two or more instances; else ({}, []). With perfect memory run 10 times or more on each
+    instance, the pooled tables keep the valid instances only."""
+    from mbnav.analysis import suite as su
+
+    if not su.is_suite(df):
+        return {}, []
+    d = su.with_instance(df)
+    lines = [f"## The suite: {d['instance'].nunique()} instances", ""]
+    try:
+        valid = su.validity(d)
+    except ValueError:             # no perfect memory here: every instance counts
+        valid = None
+    if valid is not None and valid["n"].min() >= 10:
+        lines += ["An instance is valid when perfect memory succeeds in at least 9 of 10 "
+                  "trials (mbnav.analysis.suite.validity).", "",
+                  to_markdown(su.valid_fraction(valid)), ""]
+        d = su.restrict_to_valid(d, valid)
+        lines += [f"The tables and the figure below keep the {d['instance'].nunique()} valid "
+                  "instances.", ""]
+    if d.empty:
+        return {}, lines
+    lines += ["Success pooled over instances, with a 95% interval from a bootstrap over "
+              "instances, and the quartiles of the per-instance rates:", "",
+              to_markdown(su.pooled(d)), ""]
+    if "model" in d and (d["model"] == su.REFERENCE).any() and d["model"].nunique() > 1:
+        lines += ["Each cell against perfect memory, instance by instance (mean difference "
+                  "of the rates, its bootstrap interval, instances ahead / behind / level):", "",
+                  to_markdown(su.paired_with_reference(d)), ""]
+        if "encoder.n_kc" in d and d["encoder.n_kc"].nunique() > 1:
+            lines += ["Each instance's difficulty: perfect memory's rate and the smallest N_KC "
+                      "at which each hash model reaches 90% there:", "",
+                      to_markdown(su.difficulty(d)), ""]
+    figs = {}
+    if "encoder.n_kc" in d and d["encoder.n_kc"].nunique() > 1:
+        figs["suite_success_vs_nkc.png"] = (
+            su.plot_pooled(d), "success pooled over the suite's instances against N_KC, one "
+            "panel per world (bands: 95% bootstrap intervals over instances)")
+    return figs, lines
+
+
 def _markdown(results: Path, df, captions: dict[str, str], cmd: str, capacity,
-              ladder_lines: list[str] = ()) -> str:
+              ladder_lines: list[str] = (), suite_lines: list[str] = ()) -> str:
     lines = [f"# mbnav results: {results}", "",
              f"{len(df)} trials in {df['run_dir'].nunique()} run folder(s) of "
              f"{where_label(df) or 'an unnamed world'}. "
@@ -237,7 +279,7 @@ def _markdown(results: Path, df, captions: dict[str, str], cmd: str, capacity,
                 "random_views", "random", "route"]
         lines += ["## MBON false familiarity: formula vs measured", "",
                   to_markdown(capacity[cols]), ""]
-    lines += [*ladder_lines, "## Figures", ""]
+    lines += [*ladder_lines, *suite_lines, "## Figures", ""]
     for name, caption in captions.items():
         lines += [f"### {name}", "", f"![{caption}]({name})", "",
                   f"{caption}. Regenerate: `{cmd}`", ""]
@@ -263,6 +305,8 @@ def write_report(results_dir: str | Path, out: str | Path | None = None,
     if ladder_figs:
         figs = {k: (f, f"{c} ({ladder.KNOB} = {lowest:g})") for k, (f, c) in figs.items()}
         figs.update(ladder_figs)
+    suite_figs, suite_lines = suite_section(df)
+    figs.update(suite_figs)
     table = None
     if capacity:
         cap, table = capacity_figure(results, mbon_kappas(df))
@@ -277,7 +321,7 @@ def write_report(results_dir: str | Path, out: str | Path | None = None,
         cmd += f" --n-per-group {n_per_group}"
     if frame != "world":
         cmd += f" --frame {frame}"
-    page = _markdown(results, df, captions, cmd, table, ladder_lines)
+    page = _markdown(results, df, captions, cmd, table, ladder_lines, suite_lines)
     out.mkdir(parents=True, exist_ok=True)
     for name in ["summary.md", *captions]:
         if (out / name).is_dir() or ((out / name).exists() and not (out / name).is_file()):

@@ -226,12 +226,13 @@ def rundir(experiment: object, overrides: object) -> str:
 
 def folder_neutral_keys() -> list[str]:
     """Overrides left out of run-folder names (``hydra.job.config.override_dirname.exclude_keys``):
-    ``experiment`` (named by :func:`rundir` itself) and the keys that do not change a trial's
+    ``experiment`` (named by :func:`rundir` itself), ``suite`` (a split only chooses which
+    instances run: each job's own keys name it) and the keys that do not change a trial's
     outcome, :data:`mbnav.results.NEUTRAL_KEYS`, so that a rerun changing them resumes the
     same folder."""
     from mbnav.results import NEUTRAL_KEYS
 
-    return ["experiment", *NEUTRAL_KEYS]
+    return ["experiment", "suite", *NEUTRAL_KEYS]
 
 
 for _name, _fn in (("mbnav.dirname", dirname), ("mbnav.rundir", rundir),

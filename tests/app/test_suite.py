@@ -44,3 +44,9 @@ def test_two_instance_suite_end_to_end(tmp_path):
     assert len(pooled) == 4 and (pooled["instances"] == 2).all()
     assert (pooled["trials"] == 4).all()
     assert ((pooled["low"] <= pooled["rate"]) & (pooled["rate"] <= pooled["high"])).all()
+    report = subprocess.run([sys.executable, "-m", "mbnav.report", str(out), "--no-capacity"],
+                            cwd=tmp_path, capture_output=True, text=True, timeout=600)
+    assert report.returncode == 0, report.stderr[-3000:]
+    page = (out / "report" / "summary.md").read_text()
+    assert "## The suite: 2 instances" in page and "pooled over instances" in page
+    assert (out / "report" / "suite_success_vs_nkc.png").is_file()

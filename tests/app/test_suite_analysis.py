@@ -94,3 +94,27 @@ def test_bad_input_is_one_line():
         su.nkc_reaching(df, "Z")
     with pytest.raises(ValueError, match=r"^threshold=0 is invalid"):
         su.validity(df, threshold=0)
+
+
+def test_the_report_keeps_valid_instances_and_draws_the_suite():
+    from mbnav.cli.report import suite_section
+
+    df = _table({PM: [1.0, 1.0, 0.5], ("FlyHash κ=0.05", 250.0): [0.2, 0.6, 0.0],
+                 ("FlyHash κ=0.05", 4000.0): [1.0, 0.9, 0.1]})
+    df["world.name"] = "apartment_textured"
+    figs, lines = suite_section(df)
+    text = "\n".join(lines)
+    assert "## The suite: 3 instances" in text and "keep the 2 valid instances" in text
+    assert list(figs) == ["suite_success_vs_nkc.png"]
+    fig = figs["suite_success_vs_nkc.png"][0]
+    assert fig.axes[0].get_title() == "apartment_textured: 2 instance(s)"
+    assert suite_section(df[df["world.seed"] == 100]) == ({}, [])     # one instance: no suite
+
+
+def test_plot_pooled_draws_one_line_per_model_and_the_reference():
+    df = _table({PM: [1.0, 1.0], ("A", 250.0): [0.5, 0.7], ("A", 1000.0): [0.9, 1.0],
+                 ("B", 250.0): [0.1, 0.3], ("B", 1000.0): [0.6, 0.8]})
+    ax = su.plot_pooled(df, n_boot=100).axes[0]
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert labels == ["A", "B", "perfect memory"]
+    assert list(ax.lines[0].get_ydata()) == [60.0, 95.0]
