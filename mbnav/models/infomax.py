@@ -115,10 +115,9 @@ class InfoMax(nn.Module):
                 w = w + step * (w - torch.outer(y + h, h @ w))   # (y + h) hᵀ W: (N_H, N)
         w = w.float()                                  # stored as float32
         if not torch.isfinite(w).all():
-            raise ValueError(f"learning_rate={self.learning_rate} is invalid: must be small "
-                             f"enough that W stays finite (it diverged at n_hidden="
-                             f"{self.n_hidden}, n_kc={self.n_kc}; try learning_rate <= "
-                             f"{1.0 / self.n_hidden:.2g})")
+            raise fail("learning_rate", self.learning_rate, "small enough that W stays finite "
+                       f"(it diverged at n_hidden={self.n_hidden}, n_kc={self.n_kc}; try "
+                       f"learning_rate <= {1.0 / self.n_hidden:.2g})", as_typed=True)
         self.weights.copy_(w)
         self.learned += x.shape[0]
 

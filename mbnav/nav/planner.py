@@ -29,6 +29,7 @@ import math
 
 import numpy as np
 
+from mbnav.config import fail, invalid
 from mbnav.nav.geometry import polyline_length
 from mbnav.nav.grid_search import astar, shortcut
 from mbnav.nav.pursuit import merge, pursue, replay
@@ -82,22 +83,22 @@ def _nearest_free_cell(grid, cell, max_cells: int):
 def _check_waypoints(world, waypoints, robot_radius):
     pts = [tuple(map(float, p)) for p in waypoints]
     if len(pts) < 2:
-        raise ValueError(f"waypoints={waypoints!r} is invalid: must hold at least 2 (x, y) points")
+        raise invalid("waypoints", waypoints, "must hold at least 2 (x, y) points")
     xmin, xmax, ymin, ymax = world.bounds
     for k, (x, y) in enumerate(pts):
-        name = f"waypoints[{k}]={_fmt((x, y))}"
+        name, at = f"waypoints[{k}]", _fmt((x, y))
         if not (math.isfinite(x) and math.isfinite(y)):
-            raise ValueError(f"{name} is invalid: must be finite")
+            raise fail(name, at, "finite", as_typed=True)
         if not (xmin < x < xmax and ymin < y < ymax):
-            raise ValueError(f"{name} is invalid: outside the world, must lie in "
-                             f"x in ({xmin:.3g}, {xmax:.3g}), y in ({ymin:.3g}, {ymax:.3g})")
+            raise invalid(name, at, f"outside the world, must lie in x in ({xmin:.3g}, "
+                          f"{xmax:.3g}), y in ({ymin:.3g}, {ymax:.3g})", as_typed=True)
         if not world.is_free(x, y, robot_radius):
             hit = _named(world.blocking(x, y, robot_radius))
-            raise ValueError(f"{name} is invalid: inside furniture or a wall"
-                             f"{f' ({hit})' if hit else ''}, must be a point where the robot "
-                             f"(radius {robot_radius} m) is collision-free")
+            raise invalid(name, at, f"inside furniture or a wall{f' ({hit})' if hit else ''}, "
+                          f"must be a point where the robot (radius {robot_radius} m) is "
+                          "collision-free", as_typed=True)
         if k and math.hypot(x - pts[k - 1][0], y - pts[k - 1][1]) < 1e-6:
-            raise ValueError(f"{name} is invalid: must differ from waypoints[{k - 1}]")
+            raise invalid(name, at, f"must differ from waypoints[{k - 1}]", as_typed=True)
     return pts
 
 
@@ -127,20 +128,20 @@ def _grid_polyline(world, pts, inflate, resolution):
         c = _to_cell(p, origin, res, grid.shape)
         c_free = c if not grid[c] else _nearest_free_cell(grid, c, snap)
         if c_free is None:
-            raise ValueError(f"waypoints[{k}]={_fmt(p)} is invalid: unreachable, must lie within "
-                             f"{snap * res:.3g} m of space {inflate:.3g} m (robot radius + "
-                             "clearance) from all obstacles")
+            raise invalid(f"waypoints[{k}]", _fmt(p), f"unreachable, must lie within "
+                          f"{snap * res:.3g} m of space {inflate:.3g} m (robot radius + "
+                          "clearance) from all obstacles", as_typed=True)
         cells.append(c_free)
     poly = [pts[0]]
     for k in range(1, len(pts)):
         leg = astar(grid, cells[k - 1], cells[k])
         if leg is None:
             hit = _named(_on_leg(world, pts[k - 1], pts[k], inflate))
-            raise ValueError(f"waypoints[{k}]={_fmt(pts[k])} is invalid: unreachable from "
-                             f"waypoints[{k - 1}]={_fmt(pts[k - 1])}"
-                             f"{f' (the straight leg is blocked by {hit})' if hit else ''}; "
-                             f"must be connected through free space {inflate:.3g} m (radius + "
-                             "clearance) from obstacles")
+            raise invalid(f"waypoints[{k}]", _fmt(pts[k]), f"unreachable from "
+                          f"waypoints[{k - 1}]={_fmt(pts[k - 1])}"
+                          f"{f' (the straight leg is blocked by {hit})' if hit else ''}; "
+                          f"must be connected through free space {inflate:.3g} m (radius + "
+                          "clearance) from obstacles", as_typed=True)
         inner = [_to_xy(c, origin, res) for c in shortcut(grid, leg)[1:-1]]
         poly.extend(inner)
         poly.append(pts[k])
@@ -209,11 +210,11 @@ def plan_route(world, waypoints, *, speed: float, name: str = "planned", heading
     for pname, val in (("speed", speed), ("control_dt", control_dt),
                        ("robot_radius", robot_radius), ("resolution", resolution)):
         if not (isinstance(val, int | float) and math.isfinite(val) and val > 0):
-            raise ValueError(f"{pname}={val!r} is invalid: must be a finite number > 0")
+            raise fail(pname, val, "a finite number > 0")
     if not (isinstance(clearance, int | float) and 0 <= clearance < 1.0):
-        raise ValueError(f"clearance={clearance!r} is invalid: must be in [0, 1) m")
+        raise fail("clearance", clearance, "in [0, 1) m")
     if heading is not None and not (isinstance(heading, int | float) and math.isfinite(heading)):
-        raise ValueError(f"heading={heading!r} is invalid: must be None or a finite angle (rad)")
+        raise fail("heading", heading, "None or a finite angle (rad)")
     pts = _check_waypoints(world, waypoints, robot_radius)
     polys = [_grid_polyline(world, pts, robot_radius + clearance, resolution)]  # raises if bad
     if PREFERRED_CLEARANCE > clearance:

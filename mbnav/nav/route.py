@@ -43,6 +43,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from mbnav.config import fail, invalid
 from mbnav.nav.geometry import integrate
 
 
@@ -55,16 +56,16 @@ class Route:
 
     def __post_init__(self):
         if len(self.start) != 3:
-            raise ValueError(f"start={self.start} is invalid: must be (x, y, theta)")
+            raise fail("start", self.start, "(x, y, theta)", as_typed=True)
         if not self.commands:
-            raise ValueError(f"commands={self.commands} is invalid: must hold >= 1 "
-                             "(v, omega, duration)")
+            raise invalid("commands", self.commands, "must hold >= 1 (v, omega, duration)",
+                          as_typed=True)
         for c in self.commands:
             if len(c) != 3 or not c[2] > 0:
-                raise ValueError(f"command={c} is invalid: must be (v, omega, duration > 0)")
+                raise fail("command", c, "(v, omega, duration > 0)", as_typed=True)
         if self.last_view is not None and not 0 <= self.last_view <= self.duration():
-            raise ValueError(f"last_view={self.last_view} is invalid: must be in [0, "
-                             f"{self.duration():g}] (s), or None for the route's end")
+            raise fail("last_view", self.last_view, f"in [0, {self.duration():g}] (s), or None "
+                       "for the route's end", as_typed=True)
         object.__setattr__(self, "start", tuple(float(s) for s in self.start))
         object.__setattr__(self, "commands", [tuple(float(x) for x in c) for c in self.commands])
 
@@ -82,7 +83,7 @@ class Route:
     def scaled(self, v: float) -> Route:
         """The same geometry at top linear speed ``v``: v, ω × k, durations ÷ k, k = v/speed."""
         if not v > 0:
-            raise ValueError(f"v={v} is invalid: must be > 0")
+            raise fail("v", v, "> 0", as_typed=True)
         k = v / self.speed()
         return Route(self.name, self.start, [(c[0] * k, c[1] * k, c[2] / k) for c in self.commands],
                      None if self.last_view is None else self.last_view / k)
@@ -159,5 +160,5 @@ ROUTES: dict[str, Route] = {
 
 def get_route(name: str) -> Route:
     if name not in ROUTES:
-        raise ValueError(f"route={name!r} is invalid: must be one of {sorted(ROUTES)}")
+        raise fail("route", name, f"one of {sorted(ROUTES)}")
     return ROUTES[name]

@@ -37,6 +37,7 @@ import math
 
 import numpy as np
 
+from mbnav.config import fail
 from mbnav.sim.world import Box, World
 from mbnav.sim.worlds import register_world
 
@@ -94,7 +95,7 @@ def _trail_distance(p: np.ndarray) -> np.ndarray:
 
 def _check(name: str, value, ok: bool, allowed: str) -> None:
     if not ok:
-        raise ValueError(f"{name}={value} is invalid: must be {allowed}")
+        raise fail(name, value, allowed, as_typed=True)
 
 
 def _clump(rng, k: int, x: float, y: float, bush: bool) -> list[Box]:

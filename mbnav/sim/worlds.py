@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+from mbnav.config import fail, invalid
 from mbnav.sim.world import World
 
 #: Builder of each world by name: ``WORLDS[name](seed, **options) -> World``.
@@ -24,8 +25,8 @@ WORLD_OPTIONS: dict[str, tuple[str, ...]] = {}
 def register_world(name: str, builder: Callable[..., World], options: tuple[str, ...] = ()) -> None:
     """Register ``builder`` as the world ``name`` taking the keyword ``options``."""
     if name in WORLDS and WORLDS[name] is not builder:
-        raise ValueError(f"world={name!r} is invalid: must be a name not yet registered "
-                         f"(taken by {WORLDS[name].__module__}.{WORLDS[name].__qualname__})")
+        raise fail("world", name, "a name not yet registered (taken by "
+                   f"{WORLDS[name].__module__}.{WORLDS[name].__qualname__})")
     WORLDS[name] = builder
     if options:
         WORLD_OPTIONS[name] = tuple(options)
@@ -34,10 +35,10 @@ def register_world(name: str, builder: Callable[..., World], options: tuple[str,
 def make_world(name: str, seed: int = 0, **options) -> World:
     """The world ``name`` for ``seed``; ``options``: that world's knobs (:data:`WORLD_OPTIONS`)."""
     if name not in WORLDS:
-        raise ValueError(f"world={name!r} is invalid: must be one of {sorted(WORLDS)}")
+        raise fail("world", name, f"one of {sorted(WORLDS)}")
     allowed = WORLD_OPTIONS.get(name, ())
     extra = sorted(set(options) - set(allowed))
     if extra:
-        raise ValueError(f"world.{extra[0]}={options[extra[0]]} is invalid for world={name!r}: "
-                         f"it takes {', '.join(allowed) if allowed else 'no options'}")
+        raise invalid(f"world.{extra[0]}", options[extra[0]], f"world={name!r} takes "
+                      f"{', '.join(allowed) if allowed else 'no options'}", as_typed=True)
     return WORLDS[name](seed, **options)

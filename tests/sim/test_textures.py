@@ -129,7 +129,7 @@ def test_a_corrupt_texture_cache_is_rebuilt_never_used(cache, caplog, victim):
     ({"texture_contrast": float("nan")}, r"^texture_contrast=nan is invalid"),
     ({"texel_size": 0.0}, r"^texel_size=0.0 is invalid: must be a finite number in "
                           r"\[0.005, 0.2\] \(m\)$"),
-    ({"tussocks": 3}, r"^world.tussocks=3 is invalid for world='apartment_textured'"),
+    ({"tussocks": 3}, r"^world.tussocks=3 is invalid: world='apartment_textured'"),
 ])
 def test_bad_texture_options_name_the_key(options, match):
     with pytest.raises(ValueError, match=match):
@@ -137,6 +137,6 @@ def test_bad_texture_options_name_the_key(options, match):
 
 
 def test_flat_worlds_take_no_texture_options():
-    with pytest.raises(ValueError, match=r"^world.texel_size=0.02 is invalid for "
-                                         r"world='apartment': it takes no options"):
+    with pytest.raises(ValueError, match=r"^world.texel_size=0.02 is invalid: "
+                                         r"world='apartment' takes no options"):
         make_world("apartment", 0, texel_size=0.02)

@@ -41,8 +41,8 @@ def test_make_world_builds_the_registered_builder():
 def test_bad_names_and_knobs_are_refused_in_one_line():
     with pytest.raises(ValueError, match=r"^world='moon' is invalid: must be one of \['apartment'"):
         worlds.make_world("moon")
-    with pytest.raises(ValueError, match=r"^world.n_tussocks=5 is invalid for world='apartment': "
-                                         r"it takes no options$"):
+    with pytest.raises(ValueError, match=r"^world.n_tussocks=5 is invalid: world='apartment' "
+                                         r"takes no options$"):
         worlds.make_world("apartment", 0, n_tussocks=5)
 
 
