@@ -120,7 +120,8 @@ def test_editable_install_runs_a_sweep_from_another_folder(tmp_path):
     _pip(py, "--no-build-isolation", "-e", str(ROOT))
     work = tmp_path / "elsewhere"
     work.mkdir()
-    probe = "import mbnav.experiment.compose as r; print(r.__file__, r.CONF_DIR)"
+    probe = ("import importlib; r = importlib.import_module('mbnav.experiment.compose'); "
+             "print(r.__file__, r.CONF_DIR)")   # the package exports a function compose too
     where = subprocess.run([py, "-c", probe],
                            cwd=work, env=_clean_env(), capture_output=True, text=True, check=True)
     module, conf = where.stdout.split()
@@ -148,7 +149,8 @@ def test_wheel_runs_the_main_command_from_another_folder(tmp_path):
     _pip(py, str(wheel))
     work = tmp_path / "elsewhere"
     work.mkdir()
-    probe = "import mbnav.experiment.compose as r; print(r.__file__, r.CONF_DIR)"
+    probe = ("import importlib; r = importlib.import_module('mbnav.experiment.compose'); "
+             "print(r.__file__, r.CONF_DIR)")   # the package exports a function compose too
     where = subprocess.run([py, "-c", probe],
                            cwd=work, env=_clean_env(), capture_output=True, text=True, check=True)
     module, conf = where.stdout.split()

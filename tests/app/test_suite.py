@@ -49,4 +49,5 @@ def test_two_instance_suite_end_to_end(tmp_path):
     assert report.returncode == 0, report.stderr[-3000:]
     page = (out / "report" / "summary.md").read_text()
     assert "## The suite: 2 instances" in page and "pooled over instances" in page
-    assert (out / "report" / "suite_success_vs_nkc.png").is_file()
+    # one N_KC here, so no curve against N_KC (drawn in tests/app/test_suite_analysis.py)
+    assert not (out / "report" / "suite_success_vs_nkc.png").exists()
