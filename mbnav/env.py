@@ -75,7 +75,7 @@ class RouteFollowingEnv(gym.Env):
                  end_on_collision: bool = True,
                  overrides: list[str] | tuple[str, ...] = (), render_mode: str | None = None):
         from mbnav.config.validation import validate
-        from mbnav.experiment import build_sim, compose, scaled_route, training_views
+        from mbnav.experiment import build_sim, compose, scaled_route, training_views, v_test_for
         from mbnav.nav import Noise, Vision
         from mbnav.nav.route import PAPER_V_UNIT, PAPER_W_UNIT
 
@@ -116,7 +116,7 @@ class RouteFollowingEnv(gym.Env):
             self.sim.close()
             raise
         # as mbnav.run: trial.v_test null = 0.4 v_train, trial.duration null = length / v_test
-        self.v_test = float(cfg.trial.v_test) if cfg.trial.v_test is not None else 0.4 * v_train
+        self.v_test = v_test_for(cfg, v_train)
         self.duration = (self.training.length / self.v_test if cfg.trial.duration is None
                          else float(cfg.trial.duration))
         self.max_steps = max(1, int(round(self.duration / self.sim.control_dt)))

@@ -20,6 +20,7 @@ from mbnav.experiment.build import (
                                     build_steering,
                                     scaled_route,
                                     training_views,
+                                    v_test_for,
 )
 from mbnav.experiment.checks import check_first
 from mbnav.experiment.compose import (
@@ -33,5 +34,5 @@ from mbnav.experiment.compose import (
 from mbnav.experiment.trials import run
 
 __all__ = ["CONF_DIR", "build_model", "build_route", "build_sim", "build_steering", "cache_dir",
-           "check_first", "compose", "config_defaults", "run", "scaled_route", "trial_params",
-           "training_views", "world_options"]
+           "check_first", "compose", "config_defaults", "run", "scaled_route", "v_test_for",
+           "trial_params", "training_views", "world_options"]

@@ -131,6 +131,15 @@ def build_route(cfg: DictConfig, name: str | None = None, key: str = "route.name
                    as_typed=True) from None
 
 
+#: The trials' speed when ``trial.v_test`` is null: the paper's slower test, 0.4 · v_train.
+TEST_SPEED_RATIO = 0.4
+
+
+def v_test_for(cfg: DictConfig, v_train: float) -> float:
+    """``trial.v_test``, or :data:`TEST_SPEED_RATIO` · ``v_train`` when it is null."""
+    return float(cfg.trial.v_test) if cfg.trial.v_test is not None else TEST_SPEED_RATIO * v_train
+
+
 def scaled_route(cfg: DictConfig, control_dt: float):
     """The route at ``trial.v_train``. ValueError if it would last under two control periods,
     or if ``trial.snapshot_interval`` would leave it fewer than two views."""

@@ -26,6 +26,7 @@ from mbnav.experiment.build import (
     keyed,
     scaled_route,
     training_views,
+    v_test_for,
 )
 from mbnav.experiment.compose import cache_dir, config_defaults, trial_params
 from mbnav.run_folder import RunFolder
@@ -90,7 +91,7 @@ def run(cfg: DictConfig, run_dir: str | Path | None = None) -> dict:
     if cfg.route.get("train_name") is not None and route_kind(cfg.route.train_name) is None:
         raise fail("route.train_name", cfg.route.train_name, f"null, {allowed_names()}")
     route, v_train = scaled_route(cfg, cfg.physics.control_dt)
-    v_test = float(cfg.trial.v_test) if cfg.trial.v_test is not None else 0.4 * v_train
+    v_test = v_test_for(cfg, v_train)
     params_of = lambda i: trial_params(  # noqa: E731
         cfg, i, n_pn, probe.encoder.n_out, v_train, v_test)
     noise = Noise(**cfg.noise)

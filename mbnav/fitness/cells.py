@@ -147,7 +147,7 @@ def run_cell(job: dict) -> dict:
     """
     import torch
 
-    from mbnav.experiment import build_sim
+    from mbnav.experiment import build_sim, v_test_for
     from mbnav.nav.routes import resolve_route
     from mbnav.nav.training import train
     from mbnav.nav.vision import Vision
@@ -164,8 +164,7 @@ def run_cell(job: dict) -> dict:
         training = train(sim, route, vision, snapshot_interval=interval)
         pms = {f"pm_{m}": learned(cfgs[f"pm_{m}"], training.views, base.seed) for m in METRICS}
         v_train = route.speed()
-        # trial.v_test: null = 0.4 * v_train, as mbnav.experiment.run reads it
-        v_test = float(base.trial.v_test) if base.trial.v_test is not None else 0.4 * v_train
+        v_test = v_test_for(base, v_train)        # as mbnav.experiment.run reads it
         job = {**job, "v_ratio": v_test / v_train, "snapshot_interval": interval,
                "alpha": float(base.steering.alpha),
                "success_radius": float(base.trial.success_radius)}
