@@ -59,6 +59,18 @@ noise:           # mbnav.nav.Noise arguments; small but nonzero, so perfect-memo
   start_heading: 0.035   # rad (2 deg), sd of the start heading
   motor: 0.02            # rad/s, sd added to each period's omega (~6% of the route's turn rate)
   image: 0.0             # grey levels, sd added to each rendered pixel
+  # physical: the wheels (each period, after omega's noise; mbnav.nav.noise)
+  wheel: 0.0             # rad/s, sd added to each wheel's speed, independently per period
+  wheel_gain: 0.0        # sd g: each wheel's speed x (1 + N(0, g)), independently per period
+  wheel_bias: 0.0        # b, signed, whole trial: left wheel x (1 - b/2), right x (1 + b/2)
+  # visual: the test's renders differ from training's (training views keep today's light)
+  light_angle: 0.0       # degrees the directional light turns about z at test (CCW+)
+  ambient: 0.0           # added to the ambient light coefficient (0.85) at test: [-0.85, 1.15]
+  camera_height: 0.0     # m added to camera.camera_height at test (the sum in (0, 3])
+  # neural: test views only (training is taught clean views)
+  pn: 0.0                # grey levels, sd added to each PN (uint8 grey pixel), rounded, clipped
+  kc_swap: 0.0           # fraction f: round(f * active KCs) of each code swapped for inactive
+                         # ones (FlyHash, LSH; a non-binary encoder refuses f > 0)
 
 hydra:
   job:
@@ -87,4 +99,7 @@ hydra:
       Rerunning a command resumes its folder; HYDRA_FULL_ERROR=1 shows tracebacks.
     footer: |
       Keys: encoder.n_kc encoder.kappa encoder.fan_in readout.learning_rate steering.alpha
-      trial.v_train trial.v_test trial.success_radius trials seed world.seed (see conf/).
+      trial.v_train trial.v_test trial.success_radius trials seed world.seed
+      noise.start_pose noise.start_heading noise.motor noise.image noise.wheel noise.wheel_gain
+      noise.wheel_bias noise.light_angle noise.ambient noise.camera_height noise.pn noise.kc_swap
+      (see conf/).

@@ -149,6 +149,14 @@ FENCE: dict[str, Rule] = {
     "noise.start_heading": NonNeg(math.pi, "rad"),
     "noise.motor": NonNeg(10.0, "rad/s"),
     "noise.image": NonNeg(255.0, "grey levels"),
+    "noise.wheel": NonNeg(20.0, "rad/s, sd added to each wheel's speed per period"),
+    "noise.wheel_gain": NonNeg(1.0, "sd of each wheel's speed factor 1 + N(0, sd) per period"),
+    "noise.wheel_bias": Rule(-1.0, 1.0, unit="left wheel x (1 - b/2), right x (1 + b/2)"),
+    "noise.light_angle": Rule(-180.0, 180.0, unit="degrees the light turns about z at test"),
+    "noise.ambient": Rule(-0.85, 1.15, unit="added to the ambient coefficient 0.85 at test"),
+    "noise.camera_height": Rule(-3.0, 3.0, unit="m added to camera.camera_height at test"),
+    "noise.pn": NonNeg(255.0, "grey levels, sd added to each PN of a test view"),
+    "noise.kc_swap": NonNeg(1.0, "fraction of a test code's active KCs swapped"),
     "familiarity_poses": Int(0, 1000),         # mbnav.fitness only
 }
 

@@ -155,6 +155,14 @@ class NoiseConfig:
     start_heading: float = MISSING
     motor: float = MISSING
     image: float = MISSING
+    wheel: float = MISSING
+    wheel_gain: float = MISSING
+    wheel_bias: float = MISSING
+    light_angle: float = MISSING
+    ambient: float = MISSING
+    camera_height: float = MISSING
+    pn: float = MISSING
+    kc_swap: float = MISSING
 
 
 @dataclass

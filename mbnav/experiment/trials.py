@@ -77,6 +77,7 @@ def run(cfg: DictConfig, run_dir: str | Path | None = None) -> dict:
 
     from mbnav.analysis import save_run_figures, wilson_interval
     from mbnav.nav import Noise, Vision
+    from mbnav.nav.noise import check_camera_height, check_neural
     from mbnav.nav.routes import allowed_names, route_kind
 
     run_dir = writable(Path(run_dir) if run_dir is not None else output_dir())
@@ -95,6 +96,8 @@ def run(cfg: DictConfig, run_dir: str | Path | None = None) -> dict:
     params_of = lambda i: trial_params(  # noqa: E731
         cfg, i, n_pn, probe.encoder.n_out, v_train, v_test)
     noise = Noise(**cfg.noise)
+    check_camera_height(noise, cfg.camera.camera_height)  # the test camera: in (0, 3] m
+    check_neural(noise, probe)                           # KC swaps: binary encoders only
     folder = RunFolder(run_dir)
     with folder.lock():              # a second process on this folder waits here
         defaults = config_defaults(cfg)

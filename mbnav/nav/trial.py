@@ -5,7 +5,11 @@ Each control period k (t_k = k·control_dt):
     rgb   = render at the current pose (+ image noise, σ_image grey levels, clipped to [0, 255])
     d_L, d_R = model.novelty([left field, right field])
     ω_k   = steering.omega(k, d_L, d_R, ...) (+ motor noise σ_motor rad/s);  v_k = v_test
-    sim.step(v_k, ω_k)
+    sim.step(v_k, ω_k)   (the wheels' speeds perturbed by the wheel noise, if any)
+
+The physical (wheel), visual (light, ambient, camera height) and neural (PN noise, KC swaps)
+noise keys are :mod:`mbnav.nav.noise`'s: the visual and neural ones act on the test only, after
+the model is taught; the camera is put back when the trial ends.
 
 The steering policy (:mod:`mbnav.nav.steering`) is the lateral law ω = steer(d_L, d_R, α) of
 :class:`~mbnav.nav.steering.LateralSteering` (``alpha=α`` is short for it; ``alpha = 0`` gives
@@ -24,11 +28,12 @@ d_left, d_right hold the T commands and the novelties they were computed from.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
 from mbnav.config import fail, fence
+from mbnav.nav import noise as _noise
 from mbnav.nav.metrics import path_metrics
 from mbnav.nav.steering import LateralSteering, Steering
 from mbnav.nav.training import Training, teach
@@ -38,16 +43,27 @@ from mbnav.nav.vision import Vision
 @dataclass(frozen=True)
 class Noise:
     """Trial noise (all zero by default): ω noise σ (rad/s) per period, pixel noise σ (grey levels
-    on the RGB render), start position σ (m, each axis) and start heading σ (rad)."""
+    on the RGB render), start position σ (m, each axis) and start heading σ (rad); the wheels'
+    noise σ (rad/s), gain σ and bias, the test's light turn (degrees), ambient change and camera
+    height change (m), and the test views' PN noise σ (grey levels) and KC swap fraction
+    (:mod:`mbnav.nav.noise`)."""
 
     motor: float = 0.0
     image: float = 0.0
     start_pose: float = 0.0
     start_heading: float = 0.0
+    wheel: float = 0.0
+    wheel_gain: float = 0.0
+    wheel_bias: float = 0.0
+    light_angle: float = 0.0
+    ambient: float = 0.0
+    camera_height: float = 0.0
+    pn: float = 0.0
+    kc_swap: float = 0.0
 
     def __post_init__(self):
-        for k in ("motor", "image", "start_pose", "start_heading"):   # finite, in range
-            object.__setattr__(self, k, fence(f"noise.{k}", getattr(self, k)))
+        for f in fields(self):   # finite, in range
+            object.__setattr__(self, f.name, fence(f"noise.{f.name}", getattr(self, f.name)))
 
 
 @dataclass
@@ -142,23 +158,30 @@ def run_trial(sim, model, training: Training, *, vision: Vision, v_test: float,
     if n < 1:
         raise fail("duration", duration, f">= control_dt={sim.control_dt} (one control period)")
     rng = np.random.default_rng(0) if rng is None else rng
+    _noise.check_neural(noise, model)
+    _noise.check_camera_height(noise, sim.camera.height)
     if learn:
         teach(model, training, sim, vision)
     steering.reset()
+    extra = _noise.stream(noise, rng)   # the wheel and neural noise's child generator, or None
+    brain = _noise.wrap(model, noise, extra)   # the model, or it under the neural noise
     place_start(sim, training, noise, rng)
     poses = np.empty((n + 1, 3))
     cmds = np.empty((n, 4))  # v, ω, d_L, d_R
     hits = []
     poses[0] = sim.pose()
     t0 = time.perf_counter()
-    for k in range(n):
-        f = vision.fields(noisy_render(sim, noise, rng))
-        dl, dr = _novelty(model, f["left"], f["right"])
-        w = steering.omega(k, dl, dr, sim, model, vision)
-        w += motor_noise(noise, rng)
-        hits += [((k + 1) * sim.control_dt, h) for h in sim.step(v_test, w)]
-        cmds[k] = (v_test, w, dl, dr)
-        poses[k + 1] = sim.pose()
+    with _noise.test_view(sim, noise):
+        for k in range(n):
+            f = vision.fields(noisy_render(sim, noise, rng))
+            dl, dr = _novelty(brain, f["left"], f["right"])
+            w = steering.omega(k, dl, dr, sim, brain, vision)
+            w += motor_noise(noise, rng)
+            gain, offset = _noise.wheel_perturbation(noise, extra)
+            hits += [((k + 1) * sim.control_dt, h)
+                     for h in sim.step(v_test, w, wheel_gain=gain, wheel_offset=offset)]
+            cmds[k] = (v_test, w, dl, dr)
+            poses[k + 1] = sim.pose()
     elapsed = time.perf_counter() - t0
     res = TrialResult(np.arange(n + 1) * sim.control_dt, poses[:, 0], poses[:, 1], poses[:, 2],
                       cmds[:, 0], cmds[:, 1], cmds[:, 2], cmds[:, 3], hits,

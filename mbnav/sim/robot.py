@@ -7,8 +7,9 @@ casters at the front and back keep it level. Differential drive (ω counter-cloc
 
     u_left  = (v - ω·L/2) / r,      u_right = (v + ω·L/2) / r      [rad/s]
 
-set as ``VELOCITY_CONTROL`` targets each control period. Contact geometry decides how well the
-command is tracked:
+set as ``VELOCITY_CONTROL`` targets each control period (perturbed, if asked, as
+``u·gain + offset`` per wheel: the trials' wheel noise, mbnav.nav.noise). Contact geometry
+decides how well the command is tracked:
 
 * each wheel collides as a sphere of the wheel's radius, so it touches the floor at one point on its
   mid-plane (a cylinder touches at either rim, which changes the effective track by ±10%);
@@ -135,8 +136,15 @@ class Robot:
         half = omega * self.axle_track / 2
         return (v - half) / self.wheel_radius, (v + half) / self.wheel_radius
 
-    def command(self, v: float, omega: float) -> None:
+    def command(self, v: float, omega: float, gain: tuple[float, float] | None = None,
+                offset: tuple[float, float] | None = None) -> None:
+        """Set the wheel motors for (v, ω): ``u·gain + offset`` per wheel (left, right), where
+        ``gain`` (factors) and ``offset`` (rad/s) are given; None leaves the speeds as they are."""
         ul, ur = self.wheel_speeds(v, omega)
+        if gain is not None:
+            ul, ur = ul * gain[0], ur * gain[1]
+        if offset is not None:
+            ul, ur = ul + offset[0], ur + offset[1]
         p.setJointMotorControlArray(self.id, [self.left, self.right], p.VELOCITY_CONTROL,
                                     targetVelocities=[ul, ur],
                                     forces=[self.max_force, self.max_force],

@@ -117,9 +117,13 @@ class Simulation:
         self._contacts = set()
         self.time = 0.0
 
-    def step(self, v: float, omega: float) -> list[str]:
-        """One control period at (v m/s, ω rad/s CCW+); returns names of bodies newly touched."""
-        self.robot.command(v, omega)
+    def step(self, v: float, omega: float, *, wheel_gain: tuple[float, float] | None = None,
+             wheel_offset: tuple[float, float] | None = None) -> list[str]:
+        """One control period at (v m/s, ω rad/s CCW+); returns names of bodies newly touched.
+
+        ``wheel_gain`` (factors) and ``wheel_offset`` (rad/s), (left, right), perturb the
+        wheels' speeds for this period: ``u·gain + offset`` (:meth:`Robot.command`)."""
+        self.robot.command(v, omega, wheel_gain, wheel_offset)
         p.stepSimulation(physicsClientId=self.client)
         self.time += self.control_dt
         now = self.contacts()
