@@ -17,11 +17,16 @@ be any real codes: pixels (``encoder=perfect``, the paper's model, N = 726) or a
 codes taken as 0/1 floats (``encoder=flyhash``: N = N_KC). A code with zero spread (all inputs
 equal) is only centred.
 
-The learning rate η: at W's random start |h|² ≈ N_H·N, so one step scales h by about
-1 − η·N_H (along the view); η·N_H must stay below about 2 or the first steps overshoot and W
-diverges (``learn`` then raises). The default η = 2e-3 (η·N_H ≈ 1.45 at N_H = N = 726) gives
-the paper route's views a rotational minimum at 0° and keeps W finite over 1,000 views; smaller
-rates learn less per view (docs/infomax.md: the rates tried and their trials).
+The learning rate η: one update scales h along the view by about 1 − η·|h|²/N, and at W's
+random start |h|²/N is roughly χ² with N_H degrees of freedom (mean N_H), so η·N_H must stay
+below about 2 for large N_H, and well below it for few hidden units, whose |h|² spreads widely
+(on the paper route's 25 views, η·N_H = 1 diverges for 17 of 100 starts at N_H = 1 and none at
+N_H ≥ 16; η·N_H = 0.25 for none of them from N_H = 1 to 64). When W diverges, ``learn`` keeps
+nothing and raises; the error names a rate that keeps W finite on the same views from the same
+start (found by halving the rate and bisecting: ``stable_rate``), or says that none down to
+η·2⁻³⁰ does. The default η = 2e-3 (η·N_H ≈ 1.45 at N_H = N = 726) gives the paper route's
+views a rotational minimum at 0° and keeps W finite over 1,000 views; smaller rates learn less
+per view (docs/infomax.md: the rates tried and their trials).
 
 ``size_bits()`` is N_H·N weights at 32 bits (float32), whatever the number of views learned;
 ``entropy_bound_bits`` is the same count: real weights have no smaller Shannon bound.
@@ -38,6 +43,8 @@ Example (4 inputs, 4 hidden units):
 """
 
 from __future__ import annotations
+
+import math
 
 import torch
 from torch import nn
@@ -75,6 +82,9 @@ class InfoMax(nn.Module):
     float32 after each ``learn`` call; novelty is computed in float32.
     """
 
+    #: how far the divergence error searches for a rate that works: learning_rate · 2^-k, k ≤ this
+    hint_halvings = 30
+
     def __init__(self, n_kc: int, seed: int = 0, n_hidden: int | None = None,
                  learning_rate: float = 2e-3, passes: int = 1):
         super().__init__()
@@ -104,22 +114,67 @@ class InfoMax(nn.Module):
 
     def learn(self, codes) -> None:
         """Apply the rule for each view of codes (B, N) or (N,), in order, ``passes`` times each
-        (all passes over one view before the next)."""
+        (all passes over one view before the next). If W diverges, nothing is kept and the error
+        names a rate that keeps W finite on the same views from the same W (``stable_rate``)."""
         x, _ = self._inputs(codes)                     # (B, N)
-        w = self.weights.to(torch.float64)             # (N_H, N)
-        step = self.learning_rate / self.n_kc
+        w0 = self.weights.to(torch.float64)            # (N_H, N)
+        w = self._apply(w0, x, self.learning_rate)
+        if w is None:
+            raise fail("learning_rate", self.learning_rate, "small enough that W stays finite "
+                       f"(it diverged at n_hidden={self.n_hidden}, n_kc={self.n_kc}; "
+                       f"{self._hint(w0, x)})", as_typed=True)
+        self.weights.copy_(w)
+        self.learned += x.shape[0]
+
+    def _apply(self, w: torch.Tensor, x: torch.Tensor, rate: float) -> torch.Tensor | None:
+        """The rule over the views x (B, N) from w (N_H, N) float64 at learning rate ``rate``:
+        the new W as float32, or None as soon as W is no longer finite (in float32)."""
+        step = rate / self.n_kc
         for view in x:                                 # (N,)
             for _ in range(self.passes):
                 h = w @ view                           # (N_H,)
                 y = torch.tanh(h)                      # (N_H,)
                 w = w + step * (w - torch.outer(y + h, h @ w))   # (y + h) hᵀ W: (N_H, N)
+            if not torch.isfinite(h).all():
+                return None
         w = w.float()                                  # stored as float32
-        if not torch.isfinite(w).all():
-            raise fail("learning_rate", self.learning_rate, "small enough that W stays finite "
-                       f"(it diverged at n_hidden={self.n_hidden}, n_kc={self.n_kc}; try "
-                       f"learning_rate <= {1.0 / self.n_hidden:.2g})", as_typed=True)
-        self.weights.copy_(w)
-        self.learned += x.shape[0]
+        return w if torch.isfinite(w).all() else None
+
+    def stable_rate(self, codes, halvings: int = 30) -> float | None:
+        """The largest rate of learning_rate · 2^-k (k = 0 .. ``halvings``), refined by 4
+        bisection steps toward the next larger one, at which learning ``codes`` (B, N) from the
+        current W keeps W finite; None if none does. W is not changed."""
+        x, _ = self._inputs(codes)
+        return self._stable_rate(self.weights.to(torch.float64), x, halvings)
+
+    def _stable_rate(self, w0: torch.Tensor, x: torch.Tensor, halvings: int) -> float | None:
+        good = None
+        for k in range(halvings + 1):
+            rate = self.learning_rate * 2.0 ** -k
+            if self._apply(w0, x, rate) is not None:
+                good = rate
+                break
+        if good is None or good == self.learning_rate:
+            return good
+        bad = 2 * good                                 # diverged
+        for _ in range(4):
+            mid = (good + bad) / 2
+            if self._apply(w0, x, mid) is not None:
+                good = mid
+            else:
+                bad = mid
+        return good
+
+    def _hint(self, w0: torch.Tensor, x: torch.Tensor) -> str:
+        """The divergence error's advice: a rate that keeps W finite here, or that none does."""
+        halvings = self.hint_halvings
+        rate = self._stable_rate(w0, x, halvings)
+        n = x.shape[0]
+        if rate is None:
+            return (f"no rate down to {self.learning_rate * 2.0 ** -halvings:.2g} keeps W "
+                    f"finite on these {n} views from this start")
+        return (f"learning_rate <= {_two_digits_down(rate):g} keeps W finite on these {n} "
+                "views from this start")
 
     def novelty(self, codes) -> torch.Tensor:
         """d = Σ_i |h_i|, h = W x, for each code: (B,) float32 (0-d for a 1-D code)."""
@@ -145,3 +200,11 @@ class InfoMax(nn.Module):
         return (f"n_kc={self.n_kc}, n_hidden={self.n_hidden}, learning_rate="
                 f"{self.learning_rate:g}, passes={self.passes}, seed={self.seed}, "
                 f"n_learned={self.n_learned}")
+
+
+
+def _two_digits_down(rate: float) -> float:
+    """``rate`` cut (not rounded) to 2 significant digits: never larger than ``rate``."""
+    unit = 10.0 ** (math.floor(math.log10(rate)) - 1)
+    cut = float(f"{math.floor(rate / unit + 1e-9) * unit:.2g}")
+    return cut if cut <= rate else float(f"{(math.floor(rate / unit) - 1) * unit:.2g}")

@@ -3,6 +3,8 @@ rotated views (real renders of the paper route), stability, keys, and a run end 
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -124,9 +126,59 @@ def test_weights_stay_finite_over_1000_views(paper_views):
 def test_a_diverging_learning_rate_is_refused_in_one_line():
     net = InfoMax(726, seed=0, learning_rate=0.01)   # eta * n_hidden = 7.3
     rng = np.random.default_rng(0)
-    with pytest.raises(ValueError, match=r"^learning_rate=0.01 is invalid: must be small enough"):
-        net.learn(torch.from_numpy(rng.integers(0, 256, (50, 726), dtype=np.uint8)))
+    views = rng.integers(0, 256, (50, 726), dtype=np.uint8)
+    with pytest.raises(ValueError, match=r"^learning_rate=0.01 is invalid: must be small enough"
+                                         r" that W stays finite \(it diverged at n_hidden=726, "
+                                         r"n_kc=726; learning_rate <= ([0-9.e-]+) keeps W finite "
+                                         r"on these 50 views from this start\)$") as err:
+        net.learn(torch.from_numpy(views))
     assert net.n_learned == 0 and torch.isfinite(net.weights).all()
+    assert torch.equal(net.weights, InfoMax(726, seed=0).weights)    # nothing kept
+    hint = float(re.search(r"learning_rate <= ([0-9.e-]+) keeps", str(err.value))[1])
+    assert hint < 0.01
+    ok = InfoMax(726, seed=0, learning_rate=hint)    # the hinted rate works on the same views
+    ok.learn(torch.from_numpy(views))
+    assert ok.n_learned == 50 and torch.isfinite(ok.weights).all()
+
+
+@pytest.mark.parametrize(("n_hidden", "rate"), [(1, 0.5), (4, 0.125)])
+def test_the_hint_for_few_hidden_units_is_smaller_than_the_refused_rate(paper_views, n_hidden,
+                                                                        rate):
+    """At N_H = 1 and 4 some starts diverge on the paper route's views even at eta * N_H = 0.5;
+    the error's rate is below the refused one (not 1 / N_H) and learning at it succeeds."""
+    train, _ = paper_views
+    diverged = 0
+    for seed in range(40):
+        net = InfoMax(726, seed=seed, n_hidden=n_hidden, learning_rate=rate)
+        try:
+            net.learn(torch.from_numpy(train))
+        except ValueError as err:
+            diverged += 1
+            hint = float(re.search(r"learning_rate <= ([0-9.e-]+) keeps W finite", str(err))[1])
+            assert hint < rate
+            ok = InfoMax(726, seed=seed, n_hidden=n_hidden, learning_rate=hint)
+            ok.learn(torch.from_numpy(train))
+            assert torch.isfinite(ok.weights).all()
+            assert net.stable_rate(torch.from_numpy(train)) >= hint   # W unchanged by the search
+    assert diverged >= 1
+
+
+def test_stable_rate_keeps_a_rate_that_works_and_the_hint_says_when_none_does():
+    rng = np.random.default_rng(0)
+    views = torch.from_numpy(rng.integers(0, 256, (20, 726), dtype=np.uint8))
+    fine = InfoMax(726, seed=0, n_hidden=30, learning_rate=0.01)
+    assert fine.stable_rate(views) == 0.01           # a rate that works is its own answer
+    wild = InfoMax(726, seed=0, learning_rate=1.0)   # eta * N_H = 726
+    assert wild.stable_rate(views, halvings=2) is None
+    rate = wild.stable_rate(views)
+    assert rate is not None and rate < 0.25         # below the 2-halving search
+    ok = InfoMax(726, seed=0, learning_rate=rate)
+    ok.learn(views)
+    assert torch.isfinite(ok.weights).all()
+    wild.hint_halvings = 2                           # search only 1, 1/2 and 1/4
+    with pytest.raises(ValueError, match=r"no rate down to 0.25 keeps W finite on these 20 "
+                                         r"views from this start\)$"):
+        wild.learn(views)
 
 
 def test_protocol_sizes_state_dict_and_encoder_check():
