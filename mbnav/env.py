@@ -19,7 +19,8 @@ holds its views, path and end), and it is what reward and distances are measured
   3.97 rad/s), the Freight's one action unit each (:data:`mbnav.nav.route.PAPER_V_UNIT`,
   ``PAPER_W_UNIT``), widened to ``trial.v_test`` and ``steering.alpha`` (lateral steering) if
   those are larger.
-  Actions outside the box are clipped to it; the motor noise is added to ω after that.
+  Actions outside the box are clipped to it; the motor noise is added to ω after that, and the
+  wheel noise (``noise.wheel``, ``wheel_gain``, ``wheel_bias``) perturbs the wheels' speeds.
 * **reward**: the progress of the step, the increase of the arc length (m) of the route point
   nearest the robot; an episode's return is how far along the route it got, minus where it began.
 * **terminated**: the robot is within ``goal_radius`` (default its own radius, 0.28 m) of the
@@ -30,8 +31,14 @@ holds its views, path and end), and it is what reward and distances are measured
   ``distance_to_route``, ``distance_to_goal``, ``progress`` (m), ``collisions`` (names newly
   touched this step), ``n_collisions``, ``success`` (distance to goal < ``trial.success_radius``,
   the app's scoring) and ``goal_reached``.
+* **test conditions**: the visual noise keys (``noise.light_angle``, ``ambient``,
+  ``camera_height``) change the camera after the route is driven, for every observation and
+  render (:meth:`RouteFollowingEnv.training_camera` puts training's back for a while: the
+  agent's teaching uses it); the neural ones (``noise.pn``, ``kc_swap``) are the model's, so
+  :class:`MushroomBodyAgent` applies them, and the observations have none (:mod:`mbnav.nav.noise`).
 * **seeds**: the start-pose, image and motor noise are drawn from ``np_random`` in the order
-  run_trial draws them, so ``end_at_goal=False, end_on_collision=False`` and the same generator
+  run_trial draws them, and the wheel and neural noise from its child (``np_random.spawn``, one
+  per reset) as run_trial's, so ``end_at_goal=False, end_on_collision=False`` and the same generator
   (``reset(seed=s)`` or ``env.unwrapped.np_random = np.random.default_rng([seed, i])``) give
   run_trial's trajectory bit for bit (:class:`MushroomBodyAgent`, :func:`run_episode`).
   ``reset(options={"start": (x, y, θ)})`` starts exactly there (no start noise drawn). Each
@@ -43,6 +50,7 @@ holds its views, path and end), and it is what reward and distances are measured
 
 from __future__ import annotations
 
+from contextlib import ExitStack, contextmanager
 from pathlib import Path
 
 import gymnasium as gym
@@ -77,6 +85,7 @@ class RouteFollowingEnv(gym.Env):
         from mbnav.config.validation import validate
         from mbnav.experiment import build_sim, compose, scaled_route, training_views, v_test_for
         from mbnav.nav import Noise, Vision
+        from mbnav.nav.noise import check_camera_height, test_view
         from mbnav.nav.route import PAPER_V_UNIT, PAPER_W_UNIT
 
         if world not in DEFAULT_ROUTES:
@@ -108,6 +117,8 @@ class RouteFollowingEnv(gym.Env):
         self.cfg, self.render_mode = cfg, render_mode
         self.end_at_goal, self.end_on_collision = end_at_goal, end_on_collision
         self.noise, self.vision = Noise(**cfg.noise), Vision(**cfg.vision)
+        check_camera_height(self.noise, cfg.camera.camera_height)
+        self._extra = None          # the wheel and neural noise's generator (reset spawns it)
         self.sim = build_sim(cfg)
         try:
             scaled, v_train = scaled_route(cfg, cfg.physics.control_dt)
@@ -115,6 +126,8 @@ class RouteFollowingEnv(gym.Env):
         except Exception:
             self.sim.close()
             raise
+        self._view = ExitStack()    # the test's camera from here on
+        self._view.enter_context(test_view(self.sim, self.noise))
         # as mbnav.run: trial.v_test null = 0.4 v_train, trial.duration null = length / v_test
         self.v_test = v_test_for(cfg, v_train)
         self.duration = (self.training.length / self.v_test if cfg.trial.duration is None
@@ -140,9 +153,11 @@ class RouteFollowingEnv(gym.Env):
     # ---- Gymnasium API -------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         from mbnav.config import check_finite
+        from mbnav.nav.noise import stream
         from mbnav.nav.trial import place_start
 
         super().reset(seed=seed)
+        self._extra = stream(self.noise, self.np_random)
         self._forget_contacts()
         start = (options or {}).get("start")
         if start is None:
@@ -156,6 +171,7 @@ class RouteFollowingEnv(gym.Env):
         return self._observe(), self._info(0.0, 0.0, [], dist)
 
     def step(self, action):
+        from mbnav.nav.noise import wheel_perturbation
         from mbnav.nav.trial import motor_noise
 
         a = np.asarray(action, float)
@@ -163,7 +179,11 @@ class RouteFollowingEnv(gym.Env):
             raise fail("action", action, "two finite numbers (v m/s, omega rad/s)")
         v, w = np.clip(a, self.action_space.low, self.action_space.high).tolist()
         w += motor_noise(self.noise, self.np_random)
-        hits = self.sim.step(v, w)
+        if self._extra is None and self.noise.wheel + self.noise.wheel_gain > 0:
+            raise fail("env.step", "before reset", "after env.reset() (the wheel noise's "
+                       "generator is drawn there)", as_typed=True)
+        gain, offset = wheel_perturbation(self.noise, self._extra)
+        hits = self.sim.step(v, w, wheel_gain=gain, wheel_offset=offset)
         self._steps += 1
         self._hits += len(hits)
         dist, progress = self._where()
@@ -180,8 +200,22 @@ class RouteFollowingEnv(gym.Env):
         return self.sim.render() if self.render_mode == "rgb_array" else None
 
     def close(self):
+        if getattr(self, "_view", None) is not None:
+            self._view.close()
         if getattr(self, "sim", None) is not None:
             self.sim.close()
+
+    @contextmanager
+    def training_camera(self):
+        """Training's camera (light, ambient, height) within the block, the test's after."""
+        from mbnav.nav.noise import test_view
+
+        self._view.close()
+        try:
+            yield self.sim.camera
+        finally:
+            self._view = ExitStack()
+            self._view.enter_context(test_view(self.sim, self.noise))
 
     # ---- helpers -------------------------------------------------------------------------------
     def _forget_contacts(self) -> None:
@@ -229,19 +263,25 @@ class MushroomBodyAgent:
     novelties of the left and right fields: ``steering``, or the lateral law at gain ``alpha``,
     or by default the env's config's ``steering=`` (:func:`mbnav.experiment.build_steering`). A
     policy that scans (``steering=scan``) renders through the env's simulator, as run_trial
-    does; call :meth:`reset` at each episode's start (:func:`run_episode` does)."""
+    does; call :meth:`reset` at each episode's start (:func:`run_episode` does). The env's
+    neural noise (``noise.pn``, ``noise.kc_swap``) acts on the model's test views here, drawn
+    as run_trial draws it (:class:`mbnav.nav.noise.NeuralNoise`); the views are taught under
+    training's camera."""
 
     def __init__(self, model, env, alpha: float | None = None, steering=None):
+        from mbnav.nav.noise import check_neural
         from mbnav.nav.training import teach
         from mbnav.nav.trial import steering_policy
 
         self.model, self.env = model, env.unwrapped
+        check_neural(self.env.noise, model)
         if steering is None and alpha is None:
             from mbnav.experiment import build_steering
 
             steering = build_steering(self.env.cfg)
         self.steering = steering_policy(steering, alpha)
-        teach(model, self.env.training, self.env.sim, self.env.vision)
+        with self.env.training_camera():
+            teach(model, self.env.training, self.env.sim, self.env.vision)
         self.reset()
 
     @classmethod
@@ -258,11 +298,16 @@ class MushroomBodyAgent:
         self.d_left = self.d_right = float("nan")
 
     def __call__(self, obs: dict) -> np.ndarray:
+        from mbnav.nav.noise import wrap
         from mbnav.nav.trial import novelties
 
-        d = novelties(self.model, np.stack([obs["left"], obs["right"]]))
+        brain = wrap(self.model, self.env.noise, self.env._extra)  # model, or under its noise
+        if brain is not self.model and self.env._extra is None:
+            raise fail("env", "not reset", "reset before the agent's first call (the neural "
+                       "noise's generator is drawn there)", as_typed=True)
+        d = novelties(brain, np.stack([obs["left"], obs["right"]]))
         self.d_left, self.d_right = float(d[0]), float(d[1])
-        w = self.steering.omega(self._k, self.d_left, self.d_right, self.env.sim, self.model,
+        w = self.steering.omega(self._k, self.d_left, self.d_right, self.env.sim, brain,
                                 self.env.vision)
         self._k += 1
         return np.array([self.env.v_test, w])

@@ -27,7 +27,7 @@ import pybullet as p
 from mbnav import DEFAULT_WORLD
 from mbnav.config import check_finite, fail, fence, invalid
 from mbnav.sim.build import build, touched
-from mbnav.sim.camera import Camera
+from mbnav.sim.camera import LIGHT, LIGHT_DIRECTION, Camera
 from mbnav.sim.robot import Robot
 from mbnav.sim.world import World
 from mbnav.sim.worlds import make_world
@@ -41,6 +41,7 @@ SOLVER_ITERATIONS = 15
 # friction cone: about 15% less physics time per step, and (v, ω) is still tracked within ~2%
 # (tests/sim/test_sim_robot.py). Measured in benchmarks/bench_step.py.
 CONE_FRICTION = False
+LIGHT_AMBIENT = LIGHT["lightAmbientCoeff"]
 
 
 class Simulation:
@@ -89,10 +90,16 @@ class Simulation:
         3: 1/120 s physics steps with 15 solver iterations.
 
         ``world_digest`` hashes the world's geometry and colours, so editing the layout of a
-        world invalidates cached training views even under the same name and seed."""
-        r = self.robot
+        world invalidates cached training views even under the same name and seed.
+
+        A camera changed for a test (:meth:`Camera.changed`) shows here: its height as
+        ``camera_height``, and a light other than the default as ``light_direction`` and
+        ``ambient`` (absent at the default, so today's keys stay as they were)."""
+        r, cam = self.robot, self.camera
         digest = hashlib.sha256(json.dumps(self.world.to_dict(), sort_keys=True).encode())
-        return {"world": self.world_name, "world_seed": self.world_seed,
+        light = {} if (cam.light_direction, cam.ambient) == (LIGHT_DIRECTION, LIGHT_AMBIENT) \
+            else {"light_direction": list(cam.light_direction), "ambient": cam.ambient}
+        return {**light, "world": self.world_name, "world_seed": self.world_seed,
                 "world_digest": digest.hexdigest()[:16],
                 "render_size": self.camera.size, "fov_deg": self.camera.fov_deg,
                 "camera_height": self.camera.height, "physics_dt": self.physics_dt,
