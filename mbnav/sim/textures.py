@@ -50,6 +50,7 @@ from __future__ import annotations
 import hashlib
 import json
 import logging
+import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -402,6 +403,16 @@ def grass(h: int, w: int, rng, texel: float) -> np.ndarray:
     return _unit(0.6 * fine + 0.8 * np.tanh(2.0 * patches))
 
 
+def meadow(h: int, w: int, rng, texel: float) -> np.ndarray:
+    """Ground of grass and bare soil with large light and dark patches: :func:`grass`'s soft
+    mottling under 1/f noise of periods from 1 m up, thresholded softly into patches of about
+    1-3 m, whose tone carries the most of the variance. Nearby ground then changes visibly
+    within a step of the robot, as the field's distant skyline does not."""
+    fine = pink_noise(h, w, rng, beta=1.2)
+    patches = pink_noise(h, w, rng, beta=1.0, min_period=max(MIN_PERIOD, 1.0 / texel))
+    return _unit(0.4 * fine + np.tanh(1.5 * patches))
+
+
 def tussock(h: int, w: int, rng, texel: float) -> np.ndarray:
     """A grass clump: blades as vertical streaks (noise stretched 8-fold along v), darker at the
     base (v = 0) than at the tips."""
@@ -436,7 +447,44 @@ def treeline(h: int, w: int, rng, texel: float) -> np.ndarray:
     return _unit(np.where(rows < top[None, :], -1.0 + mass, 1.0))
 
 
-PATTERNS.update(grass=grass, tussock=tussock, treeline=treeline,
+def groves(h: int, w: int, rng, texel: float) -> np.ndarray:
+    """A distant skyline of groves painted on a tall panel (row 0 = the panel's bottom): low
+    dark hills (15-27 % of the face's height) carrying scattered single trees (up to 30-50 %),
+    and groves 3-9 m wide, each a run of crowns of one tone of its own (near black to mid
+    grey), reaching 55-100 % of the height; bright sky in the gaps between the groves.
+
+    Unlike :func:`treeline`, whose crowns (0.8-3 m) are narrower than the robot's 7x7 blur
+    (about 19 degrees) at 13-25 m, the silhouette's height and tone vary at the scale of the
+    groves, 7-35 degrees of azimuth, so the blurred views still differ from heading to heading.
+    Every crown is at least 2·MIN_PERIOD texels wide."""
+    u = np.arange(w) * texel
+    hill = pink_noise(1, w, rng, beta=2.0)[0]
+    top = (0.15 + 0.12 * (hill - hill.min()) / max(np.ptp(hill), 1e-9)) * h  # rows
+    tone = np.full(w, -1.0)          # column tone of the hill and its single trees
+    for _ in range(max(1, int(w * texel / 2.0))):  # scattered single trees on the hills
+        c = rng.uniform(0.0, w * texel)
+        half = max(rng.uniform(0.4, 1.0), MIN_PERIOD * texel)
+        crown = rng.uniform(0.3, 0.5) * h * np.sqrt(np.clip(1 - ((u - c) / half) ** 2, 0, 1))
+        top = np.maximum(top, crown)
+    for _ in range(max(1, int(round(w * texel / 8.0)))):  # groves
+        c, half = rng.uniform(0.0, w * texel), rng.uniform(1.5, 4.5)
+        peak, shade = rng.uniform(0.55, 1.0) * h, rng.uniform(-1.0, -0.35)
+        g = np.zeros(w)
+        for x in np.linspace(c - half, c + half, max(2, int(2 * half / 0.9))):
+            r = max(rng.uniform(0.6, 1.3), MIN_PERIOD * texel)
+            env = math.sqrt(max(0.0, 1.0 - ((x - c) / (half + r)) ** 2))  # rounded outline
+            hgt = peak * rng.uniform(0.85, 1.0) * env
+            g = np.maximum(g, hgt * np.sqrt(np.clip(1 - ((u - x) / r) ** 2, 0, 1)))
+        mine = g > top
+        tone = np.where(mine, shade, tone)
+        top = np.maximum(top, g)
+    top = np.minimum(top, 0.97 * h)
+    rows = np.arange(h)[:, None]
+    mass = 0.05 * pink_noise(h, w, rng, beta=1.5)
+    return _unit(np.where(rows < top[None, :], tone[None, :] + mass, 1.0))
+
+
+PATTERNS.update(grass=grass, meadow=meadow, tussock=tussock, treeline=treeline, groves=groves,
                 bush=lambda h, w, rng, t: foliage(h, w, rng, t))
-AMPLITUDE.update(grass=0.3, tussock=0.35, bush=0.45, treeline=1.2)
+AMPLITUDE.update(grass=0.3, meadow=0.45, tussock=0.35, bush=0.45, treeline=1.2, groves=1.2)
 MATERIALS = tuple(sorted(AMPLITUDE))

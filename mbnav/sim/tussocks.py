@@ -60,7 +60,22 @@ ROUTE_LENGTH, ROUTE_LENGTH_LIMIT = (6.0, 20.0), (2.0, 40.0)
 TRAIL_GAP = 0.8
 BAND = 2.0  # m: width of the band along each side of a trail where ``density`` applies
 SKYLINE_STAGGER = (0.0, 0.8, 1.6)  # m beyond skyline_radius, one panel each per side
-SKYLINE_HEIGHT = (4.0, 6.5)  # m: range of the panels' heights
+#: The field's looks by version (the clutter's layout is the same in both, so a random route
+#: is too): the skyline panels' height range (m) and texture, the ground's texture and the
+#: tussocks' grey-level range. 2 (the default): tall panels of groves 3-9 m wide over low hills
+#: (``groves``), ``meadow`` ground with 1-3 m light and dark patches, tussocks from dark to pale
+#: straw, landmark trees; 1: the first field, a low treeline of 0.8-3 m crowns that the
+#: robot's 7x7 blur smooths into a nearly even band, softly mottled ``grass``, dark tussocks.
+LOOKS = {1: {"skyline": ((4.0, 6.5), "treeline"), "floor": "grass", "tussock": (0.12, 0.35)},
+         2: {"skyline": ((7.0, 10.0), "groves"), "floor": "meadow", "tussock": (0.10, 0.60)}}
+VERSION = 2
+SKYLINE_HEIGHT = LOOKS[VERSION]["skyline"][0]  # m: range of the default panels' heights
+#: Landmark trees (decor, visual only) between the floor's edge and the skyline: a trunk and a
+#: crown each, their centres at least LANDMARK_SPACING m apart. Sizes in m, uniform.
+N_LANDMARKS = 8
+LANDMARK_CROWN_WIDTH, LANDMARK_CROWN = (1.6, 2.6), ((1.5, 3.0), (5.0, 8.5))  # bottom, top
+LANDMARK_TRUNK = (0.3, 0.5)
+LANDMARK_SPACING = 4.0
 #: Defaults of the generator's knobs.
 N_TUSSOCKS, DENSITY, SKYLINE_RADIUS = 180, 0.3, 13.5
 TEXTURE_CONTRAST, TEXEL_SIZE = 1.0, 0.04
@@ -98,7 +113,8 @@ def _check(name: str, value, ok: bool, allowed: str) -> None:
         raise fail(name, value, allowed, as_typed=True)
 
 
-def _clump(rng, k: int, x: float, y: float, bush: bool) -> list[Box]:
+def _clump(rng, k: int, x: float, y: float, bush: bool,
+           grey: tuple[float, float] = LOOKS[VERSION]["tussock"]) -> list[Box]:
     """One tussock (1-3 boxes) or bush (2-3 boxes) centred near (x, y)."""
     if bush:
         w, h = rng.uniform(*BUSH_WIDTH), rng.uniform(*BUSH_HEIGHT)
@@ -107,7 +123,7 @@ def _clump(rng, k: int, x: float, y: float, bush: bool) -> list[Box]:
         name, mat, parts = f"bush_{k:03d}", "bush", 2
     else:
         w, h = rng.uniform(*TUSSOCK_WIDTH), rng.uniform(*TUSSOCK_HEIGHT)
-        g = rng.uniform(0.12, 0.35)
+        g = rng.uniform(*grey)
         rgb = (g * 1.05, g, g * 0.6)
         name, mat, parts = f"tussock_{k:03d}", "tussock", int(rng.integers(1, 3))
     rgb = tuple(float(np.clip(c, 0.0, 1.0)) for c in rgb)
@@ -121,7 +137,8 @@ def _clump(rng, k: int, x: float, y: float, bush: bool) -> list[Box]:
     return out
 
 
-def _clutter(rng, n_tussocks: int, density: float) -> list[Box]:
+def _clutter(rng, n_tussocks: int, density: float,
+             grey: tuple[float, float] = LOOKS[VERSION]["tussock"]) -> list[Box]:
     """Clumps uniform over the field, then ``density`` per m² in the bands along the trails."""
     lo, hi = -HALF + 0.3, HALF - 0.3
     centres = []
@@ -140,7 +157,8 @@ def _clutter(rng, n_tussocks: int, density: float) -> list[Box]:
         band += [tuple(q) for q in keep[: n_band - len(band)]]
     boxes = []
     for k, (x, y) in enumerate(centres + band):
-        boxes += _clump(rng, k, float(x), float(y), bush=bool(rng.random() < BUSH_FRACTION))
+        boxes += _clump(rng, k, float(x), float(y), bush=bool(rng.random() < BUSH_FRACTION),
+                        grey=grey)
     # cores keep TRAIL_GAP by construction; lobes that reach into a trail's gap are dropped
     samples = _trail_samples()
     return [b for b in boxes if _footprint_distance(b, samples) > TRAIL_GAP]
@@ -164,8 +182,9 @@ def _footprint_distance(b: Box, pts: np.ndarray) -> float:
     return float(np.hypot(dx, dy).min())
 
 
-def _skyline(rng, radius: float) -> list[Box]:
-    """Twelve tall, thin treeline panels facing the field, three per side, staggered in depth."""
+def _skyline(rng, radius: float, version: int = VERSION) -> list[Box]:
+    """Twelve tall, thin skyline panels facing the field, three per side, staggered in depth."""
+    heights, material = LOOKS[version]["skyline"]
     t = 0.05
     reach = radius + SKYLINE_STAGGER[-1] + 0.5  # each side spans past the corners
     edges = np.linspace(-reach, reach, 4)
@@ -175,29 +194,63 @@ def _skyline(rng, radius: float) -> list[Box]:
         for i in range(3):
             a, b = edges[i] - 1.0, edges[i + 1] + 1.0  # overlap their neighbours
             r = radius + float(depth[i])
-            top = float(rng.uniform(*SKYLINE_HEIGHT))
+            top = float(rng.uniform(*heights))
             name = f"skyline_{side}_{i}"
             if side == "north":
-                box = Box(name, a, b, r, r + t, top, SKY_PANEL, zmin=-1.0, material="treeline")
+                box = Box(name, a, b, r, r + t, top, SKY_PANEL, zmin=-1.0, material=material)
             elif side == "south":
-                box = Box(name, a, b, -r - t, -r, top, SKY_PANEL, zmin=-1.0, material="treeline")
+                box = Box(name, a, b, -r - t, -r, top, SKY_PANEL, zmin=-1.0, material=material)
             elif side == "east":
-                box = Box(name, r, r + t, a, b, top, SKY_PANEL, zmin=-1.0, material="treeline")
+                box = Box(name, r, r + t, a, b, top, SKY_PANEL, zmin=-1.0, material=material)
             else:
-                box = Box(name, -r - t, -r, a, b, top, SKY_PANEL, zmin=-1.0, material="treeline")
+                box = Box(name, -r - t, -r, a, b, top, SKY_PANEL, zmin=-1.0, material=material)
             out.append(box)
+    return out
+
+
+def _landmarks(rng, n: int, radius: float) -> list[Box]:
+    """``n`` landmark trees in the ring between the floor's edge and the nearest skyline panels
+    (Chebyshev distance from the centre, as the field is square): a dark trunk and a crown of
+    ``bush`` leaves each, at angles drawn uniformly, kept LANDMARK_SPACING m apart. Fewer where
+    the ring is too narrow for a crown (``skyline_radius`` below about 12.2 m: none)."""
+    inner, outer = HALF + FLOOR_MARGIN + 0.05, radius - 0.05
+    out: list[Box] = []
+    centres: list[tuple[float, float]] = []
+    for k in range(n):
+        w = float(rng.uniform(*LANDMARK_CROWN_WIDTH))
+        lo, hi = inner + w / 2, outer - w / 2
+        bottom, top = (float(rng.uniform(*r)) for r in LANDMARK_CROWN)
+        trunk, g, ang = float(rng.uniform(*LANDMARK_TRUNK)), float(rng.uniform(0.06, 0.16)), \
+            float(rng.uniform(0.0, 2 * math.pi))
+        if hi < lo:
+            continue
+        r = float(rng.uniform(lo, hi))
+        c, s_ = math.cos(ang), math.sin(ang)
+        x, y = r * c / max(abs(c), abs(s_)), r * s_ / max(abs(c), abs(s_))  # on the square ring
+        if any(math.hypot(x - p, y - q) < LANDMARK_SPACING for p, q in centres):
+            continue
+        centres.append((x, y))
+        name = f"landmark_{k:02d}"
+        out.append(Box(f"{name}_trunk", x - trunk / 2, x + trunk / 2, y - trunk / 2,
+                       y + trunk / 2, bottom + 0.2, (g * 1.2, g, g * 0.7), material="tussock"))
+        out.append(Box(name, x - w / 2, x + w / 2, y - w / 2, y + w / 2, top,
+                       (g * 0.8, g * 1.1, g * 0.6), zmin=bottom, material="bush"))
     return out
 
 
 def tussocks(seed: int = 0, n_tussocks: int = N_TUSSOCKS, density: float = DENSITY,
              skyline_radius: float = SKYLINE_RADIUS, texture_contrast: float = TEXTURE_CONTRAST,
-             texel_size: float = TEXEL_SIZE) -> World:
+             texel_size: float = TEXEL_SIZE, version: int = VERSION,
+             n_landmarks: int | None = None) -> World:
     """The tussock field of ``seed`` (deterministic); see the module docstring.
 
     ``n_tussocks``: clumps scattered over the field (an integer in [1, 2000]); ``density``:
     further clumps per m² along the trails (in [0, 5]); ``skyline_radius``: distance (m) of the
     nearest treeline panels from the centre, outside the field and its floor (in (10.5, 14]);
-    ``texture_contrast`` and ``texel_size`` as in the textured apartment."""
+    ``texture_contrast`` and ``texel_size`` as in the textured apartment; ``version``: the
+    field's looks (:data:`LOOKS`; 1 is the first field, exactly); ``n_landmarks``: landmark
+    trees drawn beyond the field (an integer in [0, 40]; None: :data:`N_LANDMARKS` in version 2,
+    none in version 1). Python only: the config keys are those of conf/world/tussocks.yaml."""
     _check("n_tussocks", n_tussocks, isinstance(n_tussocks, int | np.integer)
            and not isinstance(n_tussocks, bool) and 1 <= n_tussocks <= 2000,
            "an integer in [1, 2000]")
@@ -211,13 +264,20 @@ def tussocks(seed: int = 0, n_tussocks: int = N_TUSSOCKS, density: float = DENSI
     for name, val, lo, hi in (("texture_contrast", texture_contrast, 0.0, 3.0),
                               ("texel_size", texel_size, 0.005, 0.2)):
         _check(name, val, isinstance(val, int | float) and lo <= val <= hi, f"in [{lo}, {hi}]")
+    _check("version", version, version in LOOKS and not isinstance(version, bool),
+           f"one of {', '.join(map(str, LOOKS))}")
+    n_landmarks = (N_LANDMARKS if version >= 2 else 0) if n_landmarks is None else n_landmarks
+    _check("n_landmarks", n_landmarks, isinstance(n_landmarks, int | np.integer)
+           and not isinstance(n_landmarks, bool) and 0 <= n_landmarks <= 40,
+           "an integer in [0, 40]")
     rng = np.random.default_rng(seed)
-    obstacles = _clutter(rng, int(n_tussocks), float(density))
-    decor = _skyline(rng, float(skyline_radius))
+    obstacles = _clutter(rng, int(n_tussocks), float(density), LOOKS[version]["tussock"])
+    decor = _skyline(rng, float(skyline_radius), version)
+    decor += _landmarks(rng, int(n_landmarks), float(skyline_radius))
     return World("tussocks", seed, (-HALF, HALF, -HALF, HALF), 9.0, obstacles, decor,
                  floor_rgb=FLOOR, ceiling_rgb=None,
                  texture={"contrast": float(texture_contrast), "texel": float(texel_size)},
-                 floor_material="grass")
+                 floor_material=LOOKS[version]["floor"])
 
 
 register_world("tussocks", tussocks, ("texture_contrast", "texel_size", "n_tussocks", "density",

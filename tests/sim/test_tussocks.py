@@ -16,7 +16,12 @@ from mbnav.sim import Simulation, make_world
 from mbnav.sim.tussocks import (
     BUSH_HEIGHT,
     BUSH_WIDTH,
+    FLOOR_MARGIN,
     HALF,
+    LANDMARK_SPACING,
+    LOOKS,
+    N_LANDMARKS,
+    SKYLINE_RADIUS,
     TRAILS,
     TUSSOCK_HEIGHT,
     TUSSOCK_WIDTH,
@@ -55,7 +60,9 @@ def test_layout_is_deterministic_by_seed_and_within_its_ranges():
         assert max(np.abs(o.center[:2])) < HALF
     bushes = [o for o in a.obstacles if o.name.startswith("bush_")]
     assert sum(o.zmax > 0.6 for o in bushes) > 20  # above the camera (0.6 m): a broken horizon
-    assert len(a.decor) == 12 and all(d.material == "treeline" for d in a.decor)
+    panels = [d for d in a.decor if d.name.startswith("skyline_")]
+    assert len(panels) == 12 and all(d.material == "groves" for d in panels)
+    assert a.floor_material == "meadow"
 
 
 @pytest.mark.parametrize("key,value,text", [
@@ -67,6 +74,69 @@ def test_bad_options_name_the_key_value_and_range(key, value, text):
     with pytest.raises(ValueError) as err:
         make_world("tussocks", 0, **{key: value})
     assert str(err.value).startswith(text) and "\n" not in str(err.value)
+
+
+@pytest.mark.parametrize("key,value,text", [
+    ("version", 3, "version=3 is invalid: must be one of 1, 2"),
+    ("version", True, "version=True is invalid: must be one of 1, 2"),
+    ("n_landmarks", -1, "n_landmarks=-1 is invalid: must be an integer in [0, 40]"),
+    ("n_landmarks", 41, "n_landmarks=41 is invalid: must be an integer in [0, 40]"),
+    ("n_landmarks", 2.5, "n_landmarks=2.5 is invalid: must be an integer in [0, 40]"),
+])
+def test_bad_looks_name_the_argument_value_and_range(key, value, text):
+    with pytest.raises(ValueError) as err:
+        tussocks(0, **{key: value})
+    assert str(err.value).startswith(text) and "\n" not in str(err.value)
+
+
+def test_landmark_trees_stand_between_the_floor_and_the_skyline():
+    for seed in range(5):
+        w = tussocks(seed)
+        crowns = [d for d in w.decor if d.name.startswith("landmark_")
+                  and not d.name.endswith("_trunk")]
+        trunks = [d for d in w.decor if d.name.endswith("_trunk")]
+        assert 5 <= len(crowns) <= N_LANDMARKS and len(trunks) == len(crowns), seed
+        for c in crowns:
+            x, y, _ = c.center
+            assert c.zmax > 0.6 + 4.0 and c.material == "bush"   # well above the camera
+            for cx, cy in ((c.xmin, c.ymin), (c.xmax, c.ymax)):  # every corner in the ring
+                assert HALF + FLOOR_MARGIN < max(abs(cx), abs(cy)) < SKYLINE_RADIUS, (seed, c)
+            assert all(math.hypot(x - o.center[0], y - o.center[1]) >= LANDMARK_SPACING
+                       for o in crowns if o is not c)
+    assert not [d for d in tussocks(0, skyline_radius=11.0).decor if "landmark" in d.name]
+    assert tussocks(0, n_landmarks=0).obstacles == tussocks(0).obstacles
+
+
+def test_version_1_is_the_first_field_with_the_same_clutter():
+    old, new = tussocks(2, version=1), tussocks(2)
+    assert old.floor_material == "grass" and len(old.decor) == 12
+    assert all(d.material == "treeline" and d.zmax <= LOOKS[1]["skyline"][0][1]
+               for d in old.decor)
+    geometry = [[(o.name, o.xmin, o.xmax, o.ymin, o.ymax, o.zmin, o.zmax) for o in w.obstacles]
+                for w in (old, new)]
+    assert geometry[0] == geometry[1]  # so a random route (route.seed) is the same route
+    grey = [[o.rgb[1] for o in w.obstacles if o.name.startswith("tussock_")]
+            for w in (old, new)]
+    assert 0.12 <= min(grey[0]) and max(grey[0]) <= 0.35
+    assert max(grey[1]) > 0.45 and min(grey[1]) < 0.2  # dark to pale straw
+
+
+def test_groves_vary_the_skyline_at_the_scale_the_blur_keeps():
+    """The silhouette's height, averaged over 4 m (about the 7x7 blur's 19 degrees at 13-25 m),
+    varies at least twice as much on the groves' panels as on the first field's treeline."""
+    from mbnav.sim.textures import groves, treeline
+
+    def spread(pattern, height, seed):
+        t = 0.04
+        h, w = int(round((height + 1.0) / t)), 700
+        p = pattern(h, w, np.random.default_rng(seed), t)
+        top = (p < p.max() - 1e-6).sum(axis=0) * t  # m of tree or hill above the panel's foot
+        k = int(4.0 / t)
+        return np.convolve(top, np.ones(k) / k, "valid").std()
+
+    old = [spread(treeline, np.mean(LOOKS[1]["skyline"][0]), s) for s in range(4)]
+    new = [spread(groves, np.mean(LOOKS[2]["skyline"][0]), s) for s in range(4)]
+    assert np.mean(new) > 2.0 * np.mean(old), (old, new)
 
 
 def test_knobs_change_the_clutter():
