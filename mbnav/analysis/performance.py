@@ -186,9 +186,55 @@ def plot_success_vs_item_bits(df: pd.DataFrame, hue: str = "model") -> Figure:
     return fig
 
 
+INFOMAX = "InfoMax"
+RATE = "readout.learning_rate"
+
+
+def label_infomax(df: pd.DataFrame, column: str = "memory_bits") -> pd.DataFrame:
+    """InfoMax trials' ``model`` as "InfoMax on pixels" (encoder=perfect; other encoders keep
+    their name: "FlyHash κ=0.1 + InfoMax"), one curve over its N_H; where one such curve holds
+    several learning rates at one ``column`` value, every one of its points is labelled with
+    its rate too (", η = 0.0625"), so that no point pools two rates. Other rows are unchanged."""
+    if "readout" not in df.columns or not df["readout"].eq(INFOMAX).any():
+        return df
+    d = df.copy()
+    rows = d["readout"].eq(INFOMAX)
+    names = d.loc[rows, "model"].replace({f"PerfectMemory + {INFOMAX}": f"{INFOMAX} on pixels"})
+    d.loc[rows, "model"] = names
+    if RATE in d.columns:
+        for name in names.unique():
+            this = rows & d["model"].eq(name)
+            if d[this].groupby(column)[RATE].nunique().max() > 1:
+                d.loc[this, "model"] = [f"{name}, η = {float(r):g}" for r in d.loc[this, RATE]]
+    return d
+
+
+def memory_bits_frame(grid: pd.DataFrame, mbon: pd.DataFrame | None = None,
+                      infomax: pd.DataFrame | None = None) -> pd.DataFrame:
+    """The trials of the figure of success against memory bits, from up to three sweeps (each a
+    :func:`mbnav.analysis.load_results` table): every trial of ``grid`` (the paper's grid:
+    FlyHash, LSH, perfect memory), only the MBON readouts' trials of ``mbon`` (its stored-memory
+    cells repeat the grid's) and only the InfoMax trials of ``infomax``; column ``sweep`` says
+    which (grid, mbon, infomax). Every table needs ``readout``; a table without a trial of the
+    kind it is taken for is refused."""
+    parts = [grid.assign(sweep="grid")]
+    for name, d, keep in (("mbon", mbon, lambda r: r.str.contains("MBON", na=False)),
+                          ("infomax", infomax, lambda r: r.eq(INFOMAX))):
+        if d is None:
+            continue
+        if "readout" not in d.columns or not keep(d["readout"]).any():
+            raise fail(name, f"({len(d)} trials)", f"a table with {name} readout trials",
+                       as_typed=True)
+        parts.append(d[keep(d["readout"])].assign(sweep=name))
+    return pd.concat(parts, ignore_index=True)
+
+
 def plot_success_vs_memory(df: pd.DataFrame, hue: str = "model",
                            column: str = "memory_bits") -> Figure:
-    """Success against the total memory the readout holds (``memory_bits`` column, log axis)."""
+    """Success against the total memory the readout holds (``memory_bits`` column, log axis).
+    InfoMax trials are one curve over N_H (:func:`label_infomax`)."""
+    if hue == "model" and "model" in df.columns:
+        df = label_infomax(df, column)
     fig = plot_success_vs(df, x=column, hue=hue, xlabel="total memory (bits)")
     where = where_label(df)
     fig.axes[0].set_title("route following success vs total memory"

@@ -338,6 +338,63 @@ def test_plot_success_vs_memory_uses_recorded_bits(df):
     assert mbon["memory_bits"].max() < stored["memory_bits"].min()   # one neuron vs 25+ hashes
 
 
+def _synthetic(cells) -> pd.DataFrame:
+    """Trials of a tiny made-up sweep: cells of (encoder, readout, kappa, bits, rate, outcomes),
+    with the columns load_results gives (``*._target_``, then add_model_columns' labels)."""
+    from mbnav.analysis.load import add_model_columns
+
+    rows = []
+    for enc, ro, kappa, bits, rate, outcomes in cells:
+        for i, ok in enumerate(outcomes):
+            rows.append({"encoder._target_": f"mbnav.models.{enc}", "encoder.kappa": kappa,
+                         "readout._target_": f"mbnav.models.{ro}", "readout.learning_rate": rate,
+                         "memory_bits": bits, "success": bool(ok), "trial": i,
+                         "final_distance": 0.5 if ok else 4.0, "world.name": "w",
+                         "route.name": "paper"})
+    return add_model_columns(pd.DataFrame(rows))
+
+
+def test_the_memory_bits_figure_takes_an_infomax_sweep_beside_the_grid_and_the_mbons():
+    grid = _synthetic([("FlyHash", "StoredMemory", 0.1, 6250, None, [1, 0, 0, 0]),
+                       ("FlyHash", "StoredMemory", 0.1, 25000, None, [1, 1, 0, 0]),
+                       ("LSH", "StoredMemory", None, 6250, None, [1, 1, 1, 0]),
+                       ("PerfectMemory", "StoredMemory", None, 145200, None, [1, 1, 1, 1])])
+    mbon = _synthetic([("FlyHash", "StoredMemory", 0.1, 6250, None, [1, 1, 1, 1]),
+                       ("FlyHash", "MBON", 0.1, 250, 1.0, [0, 1, 0, 0])])
+    ladder = [("PerfectMemory", "InfoMax", None, 23232, 0.25, [0, 0, 1, 0]),
+              ("PerfectMemory", "InfoMax", None, 46464, 0.125, [1, 1, 0, 0])]
+    infomax = _synthetic(ladder)
+    d = an.memory_bits_frame(grid, mbon, infomax)
+    assert len(d) == 16 + 4 + 8                      # mbon's stored-memory cell left out
+    assert d.groupby("sweep").size().to_dict() == {"grid": 16, "infomax": 8, "mbon": 4}
+    ax = an.plot_success_vs_memory(d).axes[0]
+    labels = {c.get_label() for c in ax.containers}
+    assert labels == {"FlyHash κ=0.1", "LSH", "PerfectMemory", "FlyHash κ=0.1 + MBON",
+                      "InfoMax on pixels"}
+    line = _curve(ax, "InfoMax on pixels")
+    np.testing.assert_allclose(line.get_xdata(), [23232, 46464])
+    np.testing.assert_allclose(line.get_ydata(), [0.25, 0.5])
+    low, high = _bars(ax, "InfoMax on pixels")
+    np.testing.assert_allclose(low, [wilson_interval(1, 4)[0], wilson_interval(2, 4)[0]])
+    np.testing.assert_allclose(_curve(ax, "FlyHash κ=0.1 + MBON").get_ydata(), [0.25])
+    # a second rate at one N_H: no point pools the two, each is labelled with its rate
+    two = an.memory_bits_frame(grid, infomax=_synthetic(
+        [*ladder, ("PerfectMemory", "InfoMax", None, 46464, 0.03125, [0, 0, 0, 0])]))
+    ax = an.plot_success_vs_memory(two).axes[0]
+    labels = {c.get_label() for c in ax.containers}
+    assert "InfoMax on pixels" not in labels
+    assert {"InfoMax on pixels, η = 0.25", "InfoMax on pixels, η = 0.125",
+            "InfoMax on pixels, η = 0.03125"} <= labels
+    np.testing.assert_allclose(_curve(ax, "InfoMax on pixels, η = 0.03125").get_ydata(), [0.0])
+    # a sweep without InfoMax is drawn as before; a table of the wrong kind is refused
+    assert an.label_infomax(grid) is grid
+    with pytest.raises(ValueError, match=r"^infomax=\(16 trials\) is invalid: must be a table "
+                                         r"with infomax readout trials$"):
+        an.memory_bits_frame(grid, infomax=grid)
+    with pytest.raises(ValueError, match=r"^mbon=\(8 trials\) is invalid"):
+        an.memory_bits_frame(grid, mbon=infomax)
+
+
 def test_add_memory_bits_estimates_missing_column(df):
     est = an.add_memory_bits(df.drop(columns=["memory_bits"]))
     # the estimate (Table 1 conventions, 25 stored views by default) is positive and MBON < memory
