@@ -224,6 +224,10 @@ def check_relations(f: dict[str, object]) -> None:
                    f"<= N_PN = vision.size * vision.field_width = {n_pn}")
     if size > f["camera.render_size"]:
         raise fail("vision.size", size, f"<= camera.render_size={f['camera.render_size']}")
+    lift, height = f.get("noise.camera_height"), f["camera.camera_height"]
+    if isinstance(lift, float) and not 0.0 < height + lift <= 3.0:   # as mbnav.nav.noise says
+        raise fail("noise.camera_height", lift, "such that camera.camera_height + "
+                   f"noise.camera_height lies in (0, 3] m (camera.camera_height={height:g})")
     if width > size:
         raise fail("vision.field_width", width, f"<= vision.size={size}")
     for col in ("left", "middle", "right"):

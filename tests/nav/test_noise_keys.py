@@ -180,9 +180,19 @@ def test_visual_keys_change_the_test_not_the_training(setup, key, value):
 
 
 def test_camera_height_out_of_range_is_refused(setup):
-    with pytest.raises(ValueError, match=r"^noise\.camera_height=-0\.6 is invalid: must be such "
-                       r"that camera\.camera_height \+ noise\.camera_height lies in \(0, 3\] m"):
+    """By run_trial, and by the config's check before anything is built (mbnav.run)."""
+    from mbnav.config.validation import validate
+    from mbnav.experiment import compose
+
+    want = (r"^noise\.camera_height={} is invalid: must be such that camera\.camera_height \+ "
+            r"noise\.camera_height lies in \(0, 3\] m \(camera\.camera_height={}\)$")
+    with pytest.raises(ValueError, match=want.format(r"-0\.6", r"0\.6")):
         trial(setup, camera_height=-0.6)
+    with pytest.raises(ValueError, match=want.format(r"2\.5", r"0\.6")):
+        validate(compose(["noise.camera_height=2.5"]))
+    with pytest.raises(ValueError, match=want.format(r"-0\.3", r"0\.3")):
+        validate(compose(["noise.camera_height=-0.3", "camera.camera_height=0.3"]))
+    validate(compose(["noise.camera_height=-0.3"]))
 
 
 # ---- neural ------------------------------------------------------------------------------------
