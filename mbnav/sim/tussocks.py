@@ -5,30 +5,38 @@ et al. 2016), built from the package's axis-aligned boxes and drawn as one textu
 (:func:`mbnav.sim.build.build_textured`). Metres, x east, y north:
 
 * **field**: bounds [-10, 10] x [-10, 10] (no walls; the floor slab reaches 0.5 m further), flat
-  ground of ``grass`` (soft mottling and darker patches of 0.5-2 m, :mod:`mbnav.sim.textures`);
+  ground of ``meadow`` (soft mottling under light and dark patches of about 1-3 m,
+  :mod:`mbnav.sim.textures`);
 * **tussocks and bushes** (obstacles, so the robot collides with them): ``n_tussocks`` scattered
   over the field plus ``density`` per m² in the 2 m wide bands along both sides of every trail
   (below). Each is a cluster of one or two boxes (bushes: two), all named ``tussock_<k>`` or
   ``bush_<k>`` (a collision names the clump): tussocks 0.1-0.4 m across and 0.1-0.6 m tall,
   below the camera (0.6 m); a third of the clumps (``BUSH_FRACTION``) are bushes 0.7-1.5 m across
   and 0.7-1.5 m tall, which rise above the camera and break the horizon where they stand near the
-  robot, as tussocks do for an ant's eye 1 cm above the ground; dark olive to brown (grey level
-  0.08-0.35);
+  robot, as tussocks do for an ant's eye 1 cm above the ground; bushes dark olive (grey level
+  0.08-0.2), tussocks dark brown to pale straw (0.10-0.60, against the ground's 0.4);
 * **trails**: the waypoints of :data:`TRAILS`, the world's own data (mbnav.nav.routes plans
   them into routes of the same names). No tussock's footprint comes within
   :data:`TRAIL_GAP` of a trail's polyline, so the robot (radius 0.28 m) drives them through gaps
   in the clutter, 0.1 m or more from every box, on every seed. A clump's centre lies at least
   TRAIL_GAP plus the largest core's half-diagonal (1.06 m), 1.86 m in all, from every trail;
 * **skyline**: a square ring of 12 decor panels (visual only), three per side at distances
-  ``skyline_radius`` + 0, 0.8 and 1.6 m (shuffled per side), 4-6.5 m tall, overlapping their
+  ``skyline_radius`` + 0, 0.8 and 1.6 m (shuffled per side), 7-10 m tall, overlapping their
   neighbours by 2 m, reaching 1 m below the ground so that no sky shows between the floor's
-  edge and their foot. Their ``treeline`` texture paints dark tree crowns over hills, up to
-  45-100 % of the panel's height, with light sky in the notches; above the panels the
-  renderer's background (white) is the sky. From anywhere on the
-  trails the farthest panel corner lies within the camera's 30 m far plane.
+  edge and their foot. Their ``groves`` texture paints low dark hills with single trees and
+  groves 3-9 m wide reaching 55-100 % of the panel's height, with light sky between them; above
+  the panels the renderer's background (white) is the sky. The groves are wider than the
+  robot's 7x7 blur (about 19 degrees) at 13-25 m, so the blurred views change with heading
+  (the first field's ``treeline`` of 0.8-3 m crowns blurred into an even band). From anywhere on
+  the trails the farthest panel corner lies within the camera's 30 m far plane;
+* **landmark trees** (decor): up to :data:`N_LANDMARKS` trees (a trunk and a crown of 1.6-2.6 m up to
+  5-8.5 m) in the ring between the floor's edge and the nearest panels, 4 m or more apart,
+  where the view shifts with the robot's position as the distant skyline's does not.
 * no ceiling (``ceiling_rgb=None``).
 
-``seed`` draws the clutter, the panel order and every texture, deterministically.
+``seed`` draws the clutter, the panel order, the landmarks and every texture, deterministically.
+``version=1`` (Python only) builds the first field (treeline, ``grass``, dark tussocks, no
+landmarks) from the same clutter: the same seed gives the same boxes, so the same random routes.
 """
 
 from __future__ import annotations
