@@ -29,9 +29,9 @@ et al. 2016), built from the package's axis-aligned boxes and drawn as one textu
   robot's 7x7 blur (about 19 degrees) at 13-25 m, so the blurred views change with heading
   (the first field's ``treeline`` of 0.8-3 m crowns blurred into an even band). From anywhere on
   the trails the farthest panel corner lies within the camera's 30 m far plane;
-* **landmark trees** (decor): up to :data:`N_LANDMARKS` trees (a trunk and a crown of 1.6-2.6 m up to
-  5-8.5 m) in the ring between the floor's edge and the nearest panels, 4 m or more apart,
-  where the view shifts with the robot's position as the distant skyline's does not.
+* **landmark trees** (decor): up to :data:`N_LANDMARKS` trees (a trunk and a crown of
+  1.6-2.6 m up to 5-8.5 m) in the ring between the floor's edge and the nearest panels, 4 m or
+  more apart, where the view shifts with the robot's position as the distant skyline's does not.
 * no ceiling (``ceiling_rgb=None``).
 
 ``seed`` draws the clutter, the panel order, the landmarks and every texture, deterministically.
