@@ -85,7 +85,7 @@ class RouteFollowingEnv(gym.Env):
         from mbnav.config.validation import validate
         from mbnav.experiment import build_sim, compose, scaled_route, training_views, v_test_for
         from mbnav.nav import Noise, Vision
-        from mbnav.nav.noise import check_camera_height, test_view
+        from mbnav.nav.noise import camera_for_test, check_camera_height
         from mbnav.nav.route import PAPER_V_UNIT, PAPER_W_UNIT
 
         if world not in DEFAULT_ROUTES:
@@ -127,7 +127,7 @@ class RouteFollowingEnv(gym.Env):
             self.sim.close()
             raise
         self._view = ExitStack()    # the test's camera from here on
-        self._view.enter_context(test_view(self.sim, self.noise))
+        self._view.enter_context(camera_for_test(self.sim, self.noise))
         # as mbnav.run: trial.v_test null = 0.4 v_train, trial.duration null = length / v_test
         self.v_test = v_test_for(cfg, v_train)
         self.duration = (self.training.length / self.v_test if cfg.trial.duration is None
@@ -208,14 +208,14 @@ class RouteFollowingEnv(gym.Env):
     @contextmanager
     def training_camera(self):
         """Training's camera (light, ambient, height) within the block, the test's after."""
-        from mbnav.nav.noise import test_view
+        from mbnav.nav.noise import camera_for_test
 
         self._view.close()
         try:
             yield self.sim.camera
         finally:
             self._view = ExitStack()
-            self._view.enter_context(test_view(self.sim, self.noise))
+            self._view.enter_context(camera_for_test(self.sim, self.noise))
 
     # ---- helpers -------------------------------------------------------------------------------
     def _forget_contacts(self) -> None:

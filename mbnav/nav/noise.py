@@ -89,7 +89,7 @@ def check_camera_height(noise, camera_height: float) -> None:
 
 
 @contextmanager
-def test_view(sim, noise):
+def camera_for_test(sim, noise):
     """The test's camera within the block: ``sim.camera`` changed by the visual keys, put back
     afterwards (a block with all of them 0 changes nothing)."""
     check_camera_height(noise, sim.camera.height)
@@ -97,7 +97,6 @@ def test_view(sim, noise):
         yield sim
 
 
-test_view.__test__ = False  # not a pytest test, whatever imports it
 
 
 def check_neural(noise, model) -> None:

@@ -171,7 +171,7 @@ def run_trial(sim, model, training: Training, *, vision: Vision, v_test: float,
     hits = []
     poses[0] = sim.pose()
     t0 = time.perf_counter()
-    with _noise.test_view(sim, noise):
+    with _noise.camera_for_test(sim, noise):
         for k in range(n):
             f = vision.fields(noisy_render(sim, noise, rng))
             dl, dr = _novelty(brain, f["left"], f["right"])
