@@ -43,15 +43,20 @@ from omegaconf import DictConfig, OmegaConf
 ORDERS = ("given", "longest_first")
 
 # Per closed-loop step, from docs/speed.md (one core): rendering, physics, vision and novelty
-# take ~2.2 ms whatever the model; encoding adds ~0.38 ns per multiply-add of LSH's dense W
-# (N_PN·N_KC) and ~1 ns per connection of FlyHash's sparse W (fan_in·N_KC; the fused step).
+# take ~2.2 ms whatever the model, of which the render and vision ~1.5 ms in the apartments
+# (the tussock field's render costs ~1.8x: benchmarks/compare.py); encoding adds ~0.38 ns per
+# multiply-add of LSH's dense W (N_PN·N_KC) and ~1 ns per connection of FlyHash's sparse W
+# (fan_in·N_KC; the fused step). A scanning policy (steering=scan) renders and encodes
+# ``samples`` more views every ``every`` periods.
 STEP_MS, LSH_MS_PER_MAC, FLYHASH_MS_PER_CONNECTION = 2.2, 0.38e-6, 1.0e-6
+RENDER_MS, WORLD_RENDER_MS = 1.5, {"tussocks": 2.7}
 
 
 def estimated_cost(cfg: DictConfig) -> float:
     """A job's expected run time up to a common factor (the steps per trial, taken as equal):
-    trials·(STEP_MS + encode ms per step), the encoding ∝ N_PN·N_KC for LSH, fan_in·N_KC for
-    FlyHash, 0 for other encoders. Only its order across the jobs matters."""
+    trials·(STEP_MS + encode ms per step + a scan's extra renders and encodes), the encoding
+    ∝ N_PN·N_KC for LSH, fan_in·N_KC for FlyHash, 0 for other encoders; the render dearer in
+    the tussock field. Only its order across the jobs matters."""
     enc = cfg.encoder
     name = str(enc.get("_target_", "")).rsplit(".", 1)[-1]
     n_kc = float(enc.get("n_kc", 0) or 0)
@@ -62,7 +67,15 @@ def estimated_cost(cfg: DictConfig) -> float:
         encode = FLYHASH_MS_PER_CONNECTION * float(enc.fan_in) * n_kc
     else:
         encode = 0.0
-    return float(cfg.trials) * (STEP_MS + encode)
+    world = cfg.get("world") or {}
+    render = WORLD_RENDER_MS.get(str(world.get("name", "")), RENDER_MS)
+    step = STEP_MS + (render - RENDER_MS) + encode
+    steering = cfg.get("steering") or {}
+    if str(steering.get("_target_", "")).endswith("ScanSteering"):
+        per_period = float(steering.get("samples", 0) or 0) / max(float(steering.get("every", 1)
+                                                                        or 1), 1.0)
+        step += per_period * (render + encode)
+    return float(cfg.trials) * step
 
 
 class GridsSweeper(BasicSweeper):
