@@ -2,21 +2,27 @@
 pixel noise of :class:`mbnav.nav.Noise`); every one is 0 by default, and at 0 a trial is the
 same, bit for bit, as without it.
 
-Physical, on the wheels (after ω's noise, each control period; :meth:`mbnav.sim.Robot.command`):
+Physical, on the wheels (after ω's noise, each control period;
+:meth:`mbnav.sim.robot.Robot.command`):
 
     u_L' = u_L · (1 − b/2) · (1 + g_L) + n_L,     u_R' = u_R · (1 + b/2) · (1 + g_R) + n_R
 
 with u = the wheel speeds (rad/s) of the command (v, ω), ``wheel_bias`` b a fixed signed
 difference for the whole trial (b > 0: the right wheel runs faster, the robot curves left at
 ω = 0; it models unequal wheel radii or motors, not slip), g ~ N(0, ``wheel_gain``) and
-n ~ N(0, ``wheel``) rad/s, independent per wheel and per period. The recorded ω is the command:
-the wheel noise acts below it.
+n ~ N(0, ``wheel``) rad/s, independent per wheel and per period (a factor 1 + g below 0, which
+wheel_gain near 1 allows, turns the wheel backwards). The recorded ω is the command: the wheel
+noise acts below it.
 
-Visual, a change between training and test (:meth:`mbnav.sim.Camera.changed`, set after the
-model is taught, put back when the trial ends): the directional light turned by ``light_angle``
-degrees about z, ``ambient`` added to the ambient coefficient 0.85 (so [0, 2]; TinyRenderer
-clips colours at 255), the camera ``camera_height`` m higher (camera.camera_height + this must
-lie in (0, 3] m). The training views (and their cache key) are today's.
+Visual, a change between training and test (:meth:`mbnav.sim.camera.Camera.changed`, set
+after the model is taught, put back when the trial ends): the directional light turned by
+``light_angle`` degrees about z, ``ambient`` added to the ambient coefficient 0.85 (so [0, 2];
+TinyRenderer clips colours at 255), the camera ``camera_height`` m higher
+(camera.camera_height + this must lie in (0, 3] m). The training views (and their cache key)
+are today's. On the paper route's 25 snapshot poses (apartment and textured apartment, world
+seed 0) the 33×33 grey views change by a mean |Δ| of about 1.7, 3.9 and 5.9 grey levels at
+light_angle 45, 90 and 180 (the light is mostly ambient), 22 at ambient ±0.2, and 5-6 at
+camera_height ±0.1 m, 15 at +0.3 m.
 
 Neural, on test views only (:class:`NeuralNoise`, around ``model.novelty``):
 
