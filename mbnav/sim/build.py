@@ -19,19 +19,40 @@ therefore created small first (by their largest face), then the ceiling, then th
 depth test then rejects most hidden pixels of the big room shell before they are shaded. The
 image does not depend on the order (benchmarks/bench_step.py and tests/sim/test_sim_world.py
 check it pixel for pixel); the render is about 1.2× faster.
+
+A textured world's mesh leaves out the faces that no camera can see (:func:`hidden_faces`):
+faces that face away from every eye inside the world's bounds (the outer sides of the outer
+walls, tops above :data:`EYE_TOP`), and faces that lie inside another box, whose own faces
+hide them from every eye outside it. The other faces keep their order, vertices and texture
+coordinates to the last digit, so the image is the same pixel for pixel
+(tests/sim/test_render_identity.py); ``cull=False`` (or :data:`CULL`) builds the whole mesh.
+TinyRenderer rejects a back face after transforming its three vertices, so what culling saves
+is that per-triangle work: about a fifth of the tussock field's triangles and an eighth of
+the apartment's (``benchmarks/bench_render.py`` times it and counts where a render's time goes).
 """
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pybullet as p
 
+from mbnav.io import atomic_write_bytes
 from mbnav.sim import textures
 from mbnav.sim.world import Box, World
 
 #: Build static bodies as rigid bodies (True) or as fixed-base multibodies (False: the same
 #: trajectories and images, slower physics; kept to test and time that).
 RIGID_STATIC = True
+#: Leave the faces no camera can see out of a textured world's mesh (:func:`hidden_faces`);
+#: False builds the whole mesh, as before (the same image; kept to test and time that).
+CULL = True
+#: Highest eye (m above the floor) for which the culled mesh is exact: a top face at or above it
+#: is left out. Far above any camera height the config allows, its test-time offsets included.
+EYE_TOP = 10.0
+#: Tolerance (m) of the geometric tests in :func:`hidden_faces`.
+_EPS = 1e-9
 
 
 def _static_body(client: int, **kwargs) -> int:
@@ -73,14 +94,15 @@ def _floor_friction(client: int, floor_id: int) -> None:
 
 
 def build(client: int, world: World, small_first: bool = True,
-          texture_dir=None) -> tuple[int, dict[int, str]]:
+          texture_dir=None, cull: bool | None = None) -> tuple[int, dict[int, str]]:
     """Create the world's bodies; return (floor body id, {body id: name} of collidable bodies).
 
     ``small_first=False`` creates them as listed (floor, ceiling, obstacles, decor): the same
     image, rendered more slowly; kept to test that the order changes nothing but the time.
-    A textured world goes to :func:`build_textured` (``texture_dir``: its cache folder)."""
+    A textured world goes to :func:`build_textured` (``texture_dir``: its cache folder; ``cull``:
+    leave out its hidden faces, default :data:`CULL`)."""
     if world.texture is not None:
-        return build_textured(client, world, texture_dir)
+        return build_textured(client, world, texture_dir, cull)
     floor, ceil = _shell(world)
     items = [(b, True) for b in world.obstacles] + [(b, False) for b in world.decor]
     shell = [(floor, True)] + ([(ceil, False)] if ceil is not None else [])
@@ -114,6 +136,101 @@ def world_faces(world: World) -> list:
                   if f.normal == (0.0, 0.0, -1.0)]
     faces += [f for f in textures.box_faces(floor) if f.normal == (0.0, 0.0, 1.0)]
     return faces
+
+
+def _never_front(face, bounds, eye_top: float) -> bool:
+    """True when ``face`` faces away from every eye (x, y) inside ``bounds`` at heights in
+    (0, ``eye_top``]. TinyRenderer culls a triangle when the eye lies on its plane or behind it."""
+    xmin, xmax, ymin, ymax = bounds
+    n = face.normal
+    axis = int(np.argmax(np.abs(n)))
+    plane = face.corners[0][axis]
+    low, high = ((xmin, xmax), (ymin, ymax), (0.0, eye_top))[axis]
+    return plane >= high if n[axis] > 0 else plane <= low
+
+
+def _inside(face, box) -> bool:
+    """True when ``face`` lies in the closed ``box`` and not on the box's own surface facing the
+    same way (where it would show, as a decal does). The box's faces then hide it from every eye
+    outside the box."""
+    c = np.asarray(face.corners)
+    lo, hi = c.min(axis=0), c.max(axis=0)
+    blo = np.array([box.xmin, box.ymin, box.zmin])
+    bhi = np.array([box.xmax, box.ymax, box.zmax])
+    if not ((lo >= blo - _EPS).all() and (hi <= bhi + _EPS).all()):
+        return False
+    n = face.normal
+    axis = int(np.argmax(np.abs(n)))
+    plane = c[0, axis]
+    outward = bhi[axis] if n[axis] > 0 else blo[axis]
+    return abs(plane - outward) > _EPS
+
+
+def hidden_faces(world: World, faces: list | None = None, eye_top: float = EYE_TOP) -> list[bool]:
+    """For each face of ``faces`` (default :func:`world_faces`), whether no camera can see it.
+
+    A face is hidden when it faces away from every eye inside ``world.bounds`` between the floor
+    and ``eye_top`` (the outer sides and ends of the outer walls, the far sides of the tussock
+    field's skyline, tops above ``eye_top``), or when it lies inside another obstacle or decor
+    box (a lobe of a tussock inside its core, a wall's end inside the wall it meets). Exact for
+    every eye inside the bounds, above the floor, at most ``eye_top`` high and outside every box,
+    which every free pose of the robot is."""
+    faces = world_faces(world) if faces is None else faces
+    boxes = world.obstacles + world.decor
+    out = []
+    for f in faces:
+        if f.box in ("floor", "ceiling"):
+            out.append(False)
+            continue
+        out.append(_never_front(f, world.bounds, eye_top)
+                   or any(b.name != f.box and _inside(f, b) for b in boxes))
+    return out
+
+
+def mesh_subset(obj_text: str, keep) -> str:
+    """The OBJ text of the quads ``keep`` (indices into the faces of ``obj_text``, as written by
+    :func:`mbnav.sim.textures.atlas_and_mesh`: four ``v``, one ``vn`` and four ``vt`` per face,
+    two triangles each), in that order. Vertex, normal and texture-coordinate lines are copied
+    verbatim, so every kept triangle has the same numbers as in the whole mesh."""
+    v, vn, vt, nf = [], [], [], 0
+    for line in obj_text.splitlines():
+        if line.startswith("v "):
+            v.append(line)
+        elif line.startswith("vn "):
+            vn.append(line)
+        elif line.startswith("vt "):
+            vt.append(line)
+        elif line.startswith("f "):
+            nf += 1
+    if not (len(v) == len(vt) == 4 * len(vn) and nf == 2 * len(vn)):
+        raise ValueError(f"mesh has {len(v)} v, {len(vt)} vt, {len(vn)} vn and {nf} f lines; "
+                         "must have four v and vt, one vn and two f lines per face")
+    out_v, out_vn, out_vt, out_f = [], [], [], []
+    for j, k in enumerate(keep):
+        out_v += v[4 * k:4 * k + 4]
+        out_vt += vt[4 * k:4 * k + 4]
+        out_vn.append(vn[k])
+        i, n = 4 * j, j + 1
+        out_f.append(f"f {i + 1}/{i + 1}/{n} {i + 2}/{i + 2}/{n} {i + 3}/{i + 3}/{n}")
+        out_f.append(f"f {i + 1}/{i + 1}/{n} {i + 3}/{i + 3}/{n} {i + 4}/{i + 4}/{n}")
+    head = [f"# mbnav textured world: {len(out_vn)} of {len(vn)} faces (the others hidden)"]
+    return "\n".join(head + out_v + out_vn + out_vt + out_f) + "\n"
+
+
+def culled_mesh(world: World, obj: Path, faces: list | None = None) -> Path:
+    """The mesh file ``obj`` (the whole world's) without its hidden faces (:func:`hidden_faces`),
+    written atomically beside it under a name made of its content's hash."""
+    faces = world_faces(world) if faces is None else faces
+    keep = [k for k, hidden in enumerate(hidden_faces(world, faces)) if not hidden]
+    text = mesh_subset(Path(obj).read_text(), keep).encode()
+    path = Path(obj).with_name(f"{Path(obj).stem}_culled_{textures._digest(text)[:12]}.obj")
+    try:
+        same = path.read_bytes() == text
+    except OSError:
+        same = False
+    if not same:
+        atomic_write_bytes(path, text)
+    return path
 
 
 def _hide(client: int, uid: int) -> None:
@@ -166,8 +283,12 @@ def touched(boxes, point) -> str:
     return min(boxes, key=gap).name
 
 
-def build_textured(client: int, world: World, texture_dir=None) -> tuple[int, dict]:
+def build_textured(client: int, world: World, texture_dir=None,
+                   cull: bool | None = None) -> tuple[int, dict]:
     """Collision-only boxes plus one visual mesh with one texture atlas (cached on disk).
+
+    The atlas and its mesh are made from every face (:func:`world_faces`); with ``cull``
+    (default :data:`CULL`) the mesh drawn leaves out the hidden ones (:func:`culled_mesh`).
 
     The names map body ids to box names; above COMPOUND_ABOVE obstacles a body is a compound of
     the boxes of one floor tile, and its value is that tuple of boxes (:func:`touched` names the
@@ -185,8 +306,11 @@ def build_textured(client: int, world: World, texture_dir=None) -> tuple[int, di
     floor_id = _static_body(client, baseCollisionShapeIndex=col, basePosition=floor.center)
     _hide(client, floor_id)
     _floor_friction(client, floor_id)
-    png, obj = textures.load_or_build(world_faces(world), world.seed, world.texture["texel"],
+    faces = world_faces(world)
+    png, obj = textures.load_or_build(faces, world.seed, world.texture["texel"],
                                       world.texture["contrast"], texture_dir)
+    if CULL if cull is None else cull:
+        obj = culled_mesh(world, obj, faces)
     vis = p.createVisualShape(p.GEOM_MESH, fileName=str(obj), rgbaColor=[1, 1, 1, 1],
                               physicsClientId=client)
     body = _static_body(client, baseVisualShapeIndex=vis)
