@@ -78,12 +78,21 @@ LEGACY_SCAN = {"readout.every": "steering.every", "readout.arc_deg": "steering.a
                "readout.samples": "steering.samples"}
 
 
+#: LSH's ``encoder.exact_signs`` defaulted to false before it defaulted to true: an LSH record
+#: without the key was run with the float32 product's signs.
+LSH_TARGET, LSH_SIGNS = "mbnav.models.LSH", "encoder.exact_signs"
+
+
 def upgraded(params: Mapping[str, Any]) -> dict[str, Any]:
     """Recorded ``params`` (a trial's row or a folder's config.json) in today's keys: an old
-    scanning MBON becomes ``readout._target_=mbnav.models.MBON`` with ``steering.*``; any other
-    record is returned as it is (a copy). Its trials are the same trials (the steering refactor
-    changed no trial), so such a folder resumes."""
+    scanning MBON becomes ``readout._target_=mbnav.models.MBON`` with ``steering.*``; an LSH
+    record made before ``encoder.exact_signs`` existed gets ``encoder.exact_signs=false`` (what
+    it ran with, not today's default); any other record is returned as it is (a copy). Its
+    trials are the same trials (the steering refactor changed no trial), so such a folder
+    resumes."""
     out = dict(params)
+    if out.get("encoder._target_") == LSH_TARGET and LSH_SIGNS not in out:
+        out[LSH_SIGNS] = False
     if out.get("readout._target_") != LEGACY_SCAN_TARGET:
         return out
     out["readout._target_"] = MBON_TARGET

@@ -8,6 +8,11 @@ _target_: mbnav.models.LSH
 n_pn: ???
 n_kc: 8000
 seed: ???
-# true: the signs of the exact W.x, the same on every machine; false (the results pages): the
-# float32 product's signs, which can differ from CPU to CPU where W.x is within rounding of 0.
-exact_signs: false
+# true (the default): the signs of the exact W.x, the same on every machine (a compiled int8 pass
+# over W with a rigorous error bound per row decides almost all of them, the rest are summed
+# exactly; about 3x faster than the float32 product at 32,000 KCs). false: the float32 product's
+# signs, which can differ from CPU to CPU where W.x is within rounding of 0; the results pages
+# made before true became the default were run with false (their folders record
+# encoder.exact_signs=false and resume as themselves with encoder.exact_signs=false; a folder
+# older than the key counts as false too, see mbnav.results.upgraded).
+exact_signs: true

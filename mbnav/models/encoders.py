@@ -125,17 +125,21 @@ class LSH(nn.Module):
     W·x is a float32 product from the BLAS (oneMKL in PyTorch's x86 wheels), which picks its
     kernel, and so its order of additions, by CPU: an entry within rounding of 0 can change sign
     from one machine to another, and a closed-loop trial then parts from there (more often the
-    more KCs). ``exact_signs=True`` takes the sign of the exact product instead
-    (:func:`mbnav.models.projections.exact_positive`: the float32 product, then an exact
-    recount of the entries within its error bound, about 0.1% of them), the same on every
-    machine. The default, False, keeps the float32 signs that the results pages were computed
-    with.
+    more KCs). ``exact_signs=True`` (the default) takes the sign of the exact product instead,
+    the same on every machine: for a few uint8 inputs (the closed loop's left/right pair, up to
+    8) one compiled pass over W rounded to int8 with a rigorous bound per row
+    (:meth:`mbnav.models.projections.DenseGaussianProjection.signs`, about 3x faster than the
+    float32 product), for other inputs the float32 product and an exact recount of the entries
+    within its error bound (:func:`mbnav.models.projections.exact_positive`); both give the
+    exact product's signs, so the codes do not depend on the path either. ``exact_signs=False``
+    keeps the float32 product's signs, which the results pages computed before this default
+    were computed with.
     """
 
     binary = True
     kappa = 0.5
 
-    def __init__(self, n_pn: int, n_kc: int, seed: int = 0, exact_signs: bool = False):
+    def __init__(self, n_pn: int, n_kc: int, seed: int = 0, exact_signs: bool = True):
         super().__init__()
         self.n_pn = check_int("n_pn", n_pn, 1)
         self.n_kc = self.n_out = check_int("n_kc", n_kc, 1)
@@ -147,10 +151,14 @@ class LSH(nn.Module):
 
     def forward(self, x) -> torch.Tensor:
         arr, was_1d = as_pixels(x, self.n_pn)
-        xt = _float_tensor(arr)
-        a = self.projection(xt)
-        y = self.projection.exact_positive(xt, a) if self.exact_signs else a > 0  # (B, N_KC)
-        return y[0] if was_1d else y
+        y = self.projection.signs(arr) if self.exact_signs else None  # a few uint8 inputs
+        if y is not None:
+            y = torch.from_numpy(y)
+        else:
+            xt = _float_tensor(arr)
+            a = self.projection(xt)
+            y = self.projection.exact_positive(xt, a) if self.exact_signs else a > 0
+        return y[0] if was_1d else y  # (B, N_KC) bool
 
     def to_dense(self) -> torch.Tensor:
         return self.projection.to_dense()
@@ -160,7 +168,7 @@ class LSH(nn.Module):
         return 64 * self.n_pn * self.n_kc
 
     def extra_repr(self) -> str:
-        extra = ", exact_signs=True" if self.exact_signs else ""
+        extra = "" if self.exact_signs else ", exact_signs=False"
         return f"n_pn={self.n_pn}, n_kc={self.n_kc}{extra}"
 
 

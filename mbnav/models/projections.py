@@ -175,13 +175,81 @@ class SparseBinaryProjection(nn.Module):
 
 class DenseGaussianProjection(nn.Module):
     """a = W·x with W_ji ~ N(0, 1) i.i.d., a float32 (N_KC, N_PN) buffer drawn by a seeded
-    ``torch.Generator``."""
+    ``torch.Generator``.
+
+    The signs [W·x > 0] of the exact product, the same on every machine, come two ways: for any
+    input, :meth:`exact_positive` (a float32 product from the BLAS, then an exact recount of the
+    entries within its error bound); for a few uint8 inputs (the closed loop's left/right pair),
+    :meth:`signs`, one compiled pass over W rounded to int8 (:func:`mbnav.models.kernels.lsh_signs`)
+    with a rigorous bound per row, about 4x fewer bytes than the float32 product reads. Both
+    give the sign of the exact product, so their bits are equal (tests check it).
+    """
+
+    SMALL_BATCH = 8   # at most this many uint8 inputs → :meth:`signs`' compiled kernel
+    MAX_PN = 1 << 16  # N_PN·128·255 < 2**31: the kernel's int32 sums are exact
 
     def __init__(self, n_pn: int, n_kc: int, seed: int):
         super().__init__()
         self.n_pn, self.n_kc = n_pn, n_kc
         gen = torch.Generator().manual_seed(seed)
         self.register_buffer("weight", torch.randn(n_kc, n_pn, generator=gen))
+        self._sign_cache: tuple | None = None
+        self._sign_lock = threading.Lock()
+
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        state["_sign_cache"] = None  # W's int8 planes: rebuilt on use
+        state.pop("_sign_lock", None)
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        super().__setstate__(state)
+        self._sign_lock = threading.Lock()
+
+    def _sign_arrays(self) -> tuple:
+        """(weight, q1, q2, f1sum, f1err, f1norm, f2sum, f2err, f2norm) for
+        :func:`mbnav.models.kernels.lsh_signs`, built once per W by
+        :func:`mbnav.models.kernels.lsh_planes` (W's int8 plane, the int8 plane of its rounding
+        error, and per row the sums, error bounds and norms of the rest); rebuilt when W
+        changes (a load, an in-place edit)."""
+        w = self.weight
+        key = (w.data_ptr(), w._version, tuple(w.shape))
+        with self._sign_lock:
+            old = self._sign_cache
+            if old is not None and old[0] == key:
+                return old[1]
+            w32 = w.detach().contiguous().numpy()
+            if not np.isfinite(w32).all():
+                raise fail("projection.weight", "<contains NaN or inf>", "finite values")
+            n_kc, n_pn = w32.shape
+            arrays = (w32, np.empty((n_kc, n_pn), np.int8), np.empty((n_kc, n_pn), np.int8),
+                      *(np.empty(n_kc) for _ in range(6)))
+            kernels.lsh_planes(*arrays)
+            self._sign_cache = (key, arrays)
+            return arrays
+
+    def signs(self, x: np.ndarray) -> np.ndarray | None:
+        """(B, N_KC) bool [W·x > 0] of the exact product, for a few uint8 inputs ``x`` (B, N_PN)
+        (B ≤ SMALL_BATCH, N_PN ≤ MAX_PN), by :func:`mbnav.models.kernels.lsh_signs`; the few
+        entries it leaves open are summed by :func:`math.fsum` (exact sign). None for other
+        inputs (then :meth:`exact_positive` applies). ``last_counts`` keeps how many entries of
+        the call stage 1 left open: (decided by stage 2, by stage 3, by math.fsum)."""
+        if not (x.dtype == np.uint8 and x.ndim == 2 and x.shape[0] <= self.SMALL_BATCH
+                and x.shape[1] == self.n_pn <= self.MAX_PN):
+            return None
+        arrays = self._sign_arrays()
+        x = np.ascontiguousarray(x)
+        out = np.empty((x.shape[0], self.n_kc), np.bool_)
+        left = np.empty(x.size // self.n_pn * self.n_kc, np.int64)
+        counts = np.zeros(2, np.int64)
+        n_left = kernels.lsh_signs(x, *arrays, out, left, counts)
+        #: entries of the last call decided by stage 2, by stage 3, and left to math.fsum
+        self.last_counts = (int(counts[0] - counts[1]), int(counts[1] - n_left), int(n_left))
+        w64 = arrays[0]
+        for flat in left[:n_left].tolist():
+            b, r = divmod(flat, self.n_kc)
+            out[b, r] = math.fsum((w64[r].astype(np.float64) * x[b]).tolist()) > 0
+        return out
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         """x (B, N_PN) float32 → a (B, N_KC) float32."""

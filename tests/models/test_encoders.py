@@ -221,8 +221,8 @@ def test_lsh_exact_signs_are_the_exact_products_signs():
     float32 rounding cannot decide: rows made orthogonal to an input (W·x within rounding of 0)
     and a row whose exact product is 0."""
     n_pn = 64
-    enc = LSH(n_pn, 200, seed=3, exact_signs=True)
-    plain = LSH(n_pn, 200, seed=3)
+    enc = LSH(n_pn, 200, seed=3)  # exact_signs=True, the default
+    plain = LSH(n_pn, 200, seed=3, exact_signs=False)
     x = np.random.default_rng(1).uniform(0, 255, (4, n_pn)).astype(np.float32)
     x[:, 1], x[:, 3] = x[:, 0], x[:, 2]
     w = enc.projection.weight.numpy().copy()
@@ -248,12 +248,12 @@ def test_lsh_exact_signs_are_the_exact_products_signs():
 
 def test_lsh_exact_signs_agree_with_float32_on_views_and_are_fenced():
     x = images(6)
-    exact, plain = LSH(726, 4000, seed=2, exact_signs=True), LSH(726, 4000, seed=2)
+    exact, plain = LSH(726, 4000, seed=2), LSH(726, 4000, seed=2, exact_signs=False)
     got, ref = exact(x), plain(x)
     assert got.dtype == torch.bool and got.shape == ref.shape
     assert (got != ref).float().mean() < 1e-3
     np.testing.assert_array_equal(got.numpy(), _exact_positive_reference(
         exact.projection.weight.numpy(), x.astype(np.float32)))
-    assert "exact_signs=True" in repr(exact)
+    assert "exact_signs" not in repr(exact) and "exact_signs=False" in repr(plain)
     with pytest.raises(ValueError, match=r"exact_signs='yes' is invalid: must be true or false"):
         LSH(726, 100, exact_signs="yes")
