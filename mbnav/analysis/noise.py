@@ -128,13 +128,17 @@ def ladder_rows(df: pd.DataFrame, knob: str, among: list[str] | None = None) -> 
     others = [k for k in among if k != knob]
     rows = baseline(df, others).copy()
     rows["level"] = pd.to_numeric(rows[knob], errors="coerce").astype(float)
+    rows["distance"] = (rows["level"] - none_value(df[knob])).abs()
     return with_label(rows)
 
 
 def success_by_level(df: pd.DataFrame, knob: str, among: list[str] | None = None) -> pd.DataFrame:
     """One row per model label and level: n, successes, rate, Wilson low/high, median final
-    distance (:func:`mbnav.analysis.stats.success_table`)."""
-    return success_table(ladder_rows(df, knob, among), [LABEL, "level"])
+    distance (:func:`mbnav.analysis.stats.success_table`), and ``distance``, the level's
+    distance from none: a ladder runs from none outwards, so a signed knob run below none
+    (a darker scene, ``noise.ambient`` < 0) is ordered by it."""
+    t = success_table(ladder_rows(df, knob, among), [LABEL, "distance", "level"])
+    return t.sort_values([LABEL, "distance"], kind="stable").reset_index(drop=True)
 
 
 def level_table(df: pd.DataFrame, knob: str, among: list[str] | None = None) -> pd.DataFrame:
@@ -143,7 +147,7 @@ def level_table(df: pd.DataFrame, knob: str, among: list[str] | None = None) -> 
     rows = []
     for label, g in t.groupby(LABEL, sort=True):
         row = {"model": label}
-        for _, r in g.sort_values("level").iterrows():
+        for _, r in g.iterrows():
             row[f"{knob} = {r['level']:g}"] = (f"{r['successes']}/{r['n']} "
                                               f"({100 * r['low']:.0f}–{100 * r['high']:.0f}%)")
         rows.append(row)
@@ -163,7 +167,7 @@ def paired_by_start(df: pd.DataFrame, knob: str, reference: str = REFERENCE,
     out = []
     for label in sorted(set(rows[LABEL]) - {reference}):
         total = dict(pairs=0, both=0, only_model=0, only_reference=0, neither=0)
-        for level in sorted(rows["level"].unique()):
+        for level in sorted(rows["level"].unique(), key=lambda v: abs(v - none_value(df[knob]))):
             at = rows[rows["level"] == level]
             if not ((at[LABEL] == label).any() and (at[LABEL] == reference).any()):
                 continue
@@ -178,25 +182,26 @@ def paired_by_start(df: pd.DataFrame, knob: str, reference: str = REFERENCE,
     return pd.DataFrame(out) if out else None
 
 
-def _crossing_text(v: float, first: float, last: float) -> str:
+def _crossing_text(v: float, first: float, last: float, sign: float = 1.0) -> str:
+    """A crossing distance ``v`` as a level: ``first`` (none) if already there, "beyond
+    ``last``" if never; ``sign`` -1 for a ladder run below none."""
     if v == -math.inf:
-        return f"≤ {first:g} (from none)"
+        return f"at {first:g} (from none)"
     if v == math.inf:
-        return f"> {last:g} (never)"
-    return f"{v:.3g}"
+        return f"beyond {last:g} (never)"
+    return f"{sign * v:.3g}"
 
 
 def degradation(df: pd.DataFrame, knob: str, among: list[str] | None = None) -> pd.DataFrame:
     """Per model label over ``knob``'s ladder: ``baseline`` (success at the lowest level),
-    ``auc`` (area under success against level, levels scaled to [0, 1]; with one level, its
-    rate), ``relative_auc`` (auc / baseline; NaN at a baseline of 0), and ``at_90`` /
-    ``at_50``: the level where success first falls to 90 % / 50 % (−inf: already at the lowest
-    level, inf: never within the ladder)."""
+    ``auc`` (area under success against the distance from none, scaled to [0, 1]; with one
+    level, its rate), ``relative_auc`` (auc / baseline; NaN at a baseline of 0), and ``at_90``
+    / ``at_50``: the distance from none where success first falls to 90 % / 50 % (−inf:
+    already at the first level, inf: never within the ladder)."""
     t = success_by_level(df, knob, among)
     out = []
     for label, g in t.groupby(LABEL, sort=True):
-        g = g.sort_values("level")
-        x, y = g["level"].to_numpy(float), g["rate"].to_numpy(float)
+        x, y = g["distance"].to_numpy(float), g["rate"].to_numpy(float)
         span = x[-1] - x[0]
         if len(x) > 1 and span > 0:
             auc = float(np.sum((y[1:] + y[:-1]) / 2 * np.diff(x)) / span)
@@ -211,14 +216,15 @@ def degradation(df: pd.DataFrame, knob: str, among: list[str] | None = None) -> 
 def degradation_table(df: pd.DataFrame, knob: str, among: list[str] | None = None) -> pd.DataFrame:
     """:func:`degradation` for a results page, best area first."""
     d = degradation(df, knob, among).sort_values(["auc", "model"], ascending=[False, True])
-    lv = ladder_rows(df, knob, among)["level"]
-    first, last = float(lv.min()), float(lv.max())
+    lv = ladder_rows(df, knob, among)
+    sign = -1.0 if (lv["level"] < none_value(df[knob])).any() else 1.0   # a ladder below none
+    first, last = lv.loc[lv["distance"].idxmin(), "level"], lv.loc[lv["distance"].idxmax(), "level"]
     return pd.DataFrame({
         "model": d["model"], "success at none": [f"{v:.0%}" for v in d["baseline"]],
         "area (0–1)": [f"{v:.2f}" for v in d["auc"]],
         "area / success at none": ["—" if pd.isna(v) else f"{v:.2f}" for v in d["relative_auc"]],
-        f"{knob} at 90%": [_crossing_text(v, first, last) for v in d["at_90"]],
-        f"{knob} at 50%": [_crossing_text(v, first, last) for v in d["at_50"]],
+        f"{knob} at 90%": [_crossing_text(v, first, last, sign) for v in d["at_90"]],
+        f"{knob} at 50%": [_crossing_text(v, first, last, sign) for v in d["at_50"]],
     })
 
 
@@ -238,7 +244,6 @@ def plot_noise_ladder(df: pd.DataFrame, knob_list: list[str] | None = None,
     for ax, knob in zip(axes, knob_list, strict=True):
         t = success_by_level(df, knob, among)
         for label, g in t.groupby(LABEL, sort=True):
-            g = g.sort_values("level")
             x = g["level"].to_numpy(float)
             ax.plot(x, g["rate"], marker="o", ms=3.5, color=colour[label], label=label, gid=label)
             ax.fill_between(x, g["low"], g["high"], color=colour[label], alpha=0.12, lw=0)

@@ -20,6 +20,10 @@ run's data can fill:
 * ``ladder.png`` — for a sweep over several levels of the ladder's knob (``noise.image``, e.g.
   ``experiment=ladder``): success against N_KC at each level. The figures above are then drawn
   at the knob's lowest level only, and summary.md adds the ladder's two tables;
+* ``noise_<family>.png`` — for a noise ladder (``experiment=noise_physical``, ``noise_visual``,
+  ``noise_neural``): success against each knob's level, one line per model; the figures above
+  are then drawn on the baseline cells (every knob at none), and summary.md adds each knob's
+  tables (:mod:`mbnav.analysis.noise`);
 
 and ``summary.md``: success per configuration, Tables 1 and 2 for the run's own encoders, κ and
 N_KC (the MBON column only if it ran an MBON), and for every figure the command that
@@ -45,6 +49,8 @@ import pandas as pd
 
 from mbnav import analysis as an
 from mbnav.analysis import ladder
+from mbnav.analysis.noise import baseline as noise_baseline
+from mbnav.analysis.noise import noise_section
 from mbnav.analysis.summary import config_table, paired_table, to_markdown
 from mbnav.analysis.trajectories import save_figure, where_label
 from mbnav.cli.console import Parser
@@ -297,7 +303,8 @@ def write_report(results_dir: str | Path, out: str | Path | None = None,
     df = an.load_results(results) if df is None else df
     out = Path(out) if out is not None else results / "report"
     ladder_figs, ladder_lines = ladder_section(df)
-    base = df
+    noise_figs, noise_lines = noise_section(df)
+    base = noise_baseline(df) if noise_figs else df   # a noise ladder: its baseline cells
     if ladder_figs:             # the paper's figures at the knob's lowest level, not pooled
         lowest = df[ladder.KNOB].min()
         base = df[df[ladder.KNOB] == lowest]
@@ -307,6 +314,8 @@ def write_report(results_dir: str | Path, out: str | Path | None = None,
         figs.update(ladder_figs)
     suite_figs, suite_lines = suite_section(df)
     figs.update(suite_figs)
+    figs.update(noise_figs)
+    suite_lines = [*suite_lines, *noise_lines]
     table = None
     if capacity:
         cap, table = capacity_figure(results, mbon_kappas(df))

@@ -87,8 +87,8 @@ def test_degradation_area_and_crossings(table):
     assert d.loc[FH, "at_90"] == -math.inf and d.loc[FH, "at_50"] == math.inf
     text = nz.degradation_table(table, "noise.wheel")
     assert text["model"].tolist() == [FH, "PerfectMemory"]        # best area first
-    assert text.iloc[0]["noise.wheel at 50%"] == "> 4 (never)"
-    assert text.iloc[0]["noise.wheel at 90%"] == "≤ 0 (from none)"
+    assert text.iloc[0]["noise.wheel at 50%"] == "beyond 4 (never)"
+    assert text.iloc[0]["noise.wheel at 90%"] == "at 0 (from none)"
 
 
 def test_paired_by_start_counts_pairs(table):
@@ -159,3 +159,22 @@ def test_tiny_ladder_runs_and_reports(tmp_path):
     page = (out / "summary.md").read_text()
     assert "## Noise ladders" in page and "### noise.wheel" in page
     assert (out / "noise_physical.png").stat().st_size > 0
+
+
+def test_a_ladder_below_none_is_ordered_by_distance():
+    cells = [_cell("PerfectMemory", float("nan"), 0.0, 0.0, 10)]
+    for level, k in ((-0.1, 10), (-0.25, 5), (-0.5, 0)):
+        c = _cell("PerfectMemory", float("nan"), 0.0, 0.0, k)
+        cells.append(c.assign(**{"noise.ambient": level}))
+    df = pd.concat(cells, ignore_index=True).fillna({"noise.ambient": 0.0})
+    t = nz.success_by_level(df, "noise.ambient")
+    assert t["level"].tolist() == [0.0, -0.1, -0.25, -0.5]
+    d = nz.degradation(df, "noise.ambient").iloc[0]
+    # rates 1, 1, 0.5, 0 at distances 0, 0.1, 0.25, 0.5: (0.1 + 0.1125 + 0.0625) / 0.5
+    assert d["auc"] == pytest.approx(0.55)
+    assert d["at_50"] == pytest.approx(0.25)
+    text = nz.degradation_table(df, "noise.ambient").iloc[0]
+    assert text["noise.ambient at 50%"] == "-0.25"
+    assert list(nz.level_table(df, "noise.ambient").columns)[1:] == [
+        "noise.ambient = 0", "noise.ambient = -0.1", "noise.ambient = -0.25",
+        "noise.ambient = -0.5"]
