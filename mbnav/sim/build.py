@@ -149,21 +149,19 @@ def _never_front(face, bounds, eye_top: float) -> bool:
     return plane >= high if n[axis] > 0 else plane <= low
 
 
-def _inside(face, box) -> bool:
-    """True when ``face`` lies in the closed ``box`` and not on the box's own surface facing the
-    same way (where it would show, as a decal does). The box's faces then hide it from every eye
-    outside the box."""
+def _inside_any(face, names: list[str], lo: np.ndarray, hi: np.ndarray) -> bool:
+    """True when ``face`` lies in a closed box (``lo``, ``hi``: (B, 3) corners of the boxes
+    named ``names``) other than its own, and not on that box's surface facing the same way
+    (where it would show, as a decal does). The box's faces then hide it from every eye outside
+    the box."""
     c = np.asarray(face.corners)
-    lo, hi = c.min(axis=0), c.max(axis=0)
-    blo = np.array([box.xmin, box.ymin, box.zmin])
-    bhi = np.array([box.xmax, box.ymax, box.zmax])
-    if not ((lo >= blo - _EPS).all() and (hi <= bhi + _EPS).all()):
-        return False
+    flo, fhi = c.min(axis=0), c.max(axis=0)
     n = face.normal
     axis = int(np.argmax(np.abs(n)))
-    plane = c[0, axis]
-    outward = bhi[axis] if n[axis] > 0 else blo[axis]
-    return abs(plane - outward) > _EPS
+    outward = hi[:, axis] if n[axis] > 0 else lo[:, axis]
+    ok = ((flo >= lo - _EPS).all(axis=1) & (fhi <= hi + _EPS).all(axis=1)
+          & (np.abs(c[0, axis] - outward) > _EPS))
+    return any(names[i] != face.box for i in np.flatnonzero(ok))
 
 
 def hidden_faces(world: World, faces: list | None = None, eye_top: float = EYE_TOP) -> list[bool]:
@@ -177,13 +175,15 @@ def hidden_faces(world: World, faces: list | None = None, eye_top: float = EYE_T
     which every free pose of the robot is."""
     faces = world_faces(world) if faces is None else faces
     boxes = world.obstacles + world.decor
+    names = [b.name for b in boxes]
+    lo = np.array([[b.xmin, b.ymin, b.zmin] for b in boxes]).reshape(-1, 3)
+    hi = np.array([[b.xmax, b.ymax, b.zmax] for b in boxes]).reshape(-1, 3)
     out = []
     for f in faces:
         if f.box in ("floor", "ceiling"):
             out.append(False)
             continue
-        out.append(_never_front(f, world.bounds, eye_top)
-                   or any(b.name != f.box and _inside(f, b) for b in boxes))
+        out.append(_never_front(f, world.bounds, eye_top) or _inside_any(f, names, lo, hi))
     return out
 
 
