@@ -267,11 +267,11 @@ def test_v_train_too_fast_for_the_route_is_one_line():
 
 
 def test_lsh_exact_signs_key_reaches_the_encoder():
-    cfg = make(["encoder=lsh", "encoder.n_kc=300", "encoder.exact_signs=true"])
+    cfg = make(["encoder=lsh", "encoder.n_kc=300", "encoder.exact_signs=false"])
     model = build_model(cfg, n_pn=726, seed=5)
-    assert isinstance(model.encoder, LSH) and model.encoder.exact_signs
-    assert not build_model(make(["encoder=lsh", "encoder.n_kc=300"]), n_pn=726,
-                           seed=5).encoder.exact_signs
+    assert isinstance(model.encoder, LSH) and not model.encoder.exact_signs
+    assert build_model(make(["encoder=lsh", "encoder.n_kc=300"]), n_pn=726,
+                       seed=5).encoder.exact_signs
 
 
 def test_an_added_key_is_recorded_in_the_params_at_its_value():
@@ -280,9 +280,9 @@ def test_an_added_key_is_recorded_in_the_params_at_its_value():
     tests/app/test_run_folder.py)."""
     base = ["encoder=lsh", "encoder.n_kc=300"]
     p = trial_params(make(base), 0, 726, 300, 0.5, 0.2)
-    assert p["encoder.exact_signs"] is False and p["encoder.n_kc"] == 300
-    p = trial_params(make([*base, "encoder.exact_signs=true"]), 0, 726, 300, 0.5, 0.2)
-    assert p["encoder.exact_signs"] is True
+    assert p["encoder.exact_signs"] is True and p["encoder.n_kc"] == 300
+    p = trial_params(make([*base, "encoder.exact_signs=false"]), 0, 726, 300, 0.5, 0.2)
+    assert p["encoder.exact_signs"] is False
 
 
 def test_each_world_takes_its_own_default_route():

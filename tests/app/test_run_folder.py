@@ -84,23 +84,25 @@ def test_a_copied_folder_rerun_with_another_config_is_refused_and_left_as_it_was
 
 def test_trials_of_one_exact_signs_are_not_taken_for_the_other(tmp_path, cache):
     run_dir = tmp_path / "lsh"
-    out = run(make("encoder=lsh", "encoder.exact_signs=true", "trials=2", cache=cache), run_dir)
-    assert out["summary"]["params"]["encoder.exact_signs"] is True
+    out = run(make("encoder=lsh", "encoder.exact_signs=false", "trials=2", cache=cache), run_dir)
+    assert out["summary"]["params"]["encoder.exact_signs"] is False
     before = snapshot(run_dir)
-    with pytest.raises(ValueError, match=REFUSED.format("encoder.exact_signs=true", "false")):
+    with pytest.raises(ValueError, match=REFUSED.format("encoder.exact_signs=false", "true")):
         run(make("encoder=lsh", "trials=2", cache=cache), run_dir)
     assert snapshot(run_dir) == before
     other = run(make("encoder=lsh", "trials=1", cache=cache), tmp_path / "default")
-    assert other["summary"]["params"]["encoder.exact_signs"] is False   # the default is kept too
+    assert other["summary"]["params"]["encoder.exact_signs"] is True   # the default is kept too
     assert json.loads((tmp_path / "default" / rf.SUMMARY_FILE).read_text())["params"][
-        "encoder.exact_signs"] is False
+        "encoder.exact_signs"] is True
 
 
 def test_a_folder_of_an_earlier_version_resumes_at_todays_defaults_only(tmp_path, cache):
     """Made before encoder.exact_signs and config.json existed: no config.json, rows without the
-    key. At today's default it resumes (and gets its config.json); otherwise it is refused."""
+    key. Such an LSH folder ran with the float32 signs: it resumes as encoder.exact_signs=false
+    (and gets its config.json), not at today's default (true); otherwise it is refused."""
     run_dir = tmp_path / "old"
-    run(make("encoder=lsh", "trials=2", cache=cache), run_dir)
+    old = ("encoder=lsh", "encoder.exact_signs=false")
+    run(make(*old, "trials=2", cache=cache), run_dir)
     store = rf.RunFolder(run_dir).trials()
 
     def age():
@@ -110,7 +112,7 @@ def test_a_folder_of_an_earlier_version_resumes_at_todays_defaults_only(tmp_path
                 drop_key(store.paths(i)[0], "encoder.exact_signs")
 
     age()
-    again = run(make("encoder=lsh", "trials=2", cache=cache), run_dir)
+    again = run(make(*old, "trials=2", cache=cache), run_dir)
     assert again["computed"] == []
     assert rf.RunFolder(run_dir).read_config()["encoder.exact_signs"] is False
     assert list(pd.read_csv(run_dir / rf.TABLE_FILE)["encoder.exact_signs"]) == [False, False]
@@ -118,23 +120,23 @@ def test_a_folder_of_an_earlier_version_resumes_at_todays_defaults_only(tmp_path
     age()
     before = snapshot(run_dir)
     with pytest.raises(ValueError, match=REFUSED.format("encoder.exact_signs=false", "true")):
-        run(make("encoder=lsh", "encoder.exact_signs=true", "trials=2", cache=cache), run_dir)
+        run(make("encoder=lsh", "trials=2", cache=cache), run_dir)
     with pytest.raises(ValueError, match=REFUSED.format("encoder.n_kc=300", "500")):
-        run(make("encoder=lsh", "encoder.n_kc=500", "trials=2", cache=cache), run_dir)
+        run(make(*old, "encoder.n_kc=500", "trials=2", cache=cache), run_dir)
     assert snapshot(run_dir) == before
     assert not (run_dir / rf.CONFIG_FILE).exists()
 
     # a config.json of this version, written before a key was added: the same rule
-    run(make("encoder=lsh", "trials=2", cache=cache), run_dir)
+    run(make(*old, "trials=2", cache=cache), run_dir)
     drop_key(run_dir / rf.CONFIG_FILE, "encoder.exact_signs", inside="params")
-    assert run(make("encoder=lsh", "trials=3", cache=cache), run_dir)["computed"] == [2]
+    assert run(make(*old, "trials=3", cache=cache), run_dir)["computed"] == [2]
     drop_key(run_dir / rf.CONFIG_FILE, "encoder.exact_signs", inside="params")
     with pytest.raises(ValueError, match=REFUSED.format("encoder.exact_signs=false", "true")):
-        run(make("encoder=lsh", "encoder.exact_signs=true", "trials=3", cache=cache), run_dir)
+        run(make("encoder=lsh", "trials=3", cache=cache), run_dir)
 
 
 def test_todays_defaults_follow_the_chosen_options(cache):
-    assert config_defaults(make("encoder=lsh", cache=cache))["encoder.exact_signs"] is False
+    assert config_defaults(make("encoder=lsh", cache=cache))["encoder.exact_signs"] is True
     d = config_defaults(make("readout=mbon", "world=apartment", cache=cache))
     assert d["readout.learning_rate"] == 1.0 and d["world.name"] == "apartment"
     assert "readout.n_kc" not in d and d["fresh"] is False      # ??? (set at run time): no default
