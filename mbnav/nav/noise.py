@@ -38,8 +38,8 @@ Neural, on test views only (:class:`NeuralNoise`, around ``model.novelty``):
 The random ones (``wheel``, ``wheel_gain``, ``pn``, ``kc_swap``) draw from a child of the
 trial's generator (:func:`stream`: ``rng.spawn(1)[0]``, drawn only when one of them is > 0), so
 the start pose, pixel and ω noise of a trial are the same whatever these are set to. In each
-period the child draws the PN noise of the two fields (then of a scan's views), the swaps, then
-the wheels' n and g.
+period the child draws the two fields' PN noise, then their swaps, then those of a scan's views
+(if the steering scans), then the wheels' n and g.
 """
 
 from __future__ import annotations
