@@ -195,6 +195,7 @@ class DenseGaussianProjection(nn.Module):
         self.register_buffer("weight", torch.randn(n_kc, n_pn, generator=gen))
         self._sign_cache: tuple | None = None
         self._sign_lock = threading.Lock()
+        self.last_counts = (0, 0, 0)  # see :meth:`signs`
 
     def __getstate__(self) -> dict:
         state = self.__dict__.copy()
@@ -213,11 +214,10 @@ class DenseGaussianProjection(nn.Module):
         error, and per row the sums, error bounds and norms of the rest); rebuilt when W
         changes (a load, an in-place edit)."""
         w = self.weight
-        key = (w.data_ptr(), w._version, tuple(w.shape))
         with self._sign_lock:
-            old = self._sign_cache
-            if old is not None and old[0] == key:
-                return old[1]
+            old = self._sign_cache  # (W, its version, arrays): W kept alive, so `is` is safe
+            if old is not None and old[0] is w and old[1] == w._version:
+                return old[2]
             w32 = w.detach().contiguous().numpy()
             if not np.isfinite(w32).all():
                 raise fail("projection.weight", "<contains NaN or inf>", "finite values")
@@ -225,7 +225,7 @@ class DenseGaussianProjection(nn.Module):
             arrays = (w32, np.empty((n_kc, n_pn), np.int8), np.empty((n_kc, n_pn), np.int8),
                       *(np.empty(n_kc) for _ in range(6)))
             kernels.lsh_planes(*arrays)
-            self._sign_cache = (key, arrays)
+            self._sign_cache = (w, w._version, arrays)
             return arrays
 
     def signs(self, x: np.ndarray) -> np.ndarray | None:

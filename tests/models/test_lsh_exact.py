@@ -148,6 +148,7 @@ def test_exact_on_adversarial_weights_and_images():
     w[42, ::2] = -1e-30
     w[43] = np.float32(3e4)
     w[43, 100] = -3e4 * (N_PN - 1)                # one huge weight, the rest small
+    w[44], w[45] = 1.0, -2.0                      # q1 = ±127 throughout: the largest int32 sums
     proj.weight.copy_(torch.from_numpy(w))
     near = (torch.from_numpy(x.astype(np.float32)) @ proj.weight.t()).abs().numpy()
     assert (near[np.arange(40) % 8, np.arange(40)][x[np.arange(40) % 8].any(1)] < 1).all()
@@ -155,6 +156,7 @@ def test_exact_on_adversarial_weights_and_images():
     got = fast(proj, x)
     np.testing.assert_array_equal(got, want)
     assert not got[:, 40:42].any() and not got[0].any()   # exact zeros are False
+    assert got[1:, 44].all() and not got[:, 45].any()
     assert proj.last_counts[1] + proj.last_counts[2] > 0   # stage 3 or math.fsum was needed
     np.testing.assert_array_equal(old_exact(proj, x), want)
 
