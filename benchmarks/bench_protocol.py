@@ -57,7 +57,8 @@ class Job:
 
     @property
     def name(self) -> str:
-        return ",".join(o for o in self.overrides if not o.startswith(("experiment=", "trials=")))
+        return ",".join(o for o in self.overrides
+                        if not o.startswith(("experiment=", "trials=", "cache_dir=", "hydra.")))
 
 
 def read_jobs(sweep: Path) -> list[Job]:
@@ -154,10 +155,15 @@ def analyse(sweep: Path, workers: int | None = None, show_jobs: bool = True) -> 
     busy = sum(j.duration for j in jobs) / (w * makespan)
     lanes = lay_onto_workers(jobs, w)
     tails = sorted(makespan - (lane[-1].end - t0) if lane else makespan for lane in lanes)
+    occupied = 1.0 - sum(tails) / (w * makespan)
+    gaps = [b.start - a.end for lane in lanes for a, b in zip(lane, lane[1:], strict=False)]
+    gap = statistics.mean(gaps) if gaps else 0.0
     print(f"\n## {sweep}\n\n{len(jobs)} jobs on {w} workers: makespan {makespan:.1f} s, jobs' "
-          f"summed wall {sum(j.duration for j in jobs):.1f} s, **busy {100 * busy:.1f}%**; "
-          f"idle tail of each worker before the end: "
-          + ", ".join(f"{t:.1f} s" for t in tails))
+          f"summed wall {sum(j.duration for j in jobs):.1f} s, **busy {100 * busy:.1f}%** "
+          f"(inside jobs); the launcher's gap between one job's end and a worker's next start "
+          f"{gap:.1f} s on average; idle tail of each worker before the end: "
+          + ", ".join(f"{t:.1f} s" for t in tails)
+          + f", so workers held until their last job ended: {100 * occupied:.1f}%")
     if show_jobs:
         print("\n| job num | job | start (s) | end (s) | wall (s) | estimated cost |")
         print("|---|---|---|---|---|---|")
@@ -185,7 +191,8 @@ def analyse(sweep: Path, workers: int | None = None, show_jobs: bool = True) -> 
     rank = sorted(jobs, key=lambda j: j.start).index(longest)
     print(f"\nlongest job: {longest.name} ({longest.duration:.1f} s), started {rank + 1} of "
           f"{len(jobs)}")
-    return {"makespan": makespan, "busy": busy, "workers": w, "tails": tails, "simulated": sim}
+    return {"makespan": makespan, "busy": busy, "occupied": occupied, "gap": gap, "workers": w,
+            "tails": tails, "simulated": sim}
 
 
 def run_both(overrides: list[str], rounds: int, keep: bool, warm_up: bool = True) -> None:
@@ -197,7 +204,8 @@ def run_both(overrides: list[str], rounds: int, keep: bool, warm_up: bool = True
     cache = scratch / "cache"
     warm = [o for o in overrides if not o.startswith("trials=")] + ["trials=1"]
     for r in range(-1 if warm_up else 0, rounds):   # -1: untimed, fills the view cache
-        for order in (("given", "longest_first") if r % 2 == 0 else ("longest_first", "given")):
+        for order in (("given",) if r < 0 else ("given", "longest_first") if r % 2 == 0 else
+                      ("longest_first", "given")):
             folder = scratch / f"{order}_{r + 1}"
             cmd = [sys.executable, "-m", "mbnav.run", "-m", "experiment=paper_fig3",
                    *(overrides if r >= 0 else warm), f"hydra.sweeper.order={order}",
@@ -212,14 +220,16 @@ def run_both(overrides: list[str], rounds: int, keep: bool, warm_up: bool = True
                 print(f"\n### order={order}, round {r + 1}: command wall {wall:.1f} s")
                 results[order].append((wall, analyse(folder)))
     print("\n## both orders\n")
-    print("| order | command wall (s), median | makespan (s), median | busy, median |")
-    print("|---|---|---|---|")
+    print("| order | command wall (s) | makespan (s) | busy inside jobs | workers held "
+          "| idle tails (s) |")
+    print("|---|---|---|---|---|---|")
     for order, rs in results.items():
-        walls = [w for w, _ in rs]
-        spans = [a["makespan"] for _, a in rs]
-        busy = [a["busy"] for _, a in rs]
-        print(f"| {order} | {statistics.median(walls):.1f} | {statistics.median(spans):.1f} "
-              f"| {100 * statistics.median(busy):.1f}% |")
+        def med(key, rs=rs):
+            return statistics.median(a[key] for _, a in rs)
+        walls = statistics.median(w for w, _ in rs)
+        tails = ", ".join(f"{t:.1f}" for t in rs[len(rs) // 2][1]["tails"])
+        print(f"| {order} | {walls:.1f} | {med('makespan'):.1f} | {100 * med('busy'):.1f}% "
+              f"| {100 * med('occupied'):.1f}% | {tails} |")
     print(f"\nload average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     if keep:
         print(f"folders kept: {scratch}")

@@ -90,10 +90,12 @@ def test_busy_fraction_and_tail_of_a_straggler_and_of_longest_first(tmp_path, ca
     assert given["makespan"] == pytest.approx(110.0)
     assert given["busy"] == pytest.approx(120 / 220)
     assert given["tails"] == pytest.approx([0.0, 100.0])       # one worker alone at the end
+    assert given["occupied"] == pytest.approx(120 / 220) and given["gap"] == pytest.approx(0.0)
     lpt = bp.analyse(_sweep(tmp_path, "longest_first"))
     assert lpt["makespan"] == pytest.approx(100.0)
     assert lpt["busy"] == pytest.approx(120 / 200)
     assert lpt["tails"] == pytest.approx([0.0, 80.0])
+    assert lpt["occupied"] == pytest.approx(120 / 200)
     sim = given["simulated"]      # the grids' order rebuilt from multirun.yaml; LPT by estimate
     assert sim["given (the grids' order)"] == pytest.approx((110.0, 120 / 220))
     assert sim["longest_first (estimated_cost)"] == pytest.approx((100.0, 0.6))
