@@ -332,10 +332,10 @@ def lsh_signs(x, weight, q1, q2, f1sum, f1err, f1norm, f2sum, f2err, f2norm, out
             for r in range(r0, min(r0 + LSH_BLOCK, nkc)):
                 acc[0] = 0
                 acc[1] = 0
+                for j in range(n):  # two plain reductions (multiply-add pairs of int16),
+                    acc[0] += np.int16(q1[r, j]) * xs[0, j]  # the row read again from L1
                 for j in range(n):
-                    w = np.int16(q1[r, j])
-                    acc[0] += w * xs[0, j]
-                    acc[1] += w * xs[1, j]
+                    acc[1] += np.int16(q1[r, j]) * xs[1, j]
                 for i in range(m):
                     c = cs[i]
                     a = float(acc[i])
