@@ -431,8 +431,10 @@ def main(argv: list[str] | None = None) -> int:
 
 def print_table(results: dict, errors: dict, rounds: int, slice_rounds: int) -> None:
     units = results.get("_unit", {})
-    print(f"\nmedians of interleaved rounds ({rounds} a side; slice {slice_rounds}); CPU time "
-          "of this thread except the slice; new / base under 1 is faster\n")
+    sliced = any(k.startswith("protocol slice") for k in results)
+    print(f"\nmedians of interleaved rounds ({rounds} a side"
+          + (f"; slice {slice_rounds}" if sliced else "") + "); CPU time of this thread"
+          + (" except the slice" if sliced else "") + "; new / base under 1 is faster\n")
     print("| part | unit | base | new | new / base | base range | new range |")
     print("|---|---|---|---|---|---|---|")
     med = {}
