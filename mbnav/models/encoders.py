@@ -128,12 +128,12 @@ class LSH(nn.Module):
     more KCs). ``exact_signs=True`` (the default) takes the sign of the exact product instead,
     the same on every machine: for a few uint8 inputs (the closed loop's left/right pair, up to
     8) one compiled pass over W rounded to int8 with a rigorous bound per row
-    (:meth:`mbnav.models.projections.DenseGaussianProjection.signs`, about 3x faster than the
-    float32 product), for other inputs the float32 product and an exact recount of the entries
-    within its error bound (:func:`mbnav.models.projections.exact_positive`); both give the
-    exact product's signs, so the codes do not depend on the path either. ``exact_signs=False``
-    keeps the float32 product's signs, which the results pages computed before this default
-    were computed with.
+    (:meth:`mbnav.models.projections.DenseGaussianProjection.signs`; the MB step takes
+    0.25–0.4x the float32 product's time at 4000–32,000 KCs, benchmarks/bench_lsh.py), for
+    other inputs the float32 product and an exact recount of the entries within its error bound
+    (:func:`mbnav.models.projections.exact_positive`). Both give the exact product's signs, so
+    the codes do not depend on the path either. ``exact_signs=False`` keeps the float32
+    product's signs, which the results pages computed before this default were computed with.
     """
 
     binary = True
