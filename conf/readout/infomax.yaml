@@ -10,5 +10,6 @@ _target_: mbnav.models.InfoMax
 n_kc: ???            # input width = the encoder's n_out, set at run time
 seed: ???            # W's random start: the trial's seed (seed + trial), set at run time
 n_hidden: null       # hidden units N_H; null = n_kc (as many as inputs)
-learning_rate: 0.002 # eta; keep eta * n_hidden below ~2 (W diverges above: an error says so)
+learning_rate: 0.002 # eta; keep eta * n_hidden below ~2, below ~0.25 for n_hidden <= 4 (W
+                     # diverges above: the error names a rate that keeps W finite)
 passes: 1            # updates per training view
