@@ -1,7 +1,7 @@
 # @package _global_
-# The probe that chose the noise ladders' levels (docs/noise.md): perfect memory at three levels
-# of each knob, FlyHash (kappa 0.05, N_KC 8000) over noise.kc_swap (which perfect memory does
-# not have), 10 trials a cell, world seed 0, the paper route; 25 jobs.
+# The probe that chose the noise ladders' levels (docs/noise.md): perfect memory with every knob
+# at none and at three levels of each knob, FlyHash (kappa 0.05, N_KC 8000) over noise.kc_swap
+# (which perfect memory does not have), 10 trials a cell, world seed 0, the paper route; 26 jobs.
 #   python -m mbnav.run -m experiment=noise_probe figures=false
 # Each ladder (noise_physical, noise_visual, noise_neural) then runs from none to about where
 # perfect memory fails here, or to the knob's limit where it never does.
@@ -11,6 +11,7 @@ trials: 10
 hydra:
   sweeper:
     grids:
+      - encoder: perfect          # the baseline: every knob at none
       - encoder: perfect
         noise.wheel: [4.0, 8.0, 16.0]
       - encoder: perfect

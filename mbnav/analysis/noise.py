@@ -192,15 +192,21 @@ def _crossing_text(v: float, first: float, last: float, sign: float = 1.0) -> st
     return f"{sign * v:.3g}"
 
 
-def degradation(df: pd.DataFrame, knob: str, among: list[str] | None = None) -> pd.DataFrame:
+def degradation(df: pd.DataFrame, knob: str, among: list[str] | None = None,
+                complete: bool = True) -> pd.DataFrame:
     """Per model label over ``knob``'s ladder: ``baseline`` (success at the lowest level),
     ``auc`` (area under success against the distance from none, scaled to [0, 1]; with one
     level, its rate), ``relative_auc`` (auc / baseline; NaN at a baseline of 0), and ``at_90``
     / ``at_50``: the distance from none where success first falls to 90 % / 50 % (−inf:
-    already at the first level, inf: never within the ladder)."""
+    already at the first level, inf: never within the ladder). Only the models that ran every
+    level of the ladder (areas over different spans would not compare); ``complete=False``
+    keeps the others, over their own levels."""
     t = success_by_level(df, knob, among)
+    n_levels = t["level"].nunique()
     out = []
     for label, g in t.groupby(LABEL, sort=True):
+        if complete and len(g) < n_levels:
+            continue
         x, y = g["distance"].to_numpy(float), g["rate"].to_numpy(float)
         span = x[-1] - x[0]
         if len(x) > 1 and span > 0:
@@ -210,7 +216,8 @@ def degradation(df: pd.DataFrame, knob: str, among: list[str] | None = None) -> 
         out.append({"model": label, "levels": len(x), "baseline": float(y[0]), "auc": auc,
                     "relative_auc": auc / y[0] if y[0] > 0 else math.nan,
                     "at_90": crossing(x, y, 0.9), "at_50": crossing(x, y, 0.5)})
-    return pd.DataFrame(out)
+    return pd.DataFrame(out, columns=["model", "levels", "baseline", "auc", "relative_auc",
+                                      "at_90", "at_50"])
 
 
 def degradation_table(df: pd.DataFrame, knob: str, among: list[str] | None = None) -> pd.DataFrame:
@@ -322,10 +329,13 @@ def noise_section(df: pd.DataFrame, reference: str = REFERENCE) -> tuple[dict[st
             what = KNOBS.get(knob, ("", "", ""))
             lines += [f"### {knob}" + (f" ({what[1]}): {what[2]}" if what[2] else ""), "",
                       "Successes / trials (95% Wilson interval):", "",
-                      to_markdown(level_table(df, knob)), "",
-                      "Graceful degradation (area under success against level, levels scaled "
-                      "to [0, 1]; the level where success first falls to 90% and 50%):", "",
-                      to_markdown(degradation_table(df, knob)), ""]
+                      to_markdown(level_table(df, knob)), ""]
+            grace = degradation_table(df, knob)
+            if len(grace):
+                lines += ["Graceful degradation (area under success against level, levels "
+                          "scaled to [0, 1]; the level where success first falls to 90% and "
+                          "50%), for the models that ran every level:", "",
+                          to_markdown(grace), ""]
             paired = paired_by_start(df, knob, reference)
             if paired is not None:
                 lines += [f"Each model against {reference} by start pose (trial index), "

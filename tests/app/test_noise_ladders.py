@@ -178,3 +178,11 @@ def test_a_ladder_below_none_is_ordered_by_distance():
     assert list(nz.level_table(df, "noise.ambient").columns)[1:] == [
         "noise.ambient = 0", "noise.ambient = -0.1", "noise.ambient = -0.25",
         "noise.ambient = -0.5"]
+
+
+def test_degradation_leaves_out_a_model_short_of_levels(table):
+    short = table[~((table["model"] == "PerfectMemory") & (table["noise.wheel"] == 4.0))]
+    assert nz.degradation(short, "noise.wheel")["model"].tolist() == [FH]
+    d = nz.degradation(short, "noise.wheel", complete=False).set_index("model")
+    assert d.loc["PerfectMemory", "levels"] == 3
+    assert "PerfectMemory" not in nz.degradation_table(short, "noise.wheel")["model"].tolist()
