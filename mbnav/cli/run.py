@@ -49,6 +49,29 @@ def _title(run_dir: Path) -> str:
 
 #: Keys that tell the rows of a sweep's table apart when they vary (the controls' conditions).
 _TABLE_KEYS = ("readout.learning_rate", "route.name", "route.train_name", "steering.alpha")
+#: Config groups whose other keys also tell rows apart when they vary within a sweep (InfoMax's
+#: readout.n_hidden, a noise ladder's level, a suite's world and route seeds).
+_TABLE_GROUPS = ("readout.", "noise.", "world.", "route.", "steering.", "trial.", "camera.")
+#: Columns that vary from trial to trial, or follow from another key, and never tell runs apart.
+_PER_TRIAL = ("encoder.seed", "readout.seed", "readout.n_kc", "route.length")
+
+
+def table_keys(df) -> list[str]:
+    """The columns a sweep's success table groups by: the model, N_KC, and every config key
+    that varies across the sweep and splits its rows further (per-trial seeds, derived values
+    and keys that follow from those before them left out)."""
+    by = [c for c in ("model", "encoder.n_kc") if c in df.columns]
+    varying = [c for c in df.columns
+               if (c in _TABLE_KEYS or c.startswith(_TABLE_GROUPS)) and c not in by
+               and c not in _PER_TRIAL and not c.endswith("._target_")]
+
+    def groups(keys):
+        return len(df.groupby(keys, dropna=False)) if keys else 1
+
+    for c in varying:
+        if groups(by + [c]) > groups(by):
+            by.append(c)
+    return by
 
 #: What this process is computing, for the line an interrupt prints: the run folder (or the
 #: sweep folder, whose run folders are its subfolders) and the trials asked for in all.
@@ -108,9 +131,7 @@ class SweepTable(Callback):
         except ValueError:       # nothing finished
             df = None
         if df is not None:
-            by = [c for c in ("model", "encoder.n_kc") if c in df.columns]
-            by += [c for c in _TABLE_KEYS if c in df.columns and df[c].nunique(dropna=False) > 1]
-            table = success_table(df, by=by)
+            table = success_table(df, by=table_keys(df))
             if "encoder.n_kc" in table:       # NaN for perfect memory made it float
                 table["encoder.n_kc"] = table["encoder.n_kc"].astype("Int64")
             lines.append(f"\n{len(table)} configurations, {len(df)} trials in {sweep}:\n"
