@@ -151,7 +151,8 @@ def level_table(df: pd.DataFrame, knob: str, among: list[str] | None = None) -> 
             row[f"{knob} = {r['level']:g}"] = (f"{r['successes']}/{r['n']} "
                                               f"({100 * r['low']:.0f}–{100 * r['high']:.0f}%)")
         rows.append(row)
-    return pd.DataFrame(rows)
+    levels = t.drop_duplicates("level").sort_values(["distance", "level"])["level"]
+    return pd.DataFrame(rows, columns=["model", *(f"{knob} = {v:g}" for v in levels)])
 
 
 def paired_by_start(df: pd.DataFrame, knob: str, reference: str = REFERENCE,

@@ -186,3 +186,10 @@ def test_degradation_leaves_out_a_model_short_of_levels(table):
     d = nz.degradation(short, "noise.wheel", complete=False).set_index("model")
     assert d.loc["PerfectMemory", "levels"] == 3
     assert "PerfectMemory" not in nz.degradation_table(short, "noise.wheel")["model"].tolist()
+
+
+def test_level_table_columns_follow_the_levels_when_a_model_lacks_one(table):
+    short = table[~((table["model"] != "PerfectMemory") & (table["noise.wheel"] == 1.0))]
+    cols = list(nz.level_table(short, "noise.wheel").columns)
+    assert cols == ["model", "noise.wheel = 0", "noise.wheel = 1", "noise.wheel = 2",
+                    "noise.wheel = 4"]
