@@ -5,38 +5,36 @@ et al. 2016), built from the package's axis-aligned boxes and drawn as one textu
 (:func:`mbnav.sim.build.build_textured`). Metres, x east, y north:
 
 * **field**: bounds [-10, 10] x [-10, 10] (no walls; the floor slab reaches 0.5 m further), flat
-  ground of ``meadow`` (soft mottling under light and dark patches of about 1-3 m,
-  :mod:`mbnav.sim.textures`);
+  ground of ``grass`` (soft mottling and darker patches of 0.5-2 m, :mod:`mbnav.sim.textures`);
 * **tussocks and bushes** (obstacles, so the robot collides with them): ``n_tussocks`` scattered
   over the field plus ``density`` per m² in the 2 m wide bands along both sides of every trail
   (below). Each is a cluster of one or two boxes (bushes: two), all named ``tussock_<k>`` or
   ``bush_<k>`` (a collision names the clump): tussocks 0.1-0.4 m across and 0.1-0.6 m tall,
   below the camera (0.6 m); a third of the clumps (``BUSH_FRACTION``) are bushes 0.7-1.5 m across
   and 0.7-1.5 m tall, which rise above the camera and break the horizon where they stand near the
-  robot, as tussocks do for an ant's eye 1 cm above the ground; bushes dark olive (grey level
-  0.08-0.2), tussocks dark brown to pale straw (0.10-0.60, against the ground's 0.4);
+  robot, as tussocks do for an ant's eye 1 cm above the ground; dark olive to brown (grey level
+  0.08-0.35);
 * **trails**: the waypoints of :data:`TRAILS`, the world's own data (mbnav.nav.routes plans
   them into routes of the same names). No tussock's footprint comes within
   :data:`TRAIL_GAP` of a trail's polyline, so the robot (radius 0.28 m) drives them through gaps
   in the clutter, 0.1 m or more from every box, on every seed. A clump's centre lies at least
   TRAIL_GAP plus the largest core's half-diagonal (1.06 m), 1.86 m in all, from every trail;
 * **skyline**: a square ring of 12 decor panels (visual only), three per side at distances
-  ``skyline_radius`` + 0, 0.8 and 1.6 m (shuffled per side), 7-10 m tall, overlapping their
+  ``skyline_radius`` + 0, 0.8 and 1.6 m (shuffled per side), 4-6.5 m tall, overlapping their
   neighbours by 2 m, reaching 1 m below the ground so that no sky shows between the floor's
-  edge and their foot. Their ``groves`` texture paints low dark hills with single trees and
-  groves 3-9 m wide reaching 55-100 % of the panel's height, with light sky between them; above
-  the panels the renderer's background (white) is the sky. The groves are wider than the
-  robot's 7x7 blur (about 19 degrees) at 13-25 m, so the blurred views change with heading
-  (the first field's ``treeline`` of 0.8-3 m crowns blurred into an even band). From anywhere on
-  the trails the farthest panel corner lies within the camera's 30 m far plane;
-* **landmark trees** (decor): up to :data:`N_LANDMARKS` trees (a trunk and a crown of
-  1.6-2.6 m up to 5-8.5 m) in the ring between the floor's edge and the nearest panels, 4 m or
-  more apart, where the view shifts with the robot's position as the distant skyline's does not.
+  edge and their foot. Their ``treeline`` texture paints dark tree crowns over hills, up to
+  45-100 % of the panel's height, with light sky in the notches; above the panels the
+  renderer's background (white) is the sky. From anywhere on the
+  trails the farthest panel corner lies within the camera's 30 m far plane.
 * no ceiling (``ceiling_rgb=None``).
 
-``seed`` draws the clutter, the panel order, the landmarks and every texture, deterministically.
-``version=1`` (Python only) builds the first field (treeline, ``grass``, dark tussocks, no
-landmarks) from the same clutter: the same seed gives the same boxes, so the same random routes.
+``seed`` draws the clutter, the panel order and every texture, deterministically.
+
+``version=2`` (Python only, not the default: docs/suite.md) draws the same clutter with other
+looks: a skyline of groves 3-9 m wide on 7-10 m panels (``groves``), up to :data:`N_LANDMARKS`
+landmark trees (decor: a trunk and a 1.6-2.6 m crown up to 5-8.5 m) between the floor's edge and
+the nearest panels, ``meadow`` ground with 1-3 m light and dark patches, and tussocks from dark
+brown to pale straw (grey 0.10-0.60).
 """
 
 from __future__ import annotations
@@ -70,13 +68,15 @@ BAND = 2.0  # m: width of the band along each side of a trail where ``density`` 
 SKYLINE_STAGGER = (0.0, 0.8, 1.6)  # m beyond skyline_radius, one panel each per side
 #: The field's looks by version (the clutter's layout is the same in both, so a random route
 #: is too): the skyline panels' height range (m) and texture, the ground's texture and the
-#: tussocks' grey-level range. 2 (the default): tall panels of groves 3-9 m wide over low hills
-#: (``groves``), ``meadow`` ground with 1-3 m light and dark patches, tussocks from dark to pale
-#: straw, landmark trees; 1: the first field, a low treeline of 0.8-3 m crowns that the
-#: robot's 7x7 blur smooths into a nearly even band, softly mottled ``grass``, dark tussocks.
+#: tussocks' grey-level range. 1 (the default): a low treeline of 0.8-3 m crowns that the
+#: robot's 7x7 blur smooths into a nearly even band, softly mottled ``grass``, dark tussocks;
+#: 2 (an alternative, not the default: on the suite's tuning split it made as many instances
+#: invalid as it made valid, docs/suite.md): tall panels of groves 3-9 m wide over low hills
+#: (``groves``), ``meadow`` ground with 1-3 m light and dark patches, tussocks from dark to
+#: pale straw, landmark trees.
 LOOKS = {1: {"skyline": ((4.0, 6.5), "treeline"), "floor": "grass", "tussock": (0.12, 0.35)},
          2: {"skyline": ((7.0, 10.0), "groves"), "floor": "meadow", "tussock": (0.10, 0.60)}}
-VERSION = 2
+VERSION = 1
 SKYLINE_HEIGHT = LOOKS[VERSION]["skyline"][0]  # m: range of the default panels' heights
 #: Landmark trees (decor, visual only) between the floor's edge and the skyline: a trunk and a
 #: crown each, their centres at least LANDMARK_SPACING m apart. Sizes in m, uniform.
@@ -256,9 +256,10 @@ def tussocks(seed: int = 0, n_tussocks: int = N_TUSSOCKS, density: float = DENSI
     further clumps per m² along the trails (in [0, 5]); ``skyline_radius``: distance (m) of the
     nearest treeline panels from the centre, outside the field and its floor (in (10.5, 14]);
     ``texture_contrast`` and ``texel_size`` as in the textured apartment; ``version``: the
-    field's looks (:data:`LOOKS`; 1 is the first field, exactly); ``n_landmarks``: landmark
-    trees drawn beyond the field (an integer in [0, 40]; None: :data:`N_LANDMARKS` in version 2,
-    none in version 1). Python only: the config keys are those of conf/world/tussocks.yaml."""
+    field's looks (:data:`LOOKS`; 1, the default, is the field as it always was);
+    ``n_landmarks``: landmark trees drawn beyond the field (an integer in [0, 40]; None:
+    :data:`N_LANDMARKS` in version 2, none in version 1). Python only: the config keys are
+    those of conf/world/tussocks.yaml."""
     _check("n_tussocks", n_tussocks, isinstance(n_tussocks, int | np.integer)
            and not isinstance(n_tussocks, bool) and 1 <= n_tussocks <= 2000,
            "an integer in [1, 2000]")

@@ -61,8 +61,8 @@ def test_layout_is_deterministic_by_seed_and_within_its_ranges():
     bushes = [o for o in a.obstacles if o.name.startswith("bush_")]
     assert sum(o.zmax > 0.6 for o in bushes) > 20  # above the camera (0.6 m): a broken horizon
     panels = [d for d in a.decor if d.name.startswith("skyline_")]
-    assert len(panels) == 12 and all(d.material == "groves" for d in panels)
-    assert a.floor_material == "meadow"
+    assert len(panels) == 12 == len(a.decor) and all(d.material == "treeline" for d in panels)
+    assert a.floor_material == "grass"
 
 
 @pytest.mark.parametrize("key,value,text", [
@@ -91,7 +91,7 @@ def test_bad_looks_name_the_argument_value_and_range(key, value, text):
 
 def test_landmark_trees_stand_between_the_floor_and_the_skyline():
     for seed in range(5):
-        w = tussocks(seed)
+        w = tussocks(seed, version=2)
         crowns = [d for d in w.decor if d.name.startswith("landmark_")
                   and not d.name.endswith("_trunk")]
         trunks = [d for d in w.decor if d.name.endswith("_trunk")]
@@ -103,13 +103,17 @@ def test_landmark_trees_stand_between_the_floor_and_the_skyline():
                 assert HALF + FLOOR_MARGIN < max(abs(cx), abs(cy)) < SKYLINE_RADIUS, (seed, c)
             assert all(math.hypot(x - o.center[0], y - o.center[1]) >= LANDMARK_SPACING
                        for o in crowns if o is not c)
-    assert not [d for d in tussocks(0, skyline_radius=11.0).decor if "landmark" in d.name]
-    assert tussocks(0, n_landmarks=0).obstacles == tussocks(0).obstacles
+    assert not [d for d in tussocks(0, version=2, skyline_radius=11.0).decor
+                if "landmark" in d.name]
+    assert len(tussocks(0, version=2, n_landmarks=0).decor) == 12
 
 
-def test_version_1_is_the_first_field_with_the_same_clutter():
-    old, new = tussocks(2, version=1), tussocks(2)
+def test_version_2_draws_the_same_clutter_with_other_looks():
+    old, new = tussocks(2), tussocks(2, version=2)
+    assert tussocks(2, version=1).to_dict() == old.to_dict()  # version 1 is the default
     assert old.floor_material == "grass" and len(old.decor) == 12
+    assert new.floor_material == "meadow" and any("landmark" in d.name for d in new.decor)
+    assert sum(d.material == "groves" for d in new.decor) == 12
     assert all(d.material == "treeline" and d.zmax <= LOOKS[1]["skyline"][0][1]
                for d in old.decor)
     geometry = [[(o.name, o.xmin, o.xmax, o.ymin, o.ymax, o.zmin, o.zmax) for o in w.obstacles]
