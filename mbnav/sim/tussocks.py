@@ -70,8 +70,8 @@ SKYLINE_STAGGER = (0.0, 0.8, 1.6)  # m beyond skyline_radius, one panel each per
 #: is too): the skyline panels' height range (m) and texture, the ground's texture and the
 #: tussocks' grey-level range. 1 (the default): a low treeline of 0.8-3 m crowns that the
 #: robot's 7x7 blur smooths into a nearly even band, softly mottled ``grass``, dark tussocks;
-#: 2 (an alternative, not the default: on the suite's tuning split it made as many instances
-#: invalid as it made valid, docs/suite.md): tall panels of groves 3-9 m wide over low hills
+#: 2 (an alternative, not the default: on the suite's tuning split perfect memory found 10 of 20
+#: instances valid against 12, docs/suite.md): tall panels of groves 3-9 m wide over low hills
 #: (``groves``), ``meadow`` ground with 1-3 m light and dark patches, tussocks from dark to
 #: pale straw, landmark trees.
 LOOKS = {1: {"skyline": ((4.0, 6.5), "treeline"), "floor": "grass", "tussock": (0.12, 0.35)},
