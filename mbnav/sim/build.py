@@ -33,6 +33,7 @@ the apartment's (``benchmarks/bench_render.py`` times it and counts where a rend
 
 from __future__ import annotations
 
+import hashlib
 from pathlib import Path
 
 import numpy as np
@@ -223,7 +224,8 @@ def culled_mesh(world: World, obj: Path, faces: list | None = None) -> Path:
     faces = world_faces(world) if faces is None else faces
     keep = [k for k, hidden in enumerate(hidden_faces(world, faces)) if not hidden]
     text = mesh_subset(Path(obj).read_text(), keep).encode()
-    path = Path(obj).with_name(f"{Path(obj).stem}_culled_{textures._digest(text)[:12]}.obj")
+    digest = hashlib.sha256(text).hexdigest()[:12]
+    path = Path(obj).with_name(f"{Path(obj).stem}_culled_{digest}.obj")
     try:
         same = path.read_bytes() == text
     except OSError:

@@ -37,9 +37,11 @@ def test_group_options_are_the_documented_ones():
                     "steering": ["lateral", "scan"],
                     "world": ["apartment", "apartment_textured", "tussocks"],
                     "suite": ["quick", "test", "tuning"],
-                    "experiment": ["authors_pipeline", "controls", "ladder", "memory_vs_mbon",
-                                   "paper_fig3", "readouts", "smoke", "suite", "suite_quick",
-                                   "suite_validity", "world_fitness"]}
+                    "experiment": ["authors_pipeline", "controls", "infomax_grid", "ladder",
+                                   "memory_vs_mbon", "noise_neural", "noise_physical",
+                                   "noise_probe", "noise_visual", "paper_fig3", "readouts",
+                                   "smoke", "suite", "suite_quick", "suite_validity",
+                                   "world_fitness"]}
     assert "paper" in ROUTE_OPTIONS and len(ROUTE_OPTIONS) >= 2
     for name in ROUTE_OPTIONS:                  # every route option names a real route
         assert make([f"route={name}"]).route.name in route_names()
