@@ -6,6 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from mbnav.results import NEUTRAL_KEYS
+
 from .load import RUN_COLUMN, TRIAL_COLUMN
 from .stats import paired_success, success_table
 
@@ -14,21 +16,34 @@ TRIAL_VARYING = {TRIAL_COLUMN, "seed", "trial_seed", "world.seed", "noise.seed",
 SCALARS = {"final_distance", "success", "mean_deviation", "max_deviation", "coverage",
            "n_collisions", "steps", "time_per_step_s", "final_x", "final_y", "model",
            "encoder", "readout", "extra_renders", "n_views", "silenced_fraction",
-           "false_familiar", "false_familiar_theory"}
+           "false_familiar", "false_familiar_theory", "route_length"}
 
 
 def config_columns(df: pd.DataFrame) -> list[str]:
-    """Parameter columns that differ between run folders but not within one (the grid axes)."""
+    """Parameter columns that differ between run folders but not within one (the grid axes).
+
+    Left out: the keys that do not change a trial (``cache_dir``, ``figures``, ...:
+    :data:`mbnav.results.NEUTRAL_KEYS`), and a key recorded by some runs only (one value beside
+    missing ones, as when a sweep resumed by newer code adds cells) that splits no configuration
+    the other columns do not already split."""
     cols = []
     for c in df.columns:
         if (c in TRIAL_VARYING or c in SCALARS or c == RUN_COLUMN or c.startswith("hydra")
-                or c.endswith("_bits")):
+                or c.endswith("_bits") or c in NEUTRAL_KEYS):
             continue
         if df[c].astype(str).nunique(dropna=False) < 2:
             continue
         per_run = df.groupby(RUN_COLUMN)[c].agg(lambda s: s.astype(str).nunique(dropna=False))
         if (per_run <= 1).all():
             cols.append(c)
+
+    def groups(keys):
+        return len(df.groupby(["model", *keys], dropna=False)) if "model" in df else 0
+
+    for c in list(cols):
+        others = [k for k in cols if k != c]
+        if df[c].nunique(dropna=True) <= 1 and groups(others) == groups(cols):
+            cols.remove(c)
     return cols
 
 
