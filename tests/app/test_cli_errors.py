@@ -13,7 +13,9 @@ CASES = [
     (["readout=bar"], "readout=bar is invalid: must be one of infomax, mbon, mbon_bilateral, "
                       "mbon_graded, mbon_opponent, mbon_scan, memory"),
     (["experiment=nope"], "experiment=nope is invalid: must be one of authors_pipeline, "
-                          "controls, ladder, memory_vs_mbon, paper_fig3, readouts, smoke"),
+                          "controls, infomax_grid, ladder, memory_vs_mbon, noise_neural, "
+                          "noise_physical, noise_probe, noise_visual, paper_fig3, readouts, "
+                          "smoke"),
     (["encoder.kappa=1.5"], "encoder.kappa=1.5 is invalid: must be a finite number in (0, 1)"),
     (["encoder.kappa=0"], "encoder.kappa=0.0 is invalid: must be a finite number in (0, 1)"),
     (["encoder.n_kc=0"], "encoder.n_kc=0 is invalid: must be an integer in [1, "),
