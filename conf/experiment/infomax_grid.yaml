@@ -5,8 +5,7 @@
 # default N_H = 726 (16.9 Mbit). 100 trials a cell, world seed 0, the paper route, seed 0: trial i
 # uses W's start seed i and the grid's start noise i, as every cell of experiment=paper_fig3.
 #   python -m mbnav.run -m experiment=infomax_grid          # 10 jobs x 100 trials on joblib
-#   python -m mbnav.run -m experiment=infomax_grid trials=50   # what docs/results.md ran (46 min
-#                                                     on 2 shared cores; rerun without trials= to go on to 100)
+#   python -m mbnav.run -m experiment=infomax_grid trials=10   # a quick look (same folders)
 # The learning rate eta: the largest of eta * N_H in {1, 0.5, 0.25} at which W stays finite for
 # all 100 trials' starts (seeds 0..99) on the paper route's 25 views (at eta * N_H = 1, 17 of
 # the 100 starts diverge at N_H = 1, 15 at 2, 14 at 4, 5 at 8; none at 16..64; at 0.5: 7, 3, 1,
