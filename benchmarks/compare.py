@@ -49,6 +49,8 @@ import time
 import traceback
 from pathlib import Path
 
+#: The baseline of the speed targets (the commit they are ratios against).
+DEFAULT_BASE = "df7b774"
 ROOT = Path(__file__).resolve().parents[1]
 PARTS = ("render", "mb", "step", "slice")
 DEFAULT_SLICE = "trials=3 encoder.n_kc=32000"
@@ -303,7 +305,8 @@ def run_slice(side: Side, args: list[str], folder: Path, cache: Path) -> float |
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--base", default="df7b774", help="baseline commit (default df7b774)")
+    ap.add_argument("--base", default=DEFAULT_BASE,
+                    help=f"baseline commit (default {DEFAULT_BASE})")
     ap.add_argument("--rounds", type=int, default=None,
                     help="timed rounds per side (default 7; 3 with --quick; slice: 2, 1)")
     ap.add_argument("--only", default=",".join(PARTS),
@@ -334,8 +337,15 @@ def main(argv: list[str] | None = None) -> int:
                   quick_slice if a.quick or a.smoke else DEFAULT_SLICE).split()
     small = 500 if a.smoke else 8000 if a.quick else None     # the only N_KC timed
 
-    if subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--verify", "--quiet",
-                       f"{a.base}^{{commit}}"], capture_output=True).returncode != 0:
+    def known(rev: str) -> bool:
+        return subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--verify", "--quiet",
+                               f"{rev}^{{commit}}"], capture_output=True).returncode == 0
+
+    if a.smoke and a.base == DEFAULT_BASE and not known(a.base) and known("HEAD"):
+        # a shallow clone (CI) lacks the default baseline; the smoke run checks code paths only
+        print(f"compare.py: {a.base} is not in this clone; --smoke compares HEAD instead")
+        a.base = "HEAD"
+    if not known(a.base):
         raise fail("--base", a.base, "a commit of this repository")
     scratch = Path(tempfile.mkdtemp(prefix="mbnav_compare_"))
     base_desc = export_tree(a.base, scratch / "base")
