@@ -92,9 +92,9 @@ class _TimedSim:
         self._clock.add("render", t0)
         return rgb
 
-    def step(self, v, omega):
+    def step(self, v, omega, **wheels):      # wheel_gain, wheel_offset: the wheels' noise
         t0 = time.thread_time()
-        hits = self._sim.step(v, omega)
+        hits = self._sim.step(v, omega, **wheels)
         self._clock.add("physics", t0)
         self._clock.end_step()
         return hits
